@@ -1,0 +1,247 @@
+//! Actuators: how a command becomes the wrench that acts on the body.
+//!
+//! * [`ActuatorMode::Wrench`] (ideal): `U1..U4` are applied exactly as commanded, as in the paper.
+//!   The rotor speeds behind the rotor gyroscopic torque come from inverting the mixing, a
+//!   negative `ω²` taken as zero (MODEL.md §1, a documented choice).
+//! * [`ActuatorMode::RotorSpeeds`] (realistic): each rotor speed is clamped to `[0, ω_max]` and the
+//!   wrench follows from the mixing of eq 24, so saturation is physical.
+//!
+//! Either mode can add a first-order motor lag (time constant `τ`, off by default), on the rotor
+//! speeds in rotor mode and on the four wrench components in ideal mode.
+
+use serde::{Deserialize, Serialize};
+use std::str::FromStr;
+
+use crate::error::{positive, ConfigError};
+use crate::mixer::{RotorMixer, Wrench};
+use crate::params::QuadParams;
+
+/// Default upper rotor speed, rad/s: thrust-to-weight ≈ 3.0 with Table 1's `b` and `m`
+/// (hover is ≈ 231 rad/s), a common margin for agile quadcopters.
+pub const DEFAULT_OMEGA_MAX: f64 = 400.0;
+
+/// Which physical quantity the actuator realises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ActuatorMode {
+    /// `U1..U4` applied as given (the paper's model).
+    #[default]
+    Wrench,
+    /// Rotor speeds clamped to `[0, ω_max]`, wrench from the mixing.
+    RotorSpeeds,
+}
+
+impl ActuatorMode {
+    pub const NAMES: [&'static str; 2] = ["wrench", "rotor_speeds"];
+}
+
+impl FromStr for ActuatorMode {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "wrench" => Ok(Self::Wrench),
+            "rotor_speeds" => Ok(Self::RotorSpeeds),
+            _ => Err(ConfigError::unknown("actuator mode", s, &Self::NAMES)),
+        }
+    }
+}
+
+/// What a controller or agent asks of the actuators.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Command {
+    /// `[U1, U2, U3, U4]`.
+    Wrench(Wrench),
+    /// `[ω1, ω2, ω3, ω4]`, rad/s.
+    RotorSpeeds([f64; 4]),
+}
+
+/// Actuator settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ActuatorConfig {
+    pub mode: ActuatorMode,
+    /// Upper rotor speed, rad/s (rotor mode only).
+    pub omega_max: f64,
+    /// First-order motor lag time constant, s; `None` for instantaneous actuators.
+    pub motor_time_constant: Option<f64>,
+}
+
+impl Default for ActuatorConfig {
+    fn default() -> Self {
+        Self {
+            mode: ActuatorMode::Wrench,
+            omega_max: DEFAULT_OMEGA_MAX,
+            motor_time_constant: None,
+        }
+    }
+}
+
+impl ActuatorConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("actuator.omega_max", self.omega_max)?;
+        if let Some(tau) = self.motor_time_constant {
+            positive("actuator.motor_time_constant", tau)?;
+        }
+        Ok(())
+    }
+}
+
+/// What the actuators deliver during one physics step.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ActuatorOutput {
+    pub wrench: Wrench,
+    pub rotor_speeds: [f64; 4],
+}
+
+/// The actuator: a mode, a mixer and (with a lag) the state of the motors.
+#[derive(Clone, Debug)]
+pub struct Actuator {
+    config: ActuatorConfig,
+    mixer: RotorMixer,
+    /// Lagged state: rotor speeds in rotor mode, the wrench in ideal mode.
+    lagged: Option<[f64; 4]>,
+    output: ActuatorOutput,
+}
+
+impl Actuator {
+    pub fn new(config: ActuatorConfig, params: &QuadParams) -> Self {
+        let mut a = Self {
+            config,
+            mixer: RotorMixer::new(params),
+            lagged: None,
+            output: ActuatorOutput::default(),
+        };
+        a.reset(params);
+        a
+    }
+
+    pub fn config(&self) -> &ActuatorConfig {
+        &self.config
+    }
+
+    pub fn mixer(&self) -> &RotorMixer {
+        &self.mixer
+    }
+
+    /// Motors at rest.
+    pub fn reset(&mut self, params: &QuadParams) {
+        self.mixer = RotorMixer::new(params);
+        self.lagged = None;
+        self.output = ActuatorOutput::default();
+    }
+
+    /// Sets the motors to the state that delivers `command` right away (e.g. a hover start).
+    pub fn settle(&mut self, command: Command) {
+        self.lagged = None;
+        self.output = self.realise(command, None);
+        self.lagged = Some(self.lag_target(&self.output));
+    }
+
+    fn lag_target(&self, out: &ActuatorOutput) -> [f64; 4] {
+        match self.config.mode {
+            ActuatorMode::Wrench => out.wrench,
+            ActuatorMode::RotorSpeeds => out.rotor_speeds,
+        }
+    }
+
+    /// Instantaneous response to `command`, then the lag if any (`alpha` = `1 − e^(−dt/τ)`).
+    fn realise(&self, command: Command, alpha: Option<f64>) -> ActuatorOutput {
+        match self.config.mode {
+            ActuatorMode::Wrench => {
+                let target = match command {
+                    Command::Wrench(u) => u,
+                    Command::RotorSpeeds(w) => self.mixer.wrench(w),
+                };
+                let wrench = lag(self.lagged, target, alpha);
+                ActuatorOutput {
+                    wrench,
+                    rotor_speeds: self.mixer.rotor_speeds(wrench, f64::INFINITY),
+                }
+            }
+            ActuatorMode::RotorSpeeds => {
+                let target = match command {
+                    Command::Wrench(u) => self.mixer.rotor_speeds(u, self.config.omega_max),
+                    Command::RotorSpeeds(w) => w.map(|x| x.clamp(0.0, self.config.omega_max)),
+                };
+                let speeds = lag(self.lagged, target, alpha);
+                ActuatorOutput {
+                    wrench: self.mixer.wrench(speeds),
+                    rotor_speeds: speeds,
+                }
+            }
+        }
+    }
+
+    /// Advances the motors by `dt` under `command` and returns what acts during this step.
+    pub fn step(&mut self, command: Command, dt: f64) -> ActuatorOutput {
+        let alpha = self
+            .config
+            .motor_time_constant
+            .map(|tau| 1.0 - (-dt / tau).exp());
+        self.output = self.realise(command, alpha);
+        if alpha.is_some() {
+            self.lagged = Some(self.lag_target(&self.output));
+        }
+        self.output
+    }
+
+    /// The most recent output.
+    pub fn output(&self) -> &ActuatorOutput {
+        &self.output
+    }
+}
+
+/// First-order lag, exact for a command held over the step; no lag (`alpha = None`) or no state
+/// yet returns the target. Motors start from rest (zero) when a lag is configured.
+fn lag(state: Option<[f64; 4]>, target: [f64; 4], alpha: Option<f64>) -> [f64; 4] {
+    match alpha {
+        None => target,
+        Some(a) => {
+            let s = state.unwrap_or([0.0; 4]);
+            std::array::from_fn(|i| s[i] + a * (target[i] - s[i]))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotor_mode_clamps() {
+        let p = QuadParams::default();
+        let cfg = ActuatorConfig {
+            mode: ActuatorMode::RotorSpeeds,
+            ..Default::default()
+        };
+        let mut a = Actuator::new(cfg, &p);
+        let out = a.step(Command::RotorSpeeds([500.0, -3.0, 100.0, 200.0]), 1e-3);
+        assert_eq!(out.rotor_speeds, [400.0, 0.0, 100.0, 200.0]);
+    }
+
+    #[test]
+    fn ideal_mode_applies_wrench_unchanged() {
+        let p = QuadParams::default();
+        let mut a = Actuator::new(ActuatorConfig::default(), &p);
+        let out = a.step(Command::Wrench([-1.0, 2.0, 3.0, 0.5]), 1e-3);
+        assert_eq!(out.wrench, [-1.0, 2.0, 3.0, 0.5]);
+        assert!(out.rotor_speeds.iter().all(|w| w.is_finite() && *w >= 0.0));
+    }
+
+    #[test]
+    fn lag_reaches_63_percent_after_tau() {
+        let p = QuadParams::default();
+        let cfg = ActuatorConfig {
+            mode: ActuatorMode::RotorSpeeds,
+            motor_time_constant: Some(0.02),
+            ..Default::default()
+        };
+        let mut a = Actuator::new(cfg, &p);
+        let mut out = ActuatorOutput::default();
+        for _ in 0..20 {
+            out = a.step(Command::RotorSpeeds([300.0; 4]), 1e-3);
+        }
+        let expect = 300.0 * (1.0 - (-1.0f64).exp());
+        assert!((out.rotor_speeds[0] - expect).abs() < 1e-9);
+    }
+}

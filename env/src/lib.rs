@@ -1,0 +1,45 @@
+//! # quadsmc-env
+//!
+//! The quadcopter of Mahmood, García and Al-Kaff (Drones 2025) as a simulator:
+//!
+//! scenario → reference → *controller* → actuator → plant → measurement → *metrics*
+//!
+//! * [`QuadParams`]: Table 1; [`RotorMixer`]: eq 24; [`Actuator`]: ideal wrench or clamped rotor
+//!   speeds, optional motor lag.
+//! * [`Plant`]: a rapier3d rigid body over a ground collider, or the exact Newton–Euler
+//!   reference integrator ([`AnalyticPlant`]), both driven by one force model ([`dynamics`]).
+//! * [`Scenario`]: the paper's flights as presets (closed-form references, disturbance, noise,
+//!   parameter variation) or loaded from JSON/TOML.
+//! * [`Simulator`]: one physics step at a time, truth and noisy measurement.
+//! * [`QuadEnv`] / [`VecEnv`]: the reinforcement-learning interface, single and vectorised.
+
+pub mod actuator;
+pub mod dynamics;
+pub mod error;
+pub mod math;
+pub mod mixer;
+pub mod params;
+pub mod plant;
+pub mod state;
+
+pub use actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
+pub use dynamics::{loads, Loads, PlantInput};
+pub use error::{ConfigError, StepError};
+pub use mixer::{RotorMixer, Wrench};
+pub use params::QuadParams;
+pub use plant::{AnalyticPlant, BackendKind, Plant, PlantConfig, RapierPlant, RapierSettings};
+pub use state::{Measurement, QuadState, YawUnwrapper};
+pub mod noise;
+pub mod reference;
+pub mod scenario;
+
+pub use noise::{Disturbance, NoiseSpec, NoiseStream};
+pub use reference::{RefPoint, Reference, Signal};
+pub use scenario::{ParamVariation, Scenario};
+pub mod sim;
+pub use sim::{SimConfig, Simulator};
+pub mod env;
+pub use env::{
+    observation, ActionMode, AttitudeLoop, EndReason, EnvConfig, EpisodeStats, QuadEnv,
+    RewardWeights, StepInfo, StepResult, Termination, ACT_DIM, OBS_DIM,
+};

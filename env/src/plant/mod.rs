@@ -1,0 +1,137 @@
+//! Plant backends: what integrates the equations of motion.
+//!
+//! * [`RapierPlant`] (`"rapier"`, the default): a rapier3d rigid body with a ground collider.
+//! * [`AnalyticPlant`] (`"analytic"`): the exact Newton–Euler equations, quaternion attitude, RK4;
+//!   the oracle for the rapier plant and a fast backend for tuning.
+//!
+//! Both take the same [`PlantInput`] from the same force model ([`crate::dynamics::loads`]).
+
+mod analytic;
+mod rapier;
+
+pub use analytic::AnalyticPlant;
+pub use rapier::{RapierPlant, RapierSettings};
+
+use serde::{Deserialize, Serialize};
+use std::str::FromStr;
+
+use crate::dynamics::PlantInput;
+use crate::error::ConfigError;
+use crate::params::QuadParams;
+use crate::state::QuadState;
+
+/// Which backend integrates the plant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum BackendKind {
+    #[default]
+    Rapier,
+    Analytic,
+}
+
+impl BackendKind {
+    pub const NAMES: [&'static str; 2] = ["rapier", "analytic"];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Rapier => "rapier",
+            Self::Analytic => "analytic",
+        }
+    }
+}
+
+impl FromStr for BackendKind {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        match s {
+            "rapier" => Ok(Self::Rapier),
+            "analytic" => Ok(Self::Analytic),
+            _ => Err(ConfigError::unknown("backend", s, &Self::NAMES)),
+        }
+    }
+}
+
+/// Settings shared by the backends.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlantConfig {
+    pub backend: BackendKind,
+    /// Whether there is a ground at z = 0 (a rapier collider; an inelastic floor in the
+    /// analytic backend).
+    pub ground: bool,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        Self {
+            backend: BackendKind::Rapier,
+            ground: true,
+        }
+    }
+}
+
+/// A backend of either kind, behind one interface (an enum, not a trait object: no virtual
+/// call in the 1 kHz loop).
+#[derive(Debug)]
+pub enum Plant {
+    Rapier(Box<RapierPlant>),
+    Analytic(AnalyticPlant),
+}
+
+impl Plant {
+    /// A plant of `config.backend` with `params`, at rest in `state`, stepping by `dt`.
+    pub fn new(config: &PlantConfig, params: &QuadParams, state: &QuadState, dt: f64) -> Self {
+        match config.backend {
+            BackendKind::Rapier => Plant::Rapier(Box::new(RapierPlant::new(
+                params,
+                state,
+                dt,
+                RapierSettings {
+                    ground: config.ground,
+                    ..Default::default()
+                },
+            ))),
+            BackendKind::Analytic => Plant::Analytic(AnalyticPlant::new(params, state, config.ground)),
+        }
+    }
+
+    /// Advances the plant by one physics step under `input` (held over the step).
+    #[inline]
+    pub fn step(&mut self, input: &PlantInput, dt: f64) {
+        match self {
+            Plant::Rapier(p) => p.step(input, dt),
+            Plant::Analytic(p) => p.step(input, dt),
+        }
+    }
+
+    #[inline]
+    pub fn state(&self) -> QuadState {
+        match self {
+            Plant::Rapier(p) => p.state(),
+            Plant::Analytic(p) => p.state(),
+        }
+    }
+
+    /// Puts the vehicle in `state` with (possibly new) `params`; nothing of the previous flight
+    /// survives (the rapier world is rebuilt).
+    pub fn reset(&mut self, params: &QuadParams, state: &QuadState, dt: f64) {
+        match self {
+            Plant::Rapier(p) => p.reset(params, state, dt),
+            Plant::Analytic(p) => p.reset(params, state),
+        }
+    }
+
+    pub fn params(&self) -> &QuadParams {
+        match self {
+            Plant::Rapier(p) => p.params(),
+            Plant::Analytic(p) => p.params(),
+        }
+    }
+
+    pub fn kind(&self) -> BackendKind {
+        match self {
+            Plant::Rapier(_) => BackendKind::Rapier,
+            Plant::Analytic(_) => BackendKind::Analytic,
+        }
+    }
+}

@@ -1,0 +1,179 @@
+//! The quadcopter as a rapier3d (f64) rigid body over a ground collider.
+
+use rapier3d_f64::prelude::*;
+
+use crate::dynamics::{loads, PlantInput};
+use crate::math::{DQuat, DVec3};
+use crate::params::QuadParams;
+use crate::state::QuadState;
+
+/// Half extents of the airframe's collision box, m: the arm span (±l) by a 6 cm tall body.
+const BODY_HALF_HEIGHT: f64 = 0.03;
+
+/// Solver settings of the rapier world.
+///
+/// The defaults are chosen for one free-flying body that sometimes touches flat ground:
+/// * one solver iteration (rapier's TGS "substeps"): in free flight the solver has no
+///   constraints to iterate on, so more iterations cost time and change nothing; one ground
+///   contact converges in one.
+/// * CCD off: at 1 ms steps the vehicle moves at most a few cm a step; the speculative contact
+///   margin catches the ground.
+/// * allowed penetration 1 mm (rapier's default is 5 mm): landing and resting heights stay
+///   within a millimetre of z = 0.
+/// * sleeping off and fast rotation allowed: a hovering quad must never be frozen, and yaw
+///   rates of several hundred rad/s (paper gains on a 5 rad step) must not be capped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RapierSettings {
+    pub ground: bool,
+    pub solver_iterations: usize,
+    pub allowed_penetration: f64,
+    pub ground_friction: f64,
+}
+
+impl Default for RapierSettings {
+    fn default() -> Self {
+        Self {
+            ground: true,
+            solver_iterations: 1,
+            allowed_penetration: 1e-3,
+            ground_friction: 0.5,
+        }
+    }
+}
+
+/// One dynamic rigid body with Table 1's mass and inertia and rapier's gyroscopic forces on
+/// (the rigid-body term `−Ω × JΩ`); the rest of the model is applied as a force and a torque
+/// that are reset and re-applied every step.
+///
+/// The collision box's bottom face is at the centre of mass's height, so a vehicle resting on
+/// the ground has its centre of mass at z = 0, which is where the paper starts every flight.
+pub struct RapierPlant {
+    world: PhysicsWorld,
+    body: RigidBodyHandle,
+    params: QuadParams,
+    settings: RapierSettings,
+}
+
+impl RapierPlant {
+    pub fn new(params: &QuadParams, state: &QuadState, dt: f64, settings: RapierSettings) -> Self {
+        let (world, body) = Self::build(params, state, dt, &settings);
+        Self {
+            world,
+            body,
+            params: *params,
+            settings,
+        }
+    }
+
+    fn build(
+        params: &QuadParams,
+        state: &QuadState,
+        dt: f64,
+        settings: &RapierSettings,
+    ) -> (PhysicsWorld, RigidBodyHandle) {
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -params.g);
+        let ip = &mut world.integration_parameters;
+        ip.dt = dt;
+        ip.num_solver_iterations = settings.solver_iterations.max(1);
+        ip.max_ccd_substeps = 0;
+        ip.normalized_allowed_linear_error = settings.allowed_penetration;
+        // Speeds are capped at 400 m/s by default: fine for a quadcopter, but a diverging
+        // flight should show up as a diverging state, not a silently capped one.
+        ip.normalized_max_linear_velocity = f64::MAX;
+
+        let rb = RigidBodyBuilder::dynamic()
+            .pose(Pose::from_parts(state.position, state.attitude))
+            .linvel(state.velocity)
+            .angvel(state.attitude * state.body_rates)
+            .additional_mass_properties(MassProperties::new(
+                Vector::ZERO,
+                params.m,
+                params.inertia(),
+            ))
+            .gyroscopic_forces_enabled(true)
+            .can_sleep(false)
+            .allow_fast_rotation(true)
+            .build();
+        let body = world.insert_body(rb);
+        let airframe = ColliderBuilder::cuboid(params.l, params.l, BODY_HALF_HEIGHT)
+            .translation(Vector::new(0.0, 0.0, BODY_HALF_HEIGHT))
+            .density(0.0)
+            .friction(settings.ground_friction)
+            .restitution(0.0)
+            .build();
+        world.insert_collider(airframe, Some(body));
+        if settings.ground {
+            let ground = ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
+                .friction(settings.ground_friction)
+                .restitution(0.0)
+                .build();
+            world.insert_collider(ground, None);
+        }
+        (world, body)
+    }
+
+    pub fn reset(&mut self, params: &QuadParams, state: &QuadState, dt: f64) {
+        let (world, body) = Self::build(params, state, dt, &self.settings);
+        self.world = world;
+        self.body = body;
+        self.params = *params;
+    }
+
+    pub fn params(&self) -> &QuadParams {
+        &self.params
+    }
+
+    #[inline]
+    pub fn state(&self) -> QuadState {
+        let rb = &self.world.bodies[self.body];
+        let attitude: DQuat = *rb.rotation();
+        QuadState {
+            position: rb.translation(),
+            velocity: rb.linvel(),
+            attitude,
+            body_rates: attitude.inverse() * rb.angvel(),
+        }
+    }
+
+    /// Resets the body's force and torque, applies the model's loads and lets rapier integrate
+    /// one step of `dt`.
+    #[inline]
+    pub fn step(&mut self, input: &PlantInput, dt: f64) {
+        let state = self.state();
+        let l = loads(&self.params, &state, input);
+        if self.world.integration_parameters.dt != dt {
+            self.world.integration_parameters.dt = dt;
+        }
+        let rb = &mut self.world.bodies[self.body];
+        rb.reset_forces(true);
+        rb.reset_torques(true);
+        rb.add_force(l.force, true);
+        rb.add_torque(state.attitude * l.torque, true);
+        self.world.step();
+    }
+
+    /// Whether the airframe touches the ground.
+    pub fn in_contact(&self) -> bool {
+        self.world
+            .narrow_phase
+            .contact_pairs()
+            .any(|pair| pair.has_any_active_contact())
+    }
+}
+
+impl std::fmt::Debug for RapierPlant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RapierPlant")
+            .field("state", &self.state())
+            .field("params", &self.params)
+            .field("settings", &self.settings)
+            .finish()
+    }
+}
+
+impl From<DVec3> for QuadState {
+    fn from(position: DVec3) -> Self {
+        QuadState::at_rest(position)
+    }
+}

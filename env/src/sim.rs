@@ -1,0 +1,227 @@
+//! The simulator: one physics step at a time, with truth and measurement.
+//!
+//! Each step: the scenario's disturbance at `t` → the actuator realises the command → the plant
+//! integrates `dt` → the continuous yaw is updated. The measurement adds the scenario's noise to
+//! the outputs `[φ, θ, ψ, x, y, z]`; the truth is never touched by it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::{Actuator, ActuatorConfig, ActuatorOutput, Command};
+use crate::dynamics::PlantInput;
+use crate::error::{positive, ConfigError};
+use crate::math::{euler_zyx, quat_from_euler_zyx, DVec3};
+use crate::noise::NoiseStream;
+use crate::params::QuadParams;
+use crate::plant::{Plant, PlantConfig};
+use crate::reference::RefPoint;
+use crate::scenario::Scenario;
+use crate::state::{Measurement, QuadState, YawUnwrapper};
+
+/// Height below which the vehicle counts as touching the ground, m.
+const CONTACT_HEIGHT: f64 = 5e-3;
+
+/// How the vehicle is simulated: physics step, backend, actuators, nominal parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// Physics step, s (1 ms, the paper's).
+    pub physics_dt: f64,
+    pub plant: PlantConfig,
+    pub actuator: ActuatorConfig,
+    /// The nominal vehicle (Table 1): what controllers assume, and what the plant is before the
+    /// scenario's parameter variation.
+    pub nominal: QuadParams,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        Self {
+            physics_dt: 1e-3,
+            plant: PlantConfig::default(),
+            actuator: ActuatorConfig::default(),
+            nominal: QuadParams::default(),
+        }
+    }
+}
+
+impl SimConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("physics_dt", self.physics_dt)?;
+        self.actuator.validate()?;
+        self.nominal.validate()
+    }
+}
+
+/// A quadcopter flying one scenario.
+///
+/// ```
+/// use quadsmc_env::{Command, Scenario, SimConfig, Simulator};
+/// let mut sim = Simulator::new(SimConfig::default(), Scenario::preset("hover").unwrap()).unwrap();
+/// sim.reset(0);
+/// let hover = sim.plant_params().m * sim.plant_params().g;
+/// for _ in 0..100 {
+///     sim.step(Command::Wrench([hover, 0.0, 0.0, 0.0]));
+/// }
+/// assert!(sim.truth().position[2].abs() < 1e-3);
+/// ```
+#[derive(Debug)]
+pub struct Simulator {
+    config: SimConfig,
+    scenario: Scenario,
+    plant_params: QuadParams,
+    plant: Plant,
+    actuator: Actuator,
+    noise: Option<NoiseStream>,
+    yaw: YawUnwrapper,
+    steps: u64,
+    state: QuadState,
+    touchdown_speed: Option<f64>,
+}
+
+impl Simulator {
+    pub fn new(config: SimConfig, scenario: Scenario) -> Result<Self, ConfigError> {
+        config.validate()?;
+        scenario.validate()?;
+        let plant_params = scenario.params.apply(&config.nominal)?;
+        let state = Self::initial_state(&scenario);
+        let plant = Plant::new(&config.plant, &plant_params, &state, config.physics_dt);
+        let actuator = Actuator::new(config.actuator, &plant_params);
+        let mut sim = Self {
+            config,
+            scenario,
+            plant_params,
+            plant,
+            actuator,
+            noise: None,
+            yaw: YawUnwrapper::new(0.0),
+            steps: 0,
+            state,
+            touchdown_speed: None,
+        };
+        sim.reset(0);
+        Ok(sim)
+    }
+
+    fn initial_state(scenario: &Scenario) -> QuadState {
+        let p = scenario.initial_position;
+        QuadState {
+            attitude: quat_from_euler_zyx(0.0, 0.0, scenario.initial_yaw),
+            ..QuadState::at_rest(DVec3::new(p[0], p[1], p[2]))
+        }
+    }
+
+    /// Back to the scenario's start with the scenario's plant parameters; `seed` drives the
+    /// noise stream when the scenario does not fix its own.
+    pub fn reset(&mut self, seed: u64) {
+        let params = self.scenario.params.apply(&self.config.nominal).expect("validated");
+        self.reset_with_params(seed, params);
+    }
+
+    /// Back to the start with explicit plant parameters (domain randomisation). The caller
+    /// validates `params`.
+    pub fn reset_with_params(&mut self, seed: u64, params: QuadParams) {
+        self.plant_params = params;
+        self.state = Self::initial_state(&self.scenario);
+        self.plant.reset(&params, &self.state, self.config.physics_dt);
+        self.actuator.reset(&params);
+        self.noise = self.scenario.noise.map(|spec| NoiseStream::new(spec, seed));
+        self.yaw = YawUnwrapper::new(euler_zyx(self.state.attitude)[2]);
+        self.steps = 0;
+        self.touchdown_speed = None;
+    }
+
+    /// One physics step under `command` (held over the step). Returns what the actuators did.
+    #[inline]
+    pub fn step(&mut self, command: Command) -> ActuatorOutput {
+        let t = self.time();
+        let dt = self.config.physics_dt;
+        let output = self.actuator.step(command, dt);
+        let input = PlantInput {
+            actuator: output,
+            disturbance: self.scenario.disturbance.map_or([0.0; 6], |d| d.at(t)),
+        };
+        let vz_before = self.state.velocity.z;
+        self.plant.step(&input, dt);
+        self.state = self.plant.state();
+        self.steps += 1;
+        if self.state.attitude.is_finite() {
+            self.yaw.update(euler_zyx(self.state.attitude)[2]);
+        }
+        let touching = self.state.position.z <= CONTACT_HEIGHT;
+        self.touchdown_speed = (touching && vz_before < 0.0).then_some(-vz_before);
+        output
+    }
+
+    /// Simulated time, s (`steps × dt`, not a running sum).
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.config.physics_dt
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.config.physics_dt
+    }
+
+    /// The true rigid-body state.
+    pub fn state(&self) -> &QuadState {
+        &self.state
+    }
+
+    /// The true state in the paper's coordinates (continuous yaw).
+    pub fn truth(&self) -> Measurement {
+        Measurement::from_state(self.time(), &self.state, self.yaw.yaw())
+    }
+
+    /// What a controller sees: the truth with the scenario's noise on `[φ, θ, ψ, x, y, z]`.
+    pub fn measure(&mut self) -> Measurement {
+        let mut m = self.truth();
+        if let Some(noise) = &mut self.noise {
+            let n = noise.sample(m.time);
+            for i in 0..3 {
+                m.euler[i] += n[i];
+                m.position[i] += n[i + 3];
+            }
+        }
+        m
+    }
+
+    /// The reference at the current time.
+    pub fn reference(&self) -> RefPoint {
+        self.scenario.reference.sample(self.time())
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    pub fn config(&self) -> &SimConfig {
+        &self.config
+    }
+
+    /// What the controller assumes (Table 1 unless overridden).
+    pub fn nominal_params(&self) -> &QuadParams {
+        &self.config.nominal
+    }
+
+    /// What the plant really is in this flight.
+    pub fn plant_params(&self) -> &QuadParams {
+        &self.plant_params
+    }
+
+    pub fn actuator(&self) -> &Actuator {
+        &self.actuator
+    }
+
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// Downward speed at the moment the last step touched the ground, if it did.
+    pub fn touchdown_speed(&self) -> Option<f64> {
+        self.touchdown_speed
+    }
+}

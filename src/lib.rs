@@ -1,0 +1,1 @@
+//! quadsmc: top-level package.
