@@ -240,8 +240,11 @@ impl EnvConfig {
         positive("termination.max_tilt", t.max_tilt)?;
         positive("termination.max_impact_speed", t.max_impact_speed)?;
         positive("termination.max_horizontal", t.max_horizontal)?;
-        if !(t.altitude[0] < t.altitude[1]) {
-            return Err(ConfigError::invalid("termination.altitude", "needs min < max"));
+        if t.altitude[0].partial_cmp(&t.altitude[1]) != Some(std::cmp::Ordering::Less) {
+            return Err(ConfigError::invalid(
+                "termination.altitude",
+                "needs min < max",
+            ));
         }
         let r = &self.reward;
         for (name, v) in [
@@ -256,7 +259,10 @@ impl EnvConfig {
         }
         non_negative("randomize", self.randomize)?;
         if self.randomize >= 1.0 {
-            return Err(ConfigError::invalid("randomize", "must be < 1 (a fraction)"));
+            return Err(ConfigError::invalid(
+                "randomize",
+                "must be < 1 (a fraction)",
+            ));
         }
         positive("max_tilt_command", self.max_tilt_command)
     }
@@ -286,7 +292,13 @@ pub struct EpisodeStats {
 impl EpisodeStats {
     /// Mean squared error per channel.
     pub fn mse(&self) -> [f64; 4] {
-        self.ise.map(|v| if self.seconds > 0.0 { v / self.seconds } else { 0.0 })
+        self.ise.map(|v| {
+            if self.seconds > 0.0 {
+                v / self.seconds
+            } else {
+                0.0
+            }
+        })
     }
 }
 
@@ -442,14 +454,21 @@ impl QuadEnv {
             self.rng = ChaCha8Rng::seed_from_u64(s);
         }
         let episode_seed = self.rng.next_u64();
-        let mut params = self.sim.scenario().params.apply(&self.config.sim.nominal).expect("validated");
+        let mut params = self
+            .sim
+            .scenario()
+            .params
+            .apply(&self.config.sim.nominal)
+            .expect("validated");
         if self.config.randomize > 0.0 {
-            let mut rr = ChaCha8Rng::seed_from_u64(episode_seed ^ 0x5eed_0f_d0a1_u64);
+            let mut rr = ChaCha8Rng::seed_from_u64(episode_seed ^ 0x005e_ed0f_d0a1_u64);
             let r = self.config.randomize;
             for name in QuadParams::NAMES.iter().filter(|n| **n != "g") {
                 let f = 1.0 + r * (2.0 * rr.random::<f64>() - 1.0);
                 let v = params.get(name).expect("known") * f;
-                params.set(name, v).expect("a positive factor keeps parameters valid");
+                params
+                    .set(name, v)
+                    .expect("a positive factor keeps parameters valid");
             }
         }
         self.sim.reset_with_params(episode_seed, params);
@@ -494,7 +513,12 @@ impl QuadEnv {
             ActionMode::RotorSpeeds => Command::RotorSpeeds(a.map(|x| half(x) * wmax)),
             ActionMode::Wrench | ActionMode::Attitude => {
                 let f = p.b * wmax * wmax;
-                Command::Wrench([half(a[0]) * 4.0 * f, a[1] * f, a[2] * f, a[3] * 2.0 * p.d * wmax * wmax])
+                Command::Wrench([
+                    half(a[0]) * 4.0 * f,
+                    a[1] * f,
+                    a[2] * f,
+                    a[3] * 2.0 * p.d * wmax * wmax,
+                ])
             }
         }
     }
@@ -522,7 +546,9 @@ impl QuadEnv {
                     let mt = self.config.max_tilt_command;
                     let sp = [a[1] * mt, a[2] * mt, yaw_ref + a[3] * std::f64::consts::PI];
                     let [u2, u3, u4] = inner.torques(sp, &m, dt);
-                    let Command::Wrench(u) = command else { unreachable!() };
+                    let Command::Wrench(u) = command else {
+                        unreachable!()
+                    };
                     Command::Wrench([u[0], u2, u3, u4])
                 }
                 _ => command,
@@ -552,10 +578,14 @@ impl QuadEnv {
             -self.config.reward.crash
         } else {
             let w = &self.config.reward;
-            let ev: f64 = (0..3).map(|i| (truth.velocity[i] - r.velocity[i]).powi(2)).sum();
+            let ev: f64 = (0..3)
+                .map(|i| (truth.velocity[i] - r.velocity[i]).powi(2))
+                .sum();
             let ep: f64 = errors[..3].iter().map(|e| e * e).sum();
             let tilt = truth.euler[0].powi(2) + truth.euler[1].powi(2);
-            let du: f64 = (0..ACT_DIM).map(|i| (a[i] - self.hover_action[i]).powi(2)).sum();
+            let du: f64 = (0..ACT_DIM)
+                .map(|i| (a[i] - self.hover_action[i]).powi(2))
+                .sum();
             -control_dt
                 * (w.position * ep
                     + w.velocity * ev
@@ -568,10 +598,10 @@ impl QuadEnv {
         }
         if !terminated {
             let s = &mut self.stats;
-            for i in 0..4 {
-                s.ise[i] += errors[i] * errors[i] * control_dt;
-                s.iae[i] += errors[i].abs() * control_dt;
-                s.max_abs[i] = s.max_abs[i].max(errors[i].abs());
+            for (i, e) in errors.iter().enumerate() {
+                s.ise[i] += e * e * control_dt;
+                s.iae[i] += e.abs() * control_dt;
+                s.max_abs[i] = s.max_abs[i].max(e.abs());
             }
         }
         self.stats.steps = self.steps;
@@ -610,7 +640,11 @@ impl QuadEnv {
         if !s.is_finite() {
             return Some(EndReason::NonFinite);
         }
-        if self.sim.touchdown_speed().is_some_and(|v| v > t.max_impact_speed) {
+        if self
+            .sim
+            .touchdown_speed()
+            .is_some_and(|v| v > t.max_impact_speed)
+        {
             return Some(EndReason::GroundImpact);
         }
         if s.tilt() > t.max_tilt {

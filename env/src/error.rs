@@ -53,10 +53,16 @@ pub enum StepError {
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
-        return Err(ConfigError::invalid(field, format!("must be finite, got {value}")));
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     if value <= 0.0 {
-        return Err(ConfigError::invalid(field, format!("must be > 0, got {value}")));
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be > 0, got {value}"),
+        ));
     }
     Ok(())
 }
@@ -64,10 +70,16 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
 /// Checks that `value` is finite and not negative.
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
-        return Err(ConfigError::invalid(field, format!("must be finite, got {value}")));
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     if value < 0.0 {
-        return Err(ConfigError::invalid(field, format!("must be >= 0, got {value}")));
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be >= 0, got {value}"),
+        ));
     }
     Ok(())
 }
@@ -75,7 +87,10 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
 /// Checks that `value` is finite.
 pub(crate) fn finite(field: &str, value: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
-        return Err(ConfigError::invalid(field, format!("must be finite, got {value}")));
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     Ok(())
 }

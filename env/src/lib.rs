@@ -43,3 +43,5 @@ pub use env::{
     observation, ActionMode, AttitudeLoop, EndReason, EnvConfig, EpisodeStats, QuadEnv,
     RewardWeights, StepInfo, StepResult, Termination, ACT_DIM, OBS_DIM,
 };
+pub mod vec_env;
+pub use vec_env::VecEnv;

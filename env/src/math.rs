@@ -47,7 +47,11 @@ pub fn quat_from_euler_zyx(phi: f64, theta: f64, psi: f64) -> DQuat {
 pub fn euler_rates(euler: [f64; 3], body_rates: DVec3) -> [f64; 3] {
     let (sphi, cphi) = euler[0].sin_cos();
     let ctheta = euler[1].cos();
-    let ctheta = if ctheta.abs() < 1e-9 { 1e-9f64.copysign(ctheta) } else { ctheta };
+    let ctheta = if ctheta.abs() < 1e-9 {
+        1e-9f64.copysign(ctheta)
+    } else {
+        ctheta
+    };
     let ttheta = euler[1].sin() / ctheta;
     let (p, q, r) = (body_rates.x, body_rates.y, body_rates.z);
     let a = q * sphi + r * cphi;
@@ -75,7 +79,9 @@ mod tests {
     fn euler_round_trip() {
         for &(p, t, y) in &[(0.1, -0.2, 0.3), (-1.0, 0.5, 3.0), (0.0, 0.0, -2.5)] {
             let e = euler_zyx(quat_from_euler_zyx(p, t, y));
-            assert!((e[0] - p).abs() < 1e-12 && (e[1] - t).abs() < 1e-12 && (e[2] - y).abs() < 1e-12);
+            assert!(
+                (e[0] - p).abs() < 1e-12 && (e[1] - t).abs() < 1e-12 && (e[2] - y).abs() < 1e-12
+            );
         }
     }
 

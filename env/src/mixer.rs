@@ -62,7 +62,8 @@ impl RotorMixer {
     /// Rotor speeds for `u`, each clamped to `[0, omega_max]` (a negative square is taken as 0).
     #[inline]
     pub fn rotor_speeds(&self, u: Wrench, omega_max: f64) -> [f64; 4] {
-        self.squared_speeds(u).map(|s| s.max(0.0).sqrt().min(omega_max))
+        self.squared_speeds(u)
+            .map(|s| s.max(0.0).sqrt().min(omega_max))
     }
 
     /// Net rotor speed `Ω_r = ω1 − ω2 + ω3 − ω4` behind the rotor gyroscopic torque.

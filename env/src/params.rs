@@ -188,7 +188,12 @@ mod tests {
         let mut p = QuadParams::default();
         let e = p.set("m", -1.0).unwrap_err();
         assert!(e.to_string().contains("params.m"), "{e}");
-        let e = QuadParams { iz: f64::NAN, ..Default::default() }.validate().unwrap_err();
+        let e = QuadParams {
+            iz: f64::NAN,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
         assert!(e.to_string().contains("params.iz"), "{e}");
         let e = p.set("mass", 1.0).unwrap_err();
         assert!(e.to_string().contains("mass"), "{e}");

@@ -56,7 +56,11 @@ impl Signal {
             } => {
                 let w = std::f64::consts::TAU / period;
                 let (s, c) = (w * t + phase).sin_cos();
-                (offset + amplitude * s, amplitude * w * c, -amplitude * w * w * s)
+                (
+                    offset + amplitude * s,
+                    amplitude * w * c,
+                    -amplitude * w * w * s,
+                )
             }
             Signal::PiecewiseLinear { points } => {
                 let first = points[0];

@@ -144,6 +144,8 @@ impl Scenario {
     }
 
     /// A built-in scenario by name. ψd is in radians (MODEL.md, Units).
+    // The paper writes the period as 6.28 s, not 2π: kept as written.
+    #[allow(clippy::approx_constant)]
     pub fn preset(name: &str) -> Result<Self, ConfigError> {
         let disturbed = |mut s: Scenario| {
             s.disturbance = Some(Disturbance::paper());
@@ -154,7 +156,9 @@ impl Scenario {
         Ok(match name {
             "hover" => Self::base(name, Reference::hold(1.0, 2.0, 2.0, 5.0), 0.1),
             "circle" => Self::base(name, ellipse(1.0, 2.0, 10.0, 2.5, 5.0), 0.2),
-            "circle_disturbed" => disturbed(Self::base(name, ellipse(1.0, 2.0, 10.0, 2.5, 5.0), 0.2)),
+            "circle_disturbed" => {
+                disturbed(Self::base(name, ellipse(1.0, 2.0, 10.0, 2.5, 5.0), 0.2))
+            }
             "input_variation" => disturbed(Self::base(name, variation(), 0.2)),
             "half_input" => disturbed(Self::base(name, ellipse(0.5, 1.0, 6.28, 1.5, 2.5), 0.2)),
             "noise" => {
@@ -265,10 +269,17 @@ mod tests {
         let bad = r#"{"name": "x", "duration": -1, "reference": {"x": {"type": "constant", "value": 0},
             "y": {"type": "constant", "value": 0}, "z": {"type": "constant", "value": 1},
             "yaw": {"type": "constant", "value": 0}}}"#;
-        let e = Scenario::from_str_format(bad, false).unwrap_err().to_string();
+        let e = Scenario::from_str_format(bad, false)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("duration"), "{e}");
-        let bad = bad.replace("-1", "5").replace("\"value\": 1", "\"value\": 1}, \"w\": {\"type\": \"constant\", \"value\": 1");
-        let e = Scenario::from_str_format(&bad, false).unwrap_err().to_string();
+        let bad = bad.replace("-1", "5").replace(
+            "\"value\": 1",
+            "\"value\": 1}, \"w\": {\"type\": \"constant\", \"value\": 1",
+        );
+        let e = Scenario::from_str_format(&bad, false)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown field") && e.contains('w'), "{e}");
     }
 }

@@ -113,7 +113,11 @@ impl Simulator {
     /// Back to the scenario's start with the scenario's plant parameters; `seed` drives the
     /// noise stream when the scenario does not fix its own.
     pub fn reset(&mut self, seed: u64) {
-        let params = self.scenario.params.apply(&self.config.nominal).expect("validated");
+        let params = self
+            .scenario
+            .params
+            .apply(&self.config.nominal)
+            .expect("validated");
         self.reset_with_params(seed, params);
     }
 
@@ -122,7 +126,8 @@ impl Simulator {
     pub fn reset_with_params(&mut self, seed: u64, params: QuadParams) {
         self.plant_params = params;
         self.state = Self::initial_state(&self.scenario);
-        self.plant.reset(&params, &self.state, self.config.physics_dt);
+        self.plant
+            .reset(&params, &self.state, self.config.physics_dt);
         self.actuator.reset(&params);
         self.noise = self.scenario.noise.map(|spec| NoiseStream::new(spec, seed));
         self.yaw = YawUnwrapper::new(euler_zyx(self.state.attitude)[2]);

@@ -73,6 +73,7 @@ impl Default for PlantConfig {
 /// A backend of either kind, behind one interface (an enum, not a trait object: no virtual
 /// call in the 1 kHz loop).
 #[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // the analytic state is small and hot; rapier is boxed
 pub enum Plant {
     Rapier(Box<RapierPlant>),
     Analytic(AnalyticPlant),
@@ -91,7 +92,9 @@ impl Plant {
                     ..Default::default()
                 },
             ))),
-            BackendKind::Analytic => Plant::Analytic(AnalyticPlant::new(params, state, config.ground)),
+            BackendKind::Analytic => {
+                Plant::Analytic(AnalyticPlant::new(params, state, config.ground))
+            }
         }
     }
 

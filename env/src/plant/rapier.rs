@@ -104,10 +104,11 @@ impl RapierPlant {
             .build();
         world.insert_collider(airframe, Some(body));
         if settings.ground {
-            let ground = ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
-                .friction(settings.ground_friction)
-                .restitution(0.0)
-                .build();
+            let ground =
+                ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
+                    .friction(settings.ground_friction)
+                    .restitution(0.0)
+                    .build();
             world.insert_collider(ground, None);
         }
         (world, body)
