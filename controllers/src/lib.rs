@@ -1,1 +1,52 @@
+//! # quadsmc-controllers
+//!
+//! The paper's sliding-mode controller family (SMC, S-SMC, SSF-SMC, MSMC), two baselines (cascaded
+//! PID, geometric SE(3)), the closed-loop runner and the metrics of the benchmark.
+//!
+//! * [`SlidingSurface`] `S = e' + λe` and a [`ReachingLaw`] (`σ(S)`: [`SignLaw`], [`SaturationLaw`],
+//!   [`SmoothSignLaw`], [`ModifiedExponentialLaw`]) make an [`SmcChannel`], whose control law
+//!   `U = (1/b)[Xd'' − f − σ(S) − 2λe' − λ²e]` is written once.
+//! * [`SlidingModeController`]: six channels in the paper's cascade ([`cascade`]), gains from
+//!   [`SmcGains`] (Table 2, JSON, flat vectors for the tuner).
+//! * [`PidController`], [`Se3Controller`]: baselines.
+//! * [`Controller`]: the interface of all six; [`ControllerSpec`] builds any of them by name.
+//! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches.
+//! * [`metrics`]: ISE, MSE, IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy.
+//! * [`MsmcAttitudeLoop`]: the environment's attitude action mode.
+//! * [`reproduce`]: the paper's Table 3, flown.
 
+pub mod allocation;
+pub mod attitude_loop;
+pub mod cascade;
+pub mod controller;
+pub mod error;
+pub mod metrics;
+pub mod model;
+pub mod pid;
+pub mod presets;
+pub mod reaching;
+pub mod reproduce;
+pub mod runner;
+pub mod se3;
+pub mod smc;
+pub mod spec;
+mod spectrum;
+pub mod surface;
+
+pub use allocation::{Allocation, OutputMode, OutputStage};
+pub use attitude_loop::MsmcAttitudeLoop;
+pub use cascade::{attitude_setpoints, CascadeOptions, SetpointRates, ThrustMode};
+pub use controller::{ControlOutput, Controller};
+pub use error::ControlError;
+pub use metrics::{ChannelMetrics, ControlMetrics, FlightMetrics, MetricOptions, StepMetrics};
+pub use model::{ControlModel, CHANNELS};
+pub use pid::{PidController, PidGains};
+pub use presets::SmcGains;
+pub use reaching::{
+    Boundary, Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw, SmoothSignLaw,
+};
+pub use runner::{fly, fly_batch, fly_batch_map, Flight, FlightJob, FlightOptions, Record, Signals, StopConditions, StopReason};
+pub use se3::{Se3Controller, Se3Gains};
+pub use smc::{SlidingModeController, SmcBuilder, SmcChannel, SmcDiagnostics};
+pub use spec::ControllerSpec;
+pub use surface::SlidingSurface;

@@ -35,6 +35,13 @@ pub fn euler_zyx(q: DQuat) -> [f64; 3] {
     [phi, theta, psi]
 }
 
+/// The ZYX yaw ψ ∈ (−π, π] of a unit quaternion, without building the matrix (hot path).
+#[inline]
+pub fn yaw_zyx(q: DQuat) -> f64 {
+    let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+}
+
 /// The rotation `Rz(ψ) Ry(θ) Rx(φ)`.
 #[inline]
 pub fn quat_from_euler_zyx(phi: f64, theta: f64, psi: f64) -> DQuat {
@@ -101,6 +108,14 @@ mod tests {
         let back = euler_rates(e, body_rates_from_euler(e, rates));
         for i in 0..3 {
             assert!((back[i] - rates[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn yaw_matches_full_extraction() {
+        for &(p, t, y) in &[(0.1, -0.2, 0.3), (-1.0, 0.5, 3.0), (0.7, 1.2, -2.5)] {
+            let q = quat_from_euler_zyx(p, t, y);
+            assert!((yaw_zyx(q) - euler_zyx(q)[2]).abs() < 1e-12);
         }
     }
 

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::{Actuator, ActuatorConfig, ActuatorOutput, Command};
 use crate::dynamics::PlantInput;
 use crate::error::{positive, ConfigError};
-use crate::math::{euler_zyx, quat_from_euler_zyx, DVec3};
+use crate::math::{quat_from_euler_zyx, yaw_zyx, DVec3};
 use crate::noise::NoiseStream;
 use crate::params::QuadParams;
 use crate::plant::{Plant, PlantConfig};
@@ -130,7 +130,7 @@ impl Simulator {
             .reset(&params, &self.state, self.config.physics_dt);
         self.actuator.reset(&params);
         self.noise = self.scenario.noise.map(|spec| NoiseStream::new(spec, seed));
-        self.yaw = YawUnwrapper::new(euler_zyx(self.state.attitude)[2]);
+        self.yaw = YawUnwrapper::new(yaw_zyx(self.state.attitude));
         self.steps = 0;
         self.touchdown_speed = None;
     }
@@ -150,7 +150,7 @@ impl Simulator {
         self.state = self.plant.state();
         self.steps += 1;
         if self.state.attitude.is_finite() {
-            self.yaw.update(euler_zyx(self.state.attitude)[2]);
+            self.yaw.update(yaw_zyx(self.state.attitude));
         }
         let touching = self.state.position.z <= CONTACT_HEIGHT;
         self.touchdown_speed = (touching && vz_before < 0.0).then_some(-vz_before);

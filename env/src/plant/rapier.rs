@@ -52,6 +52,11 @@ pub struct RapierPlant {
     body: RigidBodyHandle,
     params: QuadParams,
     settings: RapierSettings,
+    /// Set when the loads or the body went non-finite. Rapier would quarantine the body
+    /// (freeze it at its last valid pose), which downstream would read as a calm vehicle: a
+    /// silent wrong answer. Instead the state reads as NaN until the next reset, and the
+    /// episode ends with `non_finite`.
+    diverged: bool,
 }
 
 impl RapierPlant {
@@ -62,6 +67,7 @@ impl RapierPlant {
             body,
             params: *params,
             settings,
+            diverged: false,
         }
     }
 
@@ -119,6 +125,7 @@ impl RapierPlant {
         self.world = world;
         self.body = body;
         self.params = *params;
+        self.diverged = false;
     }
 
     pub fn params(&self) -> &QuadParams {
@@ -127,6 +134,15 @@ impl RapierPlant {
 
     #[inline]
     pub fn state(&self) -> QuadState {
+        if self.diverged {
+            let nan = DVec3::splat(f64::NAN);
+            return QuadState {
+                position: nan,
+                velocity: nan,
+                attitude: DQuat::from_xyzw(f64::NAN, f64::NAN, f64::NAN, f64::NAN),
+                body_rates: nan,
+            };
+        }
         let rb = &self.world.bodies[self.body];
         let attitude: DQuat = *rb.rotation();
         QuadState {
@@ -141,8 +157,15 @@ impl RapierPlant {
     /// one step of `dt`.
     #[inline]
     pub fn step(&mut self, input: &PlantInput, dt: f64) {
+        if self.diverged {
+            return;
+        }
         let state = self.state();
         let l = loads(&self.params, &state, input);
+        if !(l.force.is_finite() && l.torque.is_finite()) {
+            self.diverged = true;
+            return;
+        }
         if self.world.integration_parameters.dt != dt {
             self.world.integration_parameters.dt = dt;
         }
@@ -152,6 +175,14 @@ impl RapierPlant {
         rb.add_force(l.force, true);
         rb.add_torque(state.attitude * l.torque, true);
         self.world.step();
+        if !self.world.quarantine().is_empty() || !self.world.bodies[self.body].is_enabled() {
+            self.diverged = true;
+        }
+    }
+
+    /// Whether the flight went non-finite (the state then reads as NaN until reset).
+    pub fn diverged(&self) -> bool {
+        self.diverged
     }
 
     /// Whether the airframe touches the ground.

@@ -1,0 +1,174 @@
+//! The output stage: the controller's wrench `U1..U4` as an ideal wrench or as rotor speeds.
+
+use quadsmc_env::{ActuatorConfig, ActuatorMode, Command, QuadParams, RotorMixer, Wrench};
+use serde::{Deserialize, Serialize};
+
+use crate::error::{positive, ControlError};
+
+/// How a wrench becomes rotor speeds when some rotor would leave `[0, ω_max]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Allocation {
+    /// Invert eq 24 exactly, then clamp each rotor to `[0, ω_max]` (what the actuator does with
+    /// a wrench command): every component of the wrench may come out wrong.
+    Clamp,
+    /// Thrust first, then roll and pitch, then yaw: `U1` is clamped to `[0, 4bω_max²]`, `U2`, `U3`
+    /// to the headroom the thrust leaves, `U4` to what remains. The usual priority of flight
+    /// stacks: a saturated yaw demand (the paper's gains ask for > 100 N·m on a 5 rad yaw step)
+    /// must not take the thrust and the attitude with it.
+    #[default]
+    Prioritised,
+}
+
+/// What the controller hands to the actuators.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum OutputMode {
+    /// `Command::Wrench(U1..U4)`, unlimited (the paper's model).
+    #[default]
+    Wrench,
+    /// `Command::RotorSpeeds` through the nominal mixer, limited to `[0, omega_max]`.
+    RotorSpeeds { omega_max: f64, allocation: Allocation },
+}
+
+impl OutputMode {
+    /// The natural output for an actuator: a wrench for ideal actuation, prioritised rotor speeds
+    /// up to the actuator's `ω_max` for rotor actuation.
+    pub fn for_actuator(actuator: &ActuatorConfig) -> Self {
+        match actuator.mode {
+            ActuatorMode::Wrench => OutputMode::Wrench,
+            ActuatorMode::RotorSpeeds => OutputMode::RotorSpeeds {
+                omega_max: actuator.omega_max,
+                allocation: Allocation::Prioritised,
+            },
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if let OutputMode::RotorSpeeds { omega_max, .. } = self {
+            positive("output.omega_max", *omega_max)?;
+        }
+        Ok(())
+    }
+}
+
+/// Turns wrenches into commands with the nominal mixer.
+///
+/// ```
+/// use quadsmc_controllers::{Allocation, OutputMode, OutputStage};
+/// use quadsmc_env::{Command, QuadParams};
+/// let p = QuadParams::default();
+/// let out = OutputStage::new(&p, OutputMode::RotorSpeeds { omega_max: 400.0, allocation: Allocation::Prioritised });
+/// // A huge yaw demand: thrust is kept, yaw gets what is left.
+/// let Command::RotorSpeeds(w) = out.command([p.m * p.g, 0.0, 0.0, 100.0]) else { unreachable!() };
+/// let u = out.mixer().wrench(w);
+/// assert!((u[0] - p.m * p.g).abs() < 1e-9 && u[3] > 0.0 && u[3] < 0.1);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputStage {
+    mixer: RotorMixer,
+    mode: OutputMode,
+}
+
+impl OutputStage {
+    pub fn new(params: &QuadParams, mode: OutputMode) -> Self {
+        Self {
+            mixer: RotorMixer::new(params),
+            mode,
+        }
+    }
+
+    pub fn mode(&self) -> OutputMode {
+        self.mode
+    }
+
+    pub fn mixer(&self) -> &RotorMixer {
+        &self.mixer
+    }
+
+    /// The command that realises `u` in this output mode.
+    #[inline]
+    pub fn command(&self, u: Wrench) -> Command {
+        match self.mode {
+            OutputMode::Wrench => Command::Wrench(u),
+            OutputMode::RotorSpeeds {
+                omega_max,
+                allocation: Allocation::Clamp,
+            } => Command::RotorSpeeds(self.mixer.rotor_speeds(u, omega_max)),
+            OutputMode::RotorSpeeds {
+                omega_max,
+                allocation: Allocation::Prioritised,
+            } => Command::RotorSpeeds(prioritised(&self.mixer, u, omega_max)),
+        }
+    }
+}
+
+/// Thrust > roll/pitch > yaw allocation in squared rotor speeds `s_i ∈ [0, ω_max²]`.
+fn prioritised(mixer: &RotorMixer, u: Wrench, omega_max: f64) -> [f64; 4] {
+    let s_max = omega_max * omega_max;
+    let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
+    let base = 0.25 * finite(u[0] / mixer.b).clamp(0.0, 4.0 * s_max);
+    // Roll (s4 − s2 = U2/b) and pitch (s3 − s1 = U3/b) move pairs symmetrically about `base`.
+    let head = base.min(s_max - base);
+    let roll = finite(0.5 * u[1] / mixer.b).clamp(-head, head);
+    let pitch = finite(0.5 * u[2] / mixer.b).clamp(-head, head);
+    let mut s = [base - pitch, base - roll, base + pitch, base + roll];
+    // Yaw (U4 = d(s1 − s2 + s3 − s4)) adds y to rotors 1, 3 and removes it from 2, 4.
+    let up = (s_max - s[0]).min(s_max - s[2]).min(s[1]).min(s[3]).max(0.0);
+    let down = s[0].min(s[2]).min(s_max - s[1]).min(s_max - s[3]).max(0.0);
+    let yaw = finite(0.25 * u[3] / mixer.d).clamp(-down, up);
+    s[0] += yaw;
+    s[2] += yaw;
+    s[1] -= yaw;
+    s[3] -= yaw;
+    s.map(|x| x.clamp(0.0, s_max).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stage(allocation: Allocation) -> OutputStage {
+        OutputStage::new(
+            &QuadParams::default(),
+            OutputMode::RotorSpeeds {
+                omega_max: 400.0,
+                allocation,
+            },
+        )
+    }
+
+    #[test]
+    fn feasible_wrenches_are_exact_in_both_allocations() {
+        for a in [Allocation::Clamp, Allocation::Prioritised] {
+            let out = stage(a);
+            let u = [7.0, 0.2, -0.3, 0.01];
+            let Command::RotorSpeeds(w) = out.command(u) else { panic!() };
+            let back = out.mixer().wrench(w);
+            for i in 0..4 {
+                assert!((back[i] - u[i]).abs() < 1e-9, "{a:?} {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn prioritised_keeps_thrust_and_attitude_under_a_yaw_overload() {
+        let out = stage(Allocation::Prioritised);
+        let u = [8.0, 1.0, -0.5, -150.0];
+        let Command::RotorSpeeds(w) = out.command(u) else { panic!() };
+        assert!(w.iter().all(|x| (0.0..=400.0).contains(x)));
+        let back = out.mixer().wrench(w);
+        assert!((back[0] - 8.0).abs() < 1e-9);
+        assert!((back[1] - 1.0).abs() < 1e-9 && (back[2] + 0.5).abs() < 1e-9);
+        assert!(back[3] < 0.0);
+    }
+
+    #[test]
+    fn prioritised_clamps_thrust_and_survives_nan() {
+        let out = stage(Allocation::Prioritised);
+        let Command::RotorSpeeds(w) = out.command([1e3, f64::NAN, 0.0, 0.0]) else { panic!() };
+        assert_eq!(w, [400.0; 4]);
+        let Command::RotorSpeeds(w) = out.command([-5.0, 1.0, 1.0, 1.0]) else { panic!() };
+        assert_eq!(w, [0.0; 4]);
+    }
+}

@@ -1,0 +1,144 @@
+//! The cascade between the position loops and the attitude loops (eqs 26–27, MODEL.md §2).
+//!
+//! The x, y, z loops produce force components `Ux, Uy, Uz`; eq 27 turns them into roll and
+//! pitch set-points for the attitude loops and `Uz` into the thrust `U1`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{positive, ControlError};
+
+/// How the thrust `U1` follows from the z loop's `Uz`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ThrustMode {
+    /// `U1 = Uz`, as the paper writes (eq 26); may go negative in ideal actuation.
+    /// **Choice** (MODEL.md §2): not the force magnitude `|U|`, which stays positive when the z
+    /// loop asks to descend and made S-SMC and MSMC run away upwards in an independent check.
+    #[default]
+    Vertical,
+    /// `U1 = Uz / (cos φ cos θ)` with the measured attitude (cosine product floored at 0.2):
+    /// the vertical component of the thrust is `Uz` while tilted. Sensible with rotor actuation.
+    TiltCompensated,
+}
+
+/// Where the attitude loops get the set-point rates `φd', θd'` and accelerations `φd'', θd''`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SetpointRates {
+    /// Zero: `e' = φ'` and no feed-forward (the common simplification).
+    ///
+    /// **Choice**: the `paper` presets use this. The paper does not say how it differentiates
+    /// eq 27, its block diagram feeds only `φd, θd` to the attitude loops, and with the
+    /// attitude loops 30–60× faster than the position loops the neglected `φd''` is a small,
+    /// slowly varying disturbance that the reaching law absorbs.
+    #[default]
+    Zero,
+    /// A critically damped second-order filter of bandwidth `bandwidth` (rad/s) on each
+    /// set-point, `p'' = ω²(φd − p) − 2ω p'`, whose `p'` and `p''` are used as the rate and the
+    /// acceleration (the error itself stays `φ − φd`).
+    Filtered { bandwidth: f64 },
+}
+
+/// Options of the cascade.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct CascadeOptions {
+    pub thrust: ThrustMode,
+    /// Largest |φd|, |θd|, rad. **Choice**: `None` (no clamp) for reproduction, as the paper.
+    pub tilt_limit: Option<f64>,
+    pub setpoint_rates: SetpointRates,
+}
+
+impl CascadeOptions {
+    /// The options the paper's controllers are reproduced with: `U1 = Uz`, no tilt clamp,
+    /// zero set-point rates.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if let Some(t) = self.tilt_limit {
+            positive("cascade.tilt_limit", t)?;
+        }
+        if let SetpointRates::Filtered { bandwidth } = self.setpoint_rates {
+            positive("cascade.setpoint_rates.bandwidth", bandwidth)?;
+        }
+        Ok(())
+    }
+
+    /// `U1` from `Uz` and the measured roll and pitch.
+    #[inline]
+    pub fn thrust(&self, uz: f64, phi: f64, theta: f64) -> f64 {
+        match self.thrust {
+            ThrustMode::Vertical => uz,
+            ThrustMode::TiltCompensated => uz / (phi.cos() * theta.cos()).max(0.2),
+        }
+    }
+
+    /// Applies the tilt limit, if any.
+    #[inline]
+    pub fn limit_tilt(&self, angle: f64) -> f64 {
+        match self.tilt_limit {
+            Some(t) => angle.clamp(-t, t),
+            None => angle,
+        }
+    }
+}
+
+/// Eq 27: roll and pitch set-points `[φd, θd]` that point the thrust along `U = [Ux, Uy, Uz]` for
+/// yaw `ψd`:
+///
+/// `φd = asin((Ux sψd − Uy cψd)/|U|)`, `θd = atan((Ux cψd + Uy sψd)/Uz)`.
+///
+/// The asin argument is clamped to [−1, 1] and `U = 0` gives a level set-point.
+///
+/// ```
+/// use quadsmc_controllers::attitude_setpoints;
+/// // Push along +x with yaw 0: pitch forward (θd > 0), no roll.
+/// let [phi, theta] = attitude_setpoints([1.0, 0.0, 6.0], 0.0);
+/// assert!(phi.abs() < 1e-12 && (theta - (1.0f64 / 6.0).atan()).abs() < 1e-12);
+/// ```
+#[inline]
+pub fn attitude_setpoints(u: [f64; 3], psi_d: f64) -> [f64; 2] {
+    let [ux, uy, uz] = u;
+    let (s, c) = psi_d.sin_cos();
+    let norm = (ux * ux + uy * uy + uz * uz).sqrt();
+    let phi = if norm > 0.0 {
+        ((ux * s - uy * c) / norm).clamp(-1.0, 1.0).asin()
+    } else {
+        0.0
+    };
+    let theta = if uz != 0.0 || ux * c + uy * s != 0.0 {
+        ((ux * c + uy * s) / uz).atan()
+    } else {
+        0.0
+    };
+    [phi, theta]
+}
+
+/// The set-point filter of [`SetpointRates::Filtered`] for one angle.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SetpointFilter {
+    /// Filtered set-point and its rate; `None` until the first sample.
+    state: Option<(f64, f64)>,
+}
+
+impl SetpointFilter {
+    pub fn reset(&mut self) {
+        self.state = None;
+    }
+
+    /// Feeds the raw set-point, returns `(rate, acceleration)`. Starts at rest on the first
+    /// sample (no start-up transient); integrated exactly enough by semi-implicit Euler for
+    /// `ω dt ≪ 1`.
+    #[inline]
+    pub fn update(&mut self, setpoint: f64, bandwidth: f64, dt: f64) -> (f64, f64) {
+        let (p, v) = self.state.unwrap_or((setpoint, 0.0));
+        let w = bandwidth;
+        let a = w * w * (setpoint - p) - 2.0 * w * v;
+        let v_next = v + dt * a;
+        let p_next = p + dt * v_next;
+        self.state = Some((p_next, v_next));
+        (v, a)
+    }
+}

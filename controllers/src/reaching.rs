@@ -1,0 +1,325 @@
+//! Reaching laws: the switching term `σ(S)` of `S' = −λS − σ(S)` (Section 4 of the paper).
+//!
+//! | law | `σ(S)` | paper's controller |
+//! |---|---|---|
+//! | [`SignLaw`] | `k sign(S)` | SMC (classical exponential reaching law) |
+//! | [`SaturationLaw`] | `k sat(S/μ)` | S-SMC |
+//! | [`SmoothSignLaw`] | `k S / sqrt(S² + δ²)` | SSF-SMC |
+//! | [`ModifiedExponentialLaw`] | `k e^(−R S²) S / sqrt(S² + δ²)` | MSMC (proposed) |
+//!
+//! Every `σ` is odd and has the sign of `S`, so `S σ(S) ≥ 0` and `V = S²/2` decreases while the
+//! disturbance stays below what `λ|S| + |σ(S)|` can reject.
+
+use serde::{Deserialize, Serialize};
+use std::str::FromStr;
+
+use crate::error::{non_negative, positive, ControlError};
+
+/// The switching term of a reaching law.
+pub trait ReachingLaw {
+    /// `σ(S)`, in the units of the channel's acceleration (rad/s² or m/s²).
+    fn switching(&self, s: f64) -> f64;
+}
+
+/// `σ = k sign(S)` (eq 35), `sign(0) = 0`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SignLaw {
+    pub k: f64,
+}
+
+impl ReachingLaw for SignLaw {
+    #[inline]
+    fn switching(&self, s: f64) -> f64 {
+        if s > 0.0 {
+            self.k
+        } else if s < 0.0 {
+            -self.k
+        } else {
+            0.0
+        }
+    }
+}
+
+/// `σ = k sat(S/μ)`, `sat(x) = clamp(x, −1, 1)` (eq 41): linear inside the boundary layer `|S| ≤ μ`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SaturationLaw {
+    pub k: f64,
+    /// Boundary-layer half width μ > 0, in the units of `S`.
+    pub mu: f64,
+}
+
+impl ReachingLaw for SaturationLaw {
+    #[inline]
+    fn switching(&self, s: f64) -> f64 {
+        self.k * (s / self.mu).clamp(-1.0, 1.0)
+    }
+}
+
+/// The paper's smooth signum `SSF(S) = S / sqrt(S² + δ²)` times `k` (eq 44); `δ → 0` gives the
+/// sign law back.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SmoothSignLaw {
+    pub k: f64,
+    /// δ² > 0 (see [`Boundary`] for how it follows from ε).
+    pub delta_sq: f64,
+}
+
+impl ReachingLaw for SmoothSignLaw {
+    #[inline]
+    fn switching(&self, s: f64) -> f64 {
+        self.k * s / (s * s + self.delta_sq).sqrt()
+    }
+}
+
+/// The modified exponential reaching law (eqs 45, 51): the smooth signum weighted by the
+/// Gaussian kernel `e^(−R S²)`, `σ = k e^(−R S²) S / sqrt(S² + δ²)`.
+///
+/// **Choice** (MODEL.md §3): the printed eqs 47 and 51 show `S²` in the numerator where the
+/// reaching law (eq 45) and the stability argument need the odd `S`; the odd form is used (the
+/// even one leaves a standing offset in x and y). The kernel's amplitude `A` is absorbed into `k`
+/// and its `1/2` into the tuned `R` (eq 51).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModifiedExponentialLaw {
+    pub k: f64,
+    /// Kernel constant `R ≥ 0`, in `1/S²`.
+    pub r: f64,
+    pub delta_sq: f64,
+}
+
+impl ReachingLaw for ModifiedExponentialLaw {
+    #[inline]
+    fn switching(&self, s: f64) -> f64 {
+        let s2 = s * s;
+        self.k * (-self.r * s2).exp() * s / (s2 + self.delta_sq).sqrt()
+    }
+}
+
+/// How the smooth signum's `δ²` follows from the paper's ε (MODEL.md §3, a **choice**).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Boundary {
+    /// `δ² = ε` (δ ≈ 0.32 at ε = 0.1): the reading that reproduces the paper's SSF-SMC results;
+    /// the `paper` presets use it.
+    #[default]
+    Eps,
+    /// `δ² = e^(−1/ε)` as printed (δ ≈ 0.0067 at ε = 0.1): practically a sign function.
+    ExpInvEps,
+}
+
+impl Boundary {
+    pub const NAMES: [&'static str; 2] = ["eps", "exp_inv_eps"];
+
+    pub fn name(&self) -> &'static str {
+        Self::NAMES[*self as usize]
+    }
+
+    /// δ² for a smoothing constant ε.
+    pub fn delta_sq(&self, epsilon: f64) -> f64 {
+        match self {
+            Boundary::Eps => epsilon,
+            Boundary::ExpInvEps => (-1.0 / epsilon).exp(),
+        }
+    }
+}
+
+impl FromStr for Boundary {
+    type Err = ControlError;
+    fn from_str(s: &str) -> Result<Self, ControlError> {
+        match s {
+            "eps" => Ok(Self::Eps),
+            "exp_inv_eps" => Ok(Self::ExpInvEps),
+            _ => Err(ControlError::unknown("smooth-signum boundary", s, &Self::NAMES)),
+        }
+    }
+}
+
+/// Which of the four reaching laws, by name. Also accepts the paper's controller names
+/// (`smc`, `s_smc`, `ssf_smc`, `msmc`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LawKind {
+    #[serde(alias = "smc")]
+    Sign,
+    #[serde(alias = "s_smc")]
+    Saturation,
+    #[serde(alias = "ssf_smc")]
+    SmoothSign,
+    #[serde(alias = "msmc")]
+    ModifiedExponential,
+}
+
+impl LawKind {
+    pub const ALL: [LawKind; 4] = [
+        LawKind::Sign,
+        LawKind::Saturation,
+        LawKind::SmoothSign,
+        LawKind::ModifiedExponential,
+    ];
+    pub const NAMES: [&'static str; 4] = ["sign", "saturation", "smooth_sign", "modified_exponential"];
+
+    pub fn name(&self) -> &'static str {
+        Self::NAMES[*self as usize]
+    }
+
+    /// The paper's name of the controller built on this law.
+    pub fn controller_name(&self) -> &'static str {
+        ["SMC", "S-SMC", "SSF-SMC", "MSMC"][*self as usize]
+    }
+
+    /// Tuned parameters per channel: λ, k (and R for the modified exponential law).
+    pub fn params_per_channel(&self) -> usize {
+        if *self == LawKind::ModifiedExponential {
+            3
+        } else {
+            2
+        }
+    }
+
+    /// Whether the law uses ε (and a [`Boundary`]).
+    pub fn is_smooth(&self) -> bool {
+        matches!(self, LawKind::SmoothSign | LawKind::ModifiedExponential)
+    }
+}
+
+impl FromStr for LawKind {
+    type Err = ControlError;
+    /// Case-insensitive; `-` and `_` are interchangeable.
+    fn from_str(s: &str) -> Result<Self, ControlError> {
+        let n = s.trim().to_ascii_lowercase().replace('-', "_");
+        Ok(match n.as_str() {
+            "sign" | "smc" => Self::Sign,
+            "saturation" | "s_smc" | "ssmc" => Self::Saturation,
+            "smooth_sign" | "ssf" | "ssf_smc" => Self::SmoothSign,
+            "modified_exponential" | "msmc" => Self::ModifiedExponential,
+            _ => {
+                return Err(ControlError::unknown(
+                    "reaching law",
+                    s,
+                    &["sign (smc)", "saturation (s-smc)", "smooth_sign (ssf-smc)", "modified_exponential (msmc)"],
+                ))
+            }
+        })
+    }
+}
+
+/// One of the four laws with its parameters: what a channel of the controller holds.
+///
+/// ```
+/// use quadsmc_controllers::{Law, ReachingLaw};
+/// let law = Law::smooth_sign(2.0, 0.1).unwrap();
+/// assert!((law.switching(1e3) - 2.0).abs() < 1e-6); // far from the surface: ≈ k sign(S)
+/// assert!(law.switching(0.0) == 0.0);
+/// assert!(Law::saturation(1.0, 0.0).is_err()); // μ must be > 0
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "law", rename_all = "snake_case")]
+pub enum Law {
+    Sign(SignLaw),
+    Saturation(SaturationLaw),
+    SmoothSign(SmoothSignLaw),
+    ModifiedExponential(ModifiedExponentialLaw),
+}
+
+impl Law {
+    pub fn sign(k: f64) -> Result<Self, ControlError> {
+        non_negative("k", k)?;
+        Ok(Law::Sign(SignLaw { k }))
+    }
+
+    pub fn saturation(k: f64, mu: f64) -> Result<Self, ControlError> {
+        non_negative("k", k)?;
+        positive("mu", mu)?;
+        Ok(Law::Saturation(SaturationLaw { k, mu }))
+    }
+
+    pub fn smooth_sign(k: f64, delta_sq: f64) -> Result<Self, ControlError> {
+        non_negative("k", k)?;
+        positive("delta_sq", delta_sq)?;
+        Ok(Law::SmoothSign(SmoothSignLaw { k, delta_sq }))
+    }
+
+    pub fn modified_exponential(k: f64, r: f64, delta_sq: f64) -> Result<Self, ControlError> {
+        non_negative("k", k)?;
+        non_negative("r", r)?;
+        positive("delta_sq", delta_sq)?;
+        Ok(Law::ModifiedExponential(ModifiedExponentialLaw { k, r, delta_sq }))
+    }
+
+    pub fn kind(&self) -> LawKind {
+        match self {
+            Law::Sign(_) => LawKind::Sign,
+            Law::Saturation(_) => LawKind::Saturation,
+            Law::SmoothSign(_) => LawKind::SmoothSign,
+            Law::ModifiedExponential(_) => LawKind::ModifiedExponential,
+        }
+    }
+
+    /// The reaching gain `k`.
+    pub fn k(&self) -> f64 {
+        match self {
+            Law::Sign(l) => l.k,
+            Law::Saturation(l) => l.k,
+            Law::SmoothSign(l) => l.k,
+            Law::ModifiedExponential(l) => l.k,
+        }
+    }
+}
+
+impl ReachingLaw for Law {
+    #[inline]
+    fn switching(&self, s: f64) -> f64 {
+        match self {
+            Law::Sign(l) => l.switching(s),
+            Law::Saturation(l) => l.switching(s),
+            Law::SmoothSign(l) => l.switching(s),
+            Law::ModifiedExponential(l) => l.switching(s),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_law_is_odd_and_has_the_sign_of_s() {
+        let laws = [
+            Law::sign(2.0).unwrap(),
+            Law::saturation(2.0, 0.1).unwrap(),
+            Law::smooth_sign(2.0, 0.1).unwrap(),
+            Law::modified_exponential(2.0, 0.5, 0.1).unwrap(),
+        ];
+        for law in laws {
+            for s in [1e-6, 0.05, 0.3, 1.0, 4.0] {
+                let (p, n) = (law.switching(s), law.switching(-s));
+                assert_eq!(p, -n, "{law:?}");
+                assert!(p >= 0.0, "{law:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn saturation_is_linear_inside_the_layer() {
+        let l = SaturationLaw { k: 3.0, mu: 0.1 };
+        assert!((l.switching(0.05) - 1.5).abs() < 1e-12);
+        assert_eq!(l.switching(0.5), 3.0);
+    }
+
+    #[test]
+    fn names_parse() {
+        for k in LawKind::ALL {
+            assert_eq!(k.name().parse::<LawKind>().unwrap(), k);
+            assert_eq!(k.controller_name().parse::<LawKind>().unwrap(), k);
+        }
+        let e = "sigmoid".parse::<LawKind>().unwrap_err().to_string();
+        assert!(e.contains("sigmoid") && e.contains("msmc"), "{e}");
+        let e = "exp".parse::<Boundary>().unwrap_err().to_string();
+        assert!(e.contains("exp_inv_eps"), "{e}");
+    }
+
+    #[test]
+    fn boundary_forms() {
+        assert_eq!(Boundary::Eps.delta_sq(0.1), 0.1);
+        assert!((Boundary::ExpInvEps.delta_sq(0.1) - (-10.0f64).exp()).abs() < 1e-18);
+    }
+}

@@ -1,0 +1,368 @@
+//! The closed-loop runner: a controller flies a scenario on the simulator.
+//!
+//! Each physics step `k` (time `t_k = k·dt`): if `k` is a control instant the controller gets the
+//! (noisy) measurement and the reference and returns a command, which is then held
+//! (zero-order hold) until the next control instant; the errors of `t_k` are taken from the true
+//! state; the simulator steps. Early-stop checks run on the state at `t_k` and after each step.
+
+use quadsmc_env::{ActuatorMode, Measurement, RefPoint, Scenario, SimConfig, Simulator, Wrench};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::allocation::OutputMode;
+use crate::controller::Controller;
+use crate::error::{positive, ControlError};
+use crate::metrics::{FlightMetrics, MetricOptions};
+use crate::model::CHANNELS;
+use crate::spec::ControllerSpec;
+
+/// When to give up on a flight early. Non-finite states always stop it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StopConditions {
+    /// Largest `|e_i|` per channel `[φ, θ, ψ, x, y, z]` (rad, m).
+    pub max_abs_error: Option<[f64; 6]>,
+    /// Largest tilt of the body z axis from vertical, rad.
+    pub max_tilt: Option<f64>,
+    /// Largest downward speed at ground contact, m/s.
+    pub max_impact_speed: Option<f64>,
+}
+
+impl StopConditions {
+    /// None but non-finite: the paper flies without limits.
+    pub fn none() -> Self {
+        Self::default()
+    }
+
+    /// Bounds for tuning: 10 m and π rad of error in any channel (ψ: 4π), tilt past 90°, a
+    /// touchdown faster than 3 m/s.
+    pub fn divergence() -> Self {
+        use std::f64::consts::PI;
+        Self {
+            max_abs_error: Some([PI, PI, 4.0 * PI, 10.0, 10.0, 10.0]),
+            max_tilt: Some(PI / 2.0),
+            max_impact_speed: Some(3.0),
+        }
+    }
+}
+
+/// Why a flight stopped before its end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum StopReason {
+    /// The state (or the controller's command) stopped being finite.
+    NonFinite,
+    /// `|e|` of `channel` (a name of [`CHANNELS`]) passed its bound.
+    ErrorBound { channel: String, value: f64 },
+    /// The vehicle tilted past the bound, rad.
+    Tilt { tilt: f64 },
+    /// It hit the ground faster than the bound, m/s.
+    GroundImpact { speed: f64 },
+}
+
+/// How much of the flight is kept beyond the signals the metrics need.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(tag = "kind", content = "every", rename_all = "snake_case")]
+pub enum Record {
+    /// Only [`Signals`] (errors and applied controls at the physics rate): the cheap mode.
+    #[default]
+    Off,
+    /// A full [`Sample`] every `n` physics steps (1 = every step).
+    Every(usize),
+}
+
+/// Settings of a flight.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FlightOptions {
+    /// Physics steps per control step (1: control at the physics rate, 1 kHz by default).
+    pub control_every: usize,
+    pub record: Record,
+    pub stop: StopConditions,
+    /// Seed of the simulator's noise stream when the scenario does not fix one.
+    pub seed: u64,
+    /// Flight length, s; the scenario's when `None`.
+    pub duration: Option<f64>,
+    /// Controller output; `None` takes [`OutputMode::for_actuator`] of the simulator.
+    pub output: Option<OutputMode>,
+}
+
+impl Default for FlightOptions {
+    fn default() -> Self {
+        Self {
+            control_every: 1,
+            record: Record::Off,
+            stop: StopConditions::none(),
+            seed: 0,
+            duration: None,
+            output: None,
+        }
+    }
+}
+
+impl FlightOptions {
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if self.control_every == 0 {
+            return Err(ControlError::invalid("control_every", "must be >= 1"));
+        }
+        if self.record == Record::Every(0) {
+            return Err(ControlError::invalid("record.every", "must be >= 1"));
+        }
+        if let Some(d) = self.duration {
+            positive("duration", d)?;
+        }
+        if let Some(o) = &self.output {
+            o.validate()?;
+        }
+        Ok(())
+    }
+}
+
+/// The signals every flight keeps at the physics rate (struct of arrays).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Signals {
+    /// Physics step, s.
+    pub dt: f64,
+    /// `e_i(t_k)` per channel `[φ, θ, ψ, x, y, z]`, true state: `φ − φd`, `θ − θd` against the
+    /// commanded set-points, `ψ − ψd`, `x − xd`, ... against the reference.
+    pub errors: [Vec<f64>; 6],
+    /// The wrench `[U1..U4]` the actuators applied over `[t_k, t_k+1)`.
+    pub wrench: [Vec<f64>; 4],
+    /// The rotor speeds behind it, rad/s.
+    pub rotor_speeds: [Vec<f64>; 4],
+}
+
+impl Signals {
+    fn with_capacity(n: usize, dt: f64) -> Self {
+        let v = || Vec::with_capacity(n);
+        Self {
+            dt,
+            errors: std::array::from_fn(|_| v()),
+            wrench: std::array::from_fn(|_| v()),
+            rotor_speeds: std::array::from_fn(|_| v()),
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.errors[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Sample times `t_k = k·dt`.
+    pub fn time(&self) -> Vec<f64> {
+        (0..self.len()).map(|k| k as f64 * self.dt).collect()
+    }
+}
+
+/// Everything about one instant of a recorded flight.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    pub time: f64,
+    /// The true state (continuous yaw).
+    pub truth: Measurement,
+    /// What the controller saw at its last control instant.
+    pub measurement: Measurement,
+    pub reference: RefPoint,
+    /// Commanded `[φd, θd, ψd]`.
+    pub setpoint: [f64; 3],
+    /// The wrench the controller asked for.
+    pub commanded: Wrench,
+    /// The wrench and rotor speeds the actuators applied.
+    pub wrench: Wrench,
+    pub rotor_speeds: [f64; 4],
+    pub errors: [f64; 6],
+}
+
+/// A flown flight.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Flight {
+    pub controller: String,
+    pub scenario: String,
+    pub backend: String,
+    pub actuator: ActuatorMode,
+    /// Planned length, s.
+    pub duration: f64,
+    /// Physics steps flown.
+    pub steps: usize,
+    /// Why it stopped early, if it did.
+    pub stop: Option<StopReason>,
+    pub signals: Signals,
+    /// Full samples (empty with [`Record::Off`]).
+    pub samples: Vec<Sample>,
+}
+
+impl Flight {
+    /// Whether the flight ran its whole length.
+    pub fn completed(&self) -> bool {
+        self.stop.is_none()
+    }
+
+    /// Seconds flown.
+    pub fn time_flown(&self) -> f64 {
+        self.steps as f64 * self.signals.dt
+    }
+
+    /// Metrics of the flown part.
+    pub fn metrics(&self, opts: &MetricOptions) -> FlightMetrics {
+        let s = &self.signals;
+        FlightMetrics::compute(&s.errors, &s.wrench, &s.rotor_speeds, s.dt, opts)
+    }
+}
+
+/// Flies `controller` on `sim` from a reset with `opts.seed`. The controller must have been
+/// built for the simulator's nominal parameters and output mode; it is reset first.
+pub fn fly(sim: &mut Simulator, controller: &mut dyn Controller, opts: &FlightOptions) -> Result<Flight, ControlError> {
+    opts.validate()?;
+    sim.reset(opts.seed);
+    controller.reset();
+    let dt = sim.dt();
+    let duration = opts.duration.unwrap_or(sim.scenario().duration);
+    let n = (duration / dt).round() as usize;
+    let control_dt = dt * opts.control_every as f64;
+    let mut signals = Signals::with_capacity(n, dt);
+    let mut samples = Vec::new();
+    if let Record::Every(every) = opts.record {
+        samples.reserve(n / every + 1);
+    }
+    let stop = &opts.stop;
+    let mut out = None;
+    let mut measurement = Measurement::default();
+    let mut reason = None;
+    let mut steps = 0;
+    for k in 0..n {
+        let truth = sim.truth();
+        let reference = sim.reference();
+        if k % opts.control_every == 0 {
+            measurement = sim.measure();
+            out = Some(controller.control(&measurement, &reference, control_dt));
+        }
+        let o = out.expect("a control step ran at k = 0");
+        let x = truth.outputs();
+        let target = [
+            o.setpoint[0],
+            o.setpoint[1],
+            reference.yaw[0],
+            reference.position[0],
+            reference.position[1],
+            reference.position[2],
+        ];
+        let errors: [f64; 6] = std::array::from_fn(|i| x[i] - target[i]);
+
+        if !truth.is_finite() || !errors.iter().all(|e| e.is_finite()) || !o.wrench.iter().all(|u| u.is_finite()) {
+            reason = Some(StopReason::NonFinite);
+            break;
+        }
+        if let Some(bound) = &stop.max_abs_error {
+            if let Some(i) = (0..6).find(|&i| errors[i].abs() > bound[i]) {
+                reason = Some(StopReason::ErrorBound {
+                    channel: CHANNELS[i].to_string(),
+                    value: errors[i],
+                });
+                break;
+            }
+        }
+        if let Some(max_tilt) = stop.max_tilt {
+            let tilt = sim.state().tilt();
+            if tilt > max_tilt {
+                reason = Some(StopReason::Tilt { tilt });
+                break;
+            }
+        }
+
+        let applied = sim.step(o.command);
+        steps = k + 1;
+        for i in 0..6 {
+            signals.errors[i].push(errors[i]);
+        }
+        for i in 0..4 {
+            signals.wrench[i].push(applied.wrench[i]);
+            signals.rotor_speeds[i].push(applied.rotor_speeds[i]);
+        }
+        if let Record::Every(every) = opts.record {
+            if k % every == 0 {
+                samples.push(Sample {
+                    time: truth.time,
+                    truth,
+                    measurement,
+                    reference,
+                    setpoint: o.setpoint,
+                    commanded: o.wrench,
+                    wrench: applied.wrench,
+                    rotor_speeds: applied.rotor_speeds,
+                    errors,
+                });
+            }
+        }
+        if let (Some(max), Some(speed)) = (stop.max_impact_speed, sim.touchdown_speed()) {
+            if speed > max {
+                reason = Some(StopReason::GroundImpact { speed });
+                break;
+            }
+        }
+    }
+    Ok(Flight {
+        controller: controller.name().to_string(),
+        scenario: sim.scenario().name.clone(),
+        backend: sim.plant().kind().name().to_string(),
+        actuator: sim.config().actuator.mode,
+        duration,
+        steps,
+        stop: reason,
+        signals,
+        samples,
+    })
+}
+
+/// One flight to fly: simulator settings, scenario, controller and options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FlightJob {
+    pub sim: SimConfig,
+    pub scenario: Scenario,
+    pub controller: ControllerSpec,
+    #[serde(default)]
+    pub options: FlightOptions,
+}
+
+impl FlightJob {
+    /// A job with default options.
+    pub fn new(sim: SimConfig, scenario: Scenario, controller: ControllerSpec) -> Self {
+        Self {
+            sim,
+            scenario,
+            controller,
+            options: FlightOptions::default(),
+        }
+    }
+
+    /// Builds the simulator and the controller (nominal parameters, scenario ε, the options' or
+    /// the actuator's output mode) and flies.
+    pub fn fly(&self) -> Result<Flight, ControlError> {
+        let mut sim = Simulator::new(self.sim, self.scenario.clone())?;
+        let output = self
+            .options
+            .output
+            .unwrap_or_else(|| OutputMode::for_actuator(&self.sim.actuator));
+        let mut controller = self.controller.build(sim.nominal_params(), &self.scenario, output)?;
+        fly(&mut sim, controller.as_mut(), &self.options)
+    }
+}
+
+/// Flies independent jobs in parallel (rayon) and returns the results in the jobs' order.
+/// Each flight is deterministic on its own, so the output does not depend on the thread count.
+pub fn fly_batch(jobs: &[FlightJob]) -> Vec<Result<Flight, ControlError>> {
+    fly_batch_map(jobs, |f| f)
+}
+
+/// Like [`fly_batch`] but reduces each flight with `map` on its worker thread (e.g. to its
+/// metrics), so that a large batch does not hold every flight's signals at once.
+pub fn fly_batch_map<T, F>(jobs: &[FlightJob], map: F) -> Vec<Result<T, ControlError>>
+where
+    T: Send,
+    F: Fn(Flight) -> T + Sync,
+{
+    jobs.par_iter().map(|job| job.fly().map(&map)).collect()
+}

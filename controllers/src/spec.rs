@@ -1,0 +1,122 @@
+//! Controllers by description: what to build, serialisable, for batches and front ends.
+
+use quadsmc_env::{QuadParams, Scenario};
+use serde::{Deserialize, Serialize};
+
+use crate::allocation::OutputMode;
+use crate::cascade::CascadeOptions;
+use crate::controller::Controller;
+use crate::error::ControlError;
+use crate::pid::{PidController, PidGains};
+use crate::presets::SmcGains;
+use crate::reaching::LawKind;
+use crate::se3::{Se3Controller, Se3Gains};
+use crate::smc::SlidingModeController;
+
+/// One of the six controllers with its settings.
+///
+/// In JSON: `{"type": "smc", "gains": {...}}`, `{"type": "pid"}`, `{"type": "se3"}`.
+///
+/// ```
+/// use quadsmc_controllers::{ControllerSpec, OutputMode};
+/// use quadsmc_env::{QuadParams, Scenario};
+/// let spec = ControllerSpec::by_name("ssf-smc").unwrap();
+/// let c = spec.build(&QuadParams::default(), &Scenario::preset("hover").unwrap(), OutputMode::Wrench).unwrap();
+/// assert_eq!(c.name(), "SSF-SMC");
+/// assert!(ControllerSpec::by_name("lqr").is_err());
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControllerSpec {
+    /// A sliding-mode controller; ε from the gains or else the scenario.
+    Smc {
+        gains: SmcGains,
+        #[serde(default)]
+        cascade: CascadeOptions,
+    },
+    Pid {
+        #[serde(default)]
+        gains: PidGains,
+    },
+    /// `gains: None` scales the default gains to the nominal vehicle.
+    Se3 {
+        #[serde(default)]
+        gains: Option<Se3Gains>,
+    },
+}
+
+impl ControllerSpec {
+    /// Accepted by [`ControllerSpec::by_name`] (besides a `.json` gains file).
+    pub const NAMES: [&'static str; 6] = ["smc", "s-smc", "ssf-smc", "msmc", "pid", "se3"];
+
+    /// A paper SMC (Table 2) with the paper cascade.
+    pub fn paper(law: LawKind) -> Self {
+        Self::smc(SmcGains::paper(law))
+    }
+
+    pub fn smc(gains: SmcGains) -> Self {
+        Self::Smc {
+            gains,
+            cascade: CascadeOptions::paper(),
+        }
+    }
+
+    /// The four paper SMCs, then PID and SE(3) with default gains.
+    pub fn all() -> [Self; 6] {
+        [
+            Self::paper(LawKind::Sign),
+            Self::paper(LawKind::Saturation),
+            Self::paper(LawKind::SmoothSign),
+            Self::paper(LawKind::ModifiedExponential),
+            Self::Pid {
+                gains: PidGains::default(),
+            },
+            Self::Se3 { gains: None },
+        ]
+    }
+
+    /// `smc`, `s-smc`, `ssf-smc`, `msmc` (paper gains), `pid`, `se3`, or the path of an SMC gains
+    /// JSON file.
+    pub fn by_name(name: &str) -> Result<Self, ControlError> {
+        let n = name.trim().to_ascii_lowercase().replace('_', "-");
+        match n.as_str() {
+            "pid" => Ok(Self::Pid {
+                gains: PidGains::default(),
+            }),
+            "se3" | "se(3)" | "geometric" => Ok(Self::Se3 { gains: None }),
+            _ if name.ends_with(".json") => Ok(Self::smc(SmcGains::load(name)?)),
+            _ => match name.parse::<LawKind>() {
+                Ok(law) => Ok(Self::paper(law)),
+                Err(_) => Err(ControlError::unknown("controller", name, &Self::NAMES)),
+            },
+        }
+    }
+
+    /// Display name of the controller this builds.
+    pub fn name(&self) -> String {
+        match self {
+            Self::Smc { gains, .. } => gains.name.clone(),
+            Self::Pid { .. } => "PID".into(),
+            Self::Se3 { .. } => "SE3".into(),
+        }
+    }
+
+    /// The controller for a vehicle with nominal parameters `nominal` flying `scenario`
+    /// (which gives ε to the smooth laws), handing `output` to the actuators.
+    pub fn build(&self, nominal: &QuadParams, scenario: &Scenario, output: OutputMode) -> Result<Box<dyn Controller>, ControlError> {
+        Ok(match self {
+            Self::Smc { gains, cascade } => Box::new(
+                SlidingModeController::builder(gains.clone())
+                    .epsilon(scenario.epsilon)
+                    .cascade(*cascade)
+                    .output(output)
+                    .build(nominal)?,
+            ),
+            Self::Pid { gains } => Box::new(PidController::new(*gains, nominal, output)?),
+            Self::Se3 { gains } => {
+                let g = gains.unwrap_or_else(|| Se3Gains::for_params(nominal));
+                Box::new(Se3Controller::new(g, nominal, output)?)
+            }
+        })
+    }
+}

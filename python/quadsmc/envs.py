@@ -1,0 +1,347 @@
+"""The Gymnasium environment ``QuadSMC-v0`` over the Rust core (``quadsmc._core.Env``)."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Mapping, Optional, SupportsFloat, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from quadsmc import _core
+
+__all__ = ["QuadSMCEnv", "make_config", "observation_space", "action_space"]
+
+ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
+
+_F32_MAX = float(np.finfo(np.float32).max)
+
+
+def observation_space() -> spaces.Box:
+    """The 24-float observation space: ``[-1, 1]`` for the rotation matrix, the largest finite
+    float32 for the channels without a natural bound (the env never emits non-finite values)."""
+    low = np.full(_core.OBS_DIM, -_F32_MAX, dtype=np.float32)
+    high = np.full(_core.OBS_DIM, _F32_MAX, dtype=np.float32)
+    low[6:15] = -1.0
+    high[6:15] = 1.0
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+def action_space() -> spaces.Box:
+    """The normalised action space ``Box(-1, 1, (4,), float32)`` of every action mode."""
+    return spaces.Box(-1.0, 1.0, shape=(_core.ACT_DIM,), dtype=np.float32)
+
+
+def make_config(
+    scenario: ScenarioLike = "hover",
+    action_mode: str = "rotor_speeds",
+    control_hz: float = 100.0,
+    physics_hz: float = 1000.0,
+    episode_seconds: Optional[float] = None,
+    backend: str = "rapier",
+    params: Optional[Mapping[str, float]] = None,
+    noise: Any = None,
+    randomize: float = 0.0,
+    **extra: Any,
+) -> _core.EnvConfig:
+    """A validated :class:`quadsmc._core.EnvConfig` from the arguments of :class:`QuadSMCEnv`.
+
+    Raises ``ValueError`` naming the offending argument (unknown names, out-of-range values) and
+    ``TypeError`` for arguments of the wrong type.
+    """
+    if isinstance(scenario, os.PathLike):
+        scenario = os.fspath(scenario)
+    unknown = set(extra) - _EXTRA_KEYS
+    if unknown:
+        raise TypeError(
+            f"unexpected keyword argument(s) {sorted(unknown)}; "
+            f"known: {sorted(_BASE_KEYS | _EXTRA_KEYS)}"
+        )
+    return _core.EnvConfig(
+        scenario,
+        action_mode=action_mode,
+        control_hz=control_hz,
+        physics_hz=physics_hz,
+        episode_seconds=episode_seconds,
+        backend=backend,
+        params=None if params is None else dict(params),
+        noise=noise,
+        randomize=randomize,
+        **extra,
+    )
+
+
+_BASE_KEYS = {
+    "scenario",
+    "action_mode",
+    "control_hz",
+    "physics_hz",
+    "episode_seconds",
+    "backend",
+    "params",
+    "noise",
+    "randomize",
+}
+_EXTRA_KEYS = {
+    "plant_params",
+    "omega_max",
+    "motor_time_constant",
+    "max_tilt_command",
+    "ground",
+    "reward",
+    "termination",
+}
+
+
+class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
+    r"""A quadcopter tracking the paper's (or your) reference, simulated by the Rust core.
+
+    ## Description
+
+    The quadcopter of Mahmood, García and Al-Kaff (Drones 2025, Table 1) flies one *scenario*:
+    a reference trajectory for ``x, y, z`` and yaw ``ψ``, optionally with the paper's sinusoidal
+    disturbance, measurement noise and plant-parameter variation. The plant is a rapier3d rigid
+    body over a ground plane (``backend="rapier"``) or the exact Newton–Euler integrator
+    (``backend="analytic"``), both in f64 at ``physics_hz``. An environment step holds the action
+    for ``physics_hz / control_hz`` physics steps (zero-order hold).
+
+    Scenarios (``quadsmc.SCENARIOS``): ``hover`` (hold (1, 2, 2) m, ψ = 5 rad), ``circle``,
+    ``circle_disturbed``, ``input_variation``, ``half_input``, ``noise``, ``param_plus``,
+    ``param_minus`` — the paper's flights — or a ``.json``/``.toml`` scenario file, or a dict in
+    that format (``quadsmc.scenario_json("hover")`` prints one to start from).
+
+    ## Action Space
+
+    ``Box(-1, 1, (4,), float32)`` in every mode. Components outside ``[-1, 1]`` are **clipped**
+    to it by the env (the only change it makes to an action); the control penalty of the reward
+    uses the clipped action. ``ω_max`` is ``omega_max`` (400 rad/s by default; hover ≈ 231 rad/s),
+    ``b, d`` the thrust and drag coefficients of the nominal vehicle.
+
+    | mode | a[0] | a[1] | a[2] | a[3] |
+    |---|---|---|---|---|
+    | ``rotor_speeds`` (default) | ω₁ = (a+1)/2 · ω_max | ω₂ | ω₃ | ω₄ |
+    | ``wrench`` | U1 = (a+1)/2 · 4bω_max² | U2 = a · bω_max² | U3 = a · bω_max² | U4 = a · 2dω_max² |
+    | ``attitude`` | U1 as in ``wrench`` | φ_d = a · max_tilt_command | θ_d = a · max_tilt_command | ψ_d = ψ_ref + a · π |
+
+    In ``rotor_speeds`` mode the rotors (1 on +x, 2 on −y, 3 on −x, 4 on +y) produce the wrench
+    through eq 24 and saturate physically. ``wrench`` applies ``U1..U4`` as an ideal wrench (the
+    paper's model). ``attitude`` mode tracks the roll/pitch/yaw set-points with the MSMC attitude
+    loop of ``quadsmc-controllers`` at the physics rate (rotors clamped to ``[0, ω_max]``);
+    ``max_tilt_command`` defaults to 0.6 rad. ``env.unwrapped.hover_action`` is the action that
+    holds a hover with the nominal vehicle.
+
+    ## Observation Space
+
+    ``Box((24,), float32)``, from the (noisy, when the scenario has noise) measurement:
+
+    | index | observation | unit |
+    |---|---|---|
+    | 0–2 | position error ``ξ − ξ_ref`` | m |
+    | 3–5 | velocity error ``ξ' − ξ_ref'`` | m/s |
+    | 6–14 | rotation matrix ``R`` (body → inertial), row-major | – |
+    | 15 | yaw error ``ψ − ψ_ref``, continuous (not wrapped) | rad |
+    | 16–18 | body rates ``Ω = (p, q, r)`` | rad/s |
+    | 19–21 | reference acceleration ``ξ_ref''`` | m/s² |
+    | 22–23 | reference yaw rate and acceleration ``ψ_ref'``, ``ψ_ref''`` | rad/s, rad/s² |
+
+    ``R`` is bounded by ``[-1, 1]``; the other channels have no natural bound and the space uses
+    the largest finite float32. The frame is inertial with z up.
+
+    ## Rewards
+
+    Per step, from the true state, with ``Δt = 1/control_hz``:
+
+    ``r = −Δt (w_p|e_p|² + w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²)) − w_u Δt |a − a_hover|²``
+
+    and ``r = −w_crash`` on the step that terminates the episode. Defaults: ``w_p = 1``,
+    ``w_v = 0.05``, ``w_ψ = 0.1``, ``w_tilt = 0``, ``w_u = 0.01``, ``w_crash = 10``; change them with
+    ``reward={"position": ..., "velocity": ..., "yaw": ..., "tilt": ..., "control": ...,
+    "crash": ...}``.
+
+    ## Starting State
+
+    At rest and level at the scenario's ``initial_position`` (the origin, on the ground, for the
+    paper's flights) with yaw ``initial_yaw``; the reference starts at its ``t = 0`` value. The
+    seed drives the measurement noise (unless the scenario fixes its own seed, as the paper's
+    ``noise`` flight does) and the domain randomisation.
+
+    ## Episode End
+
+    *Termination* (checked after every physics step): tilt above ``π/2``; touching the ground
+    faster than 3 m/s; more than 50 m from the origin horizontally; altitude outside
+    ``[-1, 50]`` m; a non-finite state (the observation is then all zeros). Change the limits
+    with ``termination={"max_tilt": ..., "max_impact_speed": ..., "max_horizontal": ...,
+    "altitude": [min, max]}``.
+
+    *Truncation*: after ``episode_seconds`` (the scenario's duration, 20 s for the presets:
+    2000 steps at 100 Hz). The env truncates by itself; it is registered without a ``TimeLimit``.
+
+    Stepping before ``reset()`` or after the episode ended raises ``ValueError``.
+
+    ## Info
+
+    Every step: ``time`` (s) and ``errors`` — the true ``[e_x, e_y, e_z, e_ψ]`` (float64, ψ
+    continuous). On the last step of an episode also ``end_reason`` (``"tilt"``,
+    ``"ground_impact"``, ``"out_of_bounds"``, ``"non_finite"`` or ``"time_limit"``) and
+    ``metrics``: ``steps``, ``seconds``, ``total_reward`` and per channel ``[x, y, z, ψ]`` arrays
+    ``ise`` (∫e² dt), ``iae`` (∫|e| dt), ``max_abs``, ``mse``, ``rmse``. ``reset`` returns
+    ``time`` and ``errors``.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import quadsmc  # registers QuadSMC-v0
+
+    env = gym.make("QuadSMC-v0", scenario="circle", action_mode="wrench")
+    ```
+
+    * ``scenario``: a preset name, a ``.json``/``.toml`` file or a dict (default ``"hover"``).
+    * ``action_mode``: ``"rotor_speeds"`` (default), ``"wrench"`` or ``"attitude"``.
+    * ``control_hz`` (100) and ``physics_hz`` (1000): the physics rate must be a whole multiple of
+      the control rate.
+    * ``episode_seconds``: episode length, s (default: the scenario's duration).
+    * ``backend``: ``"rapier"`` (default) or ``"analytic"``.
+    * ``params``: overrides of Table 1 for the nominal vehicle, e.g. ``{"m": 0.8}``: what the
+      plant is before the scenario's variation and what the normalisation, the hover action and
+      the attitude loop assume (names: ``quadsmc.PARAM_NAMES``).
+    * ``noise``: ``None`` keeps the scenario's measurement noise, ``False`` removes it, ``True`` or
+      ``"paper"`` adds the paper's (power 0.01, 0.3 s, seed 23341), a dict
+      ``{"power", "sample_time", "seed"}`` sets one (``seed: None`` follows the episode seed).
+    * ``randomize``: domain randomisation, in ``[0, 1)``: on every reset each plant parameter
+      (not g) is scaled by an independent ``U[1 − r, 1 + r]``; the nominal model is unchanged.
+    * ``render_mode``: ``None``, ``"rgb_array"`` (uint8 frames ``(480, 640, 3)``) or ``"human"``
+      (a matplotlib window, redrawn at about 25 frames per simulated second).
+    * Also: ``plant_params`` (overrides for the plant only: model mismatch), ``omega_max``,
+      ``motor_time_constant`` (first-order motor lag, s), ``max_tilt_command``, ``ground``,
+      ``reward`` and ``termination`` (dicts, see above).
+
+    Bad arguments raise ``ValueError`` (naming the argument) or ``TypeError``; bad actions
+    (wrong shape → ``ValueError``, non-float dtype → ``TypeError``, NaN/inf → ``ValueError``) too.
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+
+    def __init__(
+        self,
+        scenario: ScenarioLike = "hover",
+        action_mode: str = "rotor_speeds",
+        control_hz: float = 100.0,
+        physics_hz: float = 1000.0,
+        episode_seconds: Optional[float] = None,
+        backend: str = "rapier",
+        params: Optional[Mapping[str, float]] = None,
+        noise: Any = None,
+        randomize: float = 0.0,
+        render_mode: Optional[str] = None,
+        **extra: Any,
+    ) -> None:
+        EzPickle.__init__(
+            self,
+            scenario,
+            action_mode,
+            control_hz,
+            physics_hz,
+            episode_seconds,
+            backend,
+            params,
+            noise,
+            randomize,
+            render_mode,
+            **extra,
+        )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"unknown render_mode {render_mode!r} "
+                f"(expected one of {self.metadata['render_modes']} or None)"
+            )
+        self.config = make_config(
+            scenario,
+            action_mode,
+            control_hz,
+            physics_hz,
+            episode_seconds,
+            backend,
+            params,
+            noise,
+            randomize,
+            **extra,
+        )
+        self._env = _core.Env(self.config)
+        self.observation_space = observation_space()
+        self.action_space = action_space()
+        self.render_mode = render_mode
+        self._renderer: Any = None
+        if render_mode is not None:
+            from quadsmc.render import Renderer
+
+            self._renderer = Renderer(self._env, human=render_mode == "human")
+
+    # The hot path: one native call each (gymnasium.make adds OrderEnforcing and the passive
+    # checker around them).
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode; ``seed`` seeds it (``None``: the next episode of the generator)."""
+        super().reset(seed=seed)
+        out = self._env.reset(seed)
+        if self._renderer is not None:
+            self._renderer.reset()
+            if self.render_mode == "human":
+                self._renderer.draw()
+        return out
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One control step; see the class documentation."""
+        out = self._env.step(action)
+        if self._renderer is not None:
+            self._renderer.record()
+            if self.render_mode == "human":
+                self._renderer.draw_if_due()
+        return out
+
+    def render(self) -> Optional[np.ndarray]:
+        """An RGB frame (``rgb_array``) or a redraw of the window (``human``)."""
+        if self._renderer is None:
+            gym.logger.warn(
+                "render() called without a render_mode; "
+                'pass render_mode="rgb_array" or "human" to gymnasium.make'
+            )
+            return None
+        if self.render_mode == "rgb_array":
+            return self._renderer.frame()
+        self._renderer.draw()
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # Conveniences for controllers, plots and tests.
+    @property
+    def native(self) -> _core.Env:
+        """The native environment (``quadsmc._core.Env``)."""
+        return self._env
+
+    @property
+    def hover_action(self) -> np.ndarray:
+        """The action that holds a hover with the nominal vehicle."""
+        return self._env.hover_action
+
+    @property
+    def max_steps(self) -> int:
+        """Steps per episode."""
+        return self._env.max_steps
+
+    def state(self) -> dict[str, Any]:
+        """The true state, reference and actuator outputs now (see ``_core.Env.state``)."""
+        return self._env.state()

@@ -1,0 +1,377 @@
+//! `VecEnv`: N environments stepped in one call with the GIL released
+//! (`quadsmc_env::VecEnv`, same-step autoreset).
+//!
+//! The info dicts follow gymnasium's vector convention exactly as `SyncVectorEnv` in
+//! `AutoresetMode.SAME_STEP` builds them from the single env's infos: every key `k` has a boolean
+//! mask `_k`; an env whose episode ended in the step has its last observation in
+//! `info["final_obs"]` (an object array) and its last info in `info["final_info"]`, while the
+//! top-level `time`/`errors` of that env are those of its new episode.
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::intern;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use quadsmc_env::{StepInfo, VecEnv, ACT_DIM, OBS_DIM};
+
+use crate::attitude::attitude_loop;
+use crate::config::PyEnvConfig;
+use crate::convert::{current_errors, read_action};
+use crate::env::{reference_path, seed_from_py, state_dict};
+use crate::errors::{catch, config_error, guard, panic_error, step_error};
+
+/// What `VecEnv.step` returns.
+type StepOut<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f32>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyDict>,
+);
+
+/// N environments of one configuration. `step(actions)` steps them all in parallel (rayon, GIL
+/// released); env `i` after `reset(seed=s)` follows the single `Env` reset with `s + i`.
+#[pyclass(name = "VecEnv", module = "quadsmc._core")]
+pub struct PyVecEnv {
+    venv: VecEnv,
+    config: PyEnvConfig,
+    actions: Vec<f32>,
+    pool: Option<rayon::ThreadPool>,
+    num_threads: Option<usize>,
+    poisoned: bool,
+}
+
+fn all_true<'py>(py: Python<'py>, n: usize) -> Bound<'py, PyArray1<bool>> {
+    PyArray1::from_vec(py, vec![true; n])
+}
+
+fn mask<'py>(py: Python<'py>, m: &[bool]) -> Bound<'py, PyArray1<bool>> {
+    PyArray1::from_slice(py, m)
+}
+
+/// Sets `d[key] = value` and `d["_" + key] = mask`.
+fn put<'py>(
+    d: &Bound<'py, PyDict>,
+    key: &str,
+    value: impl IntoPyObject<'py>,
+    m: &Bound<'py, PyArray1<bool>>,
+) -> PyResult<()> {
+    d.set_item(key, value)?;
+    d.set_item(format!("_{key}"), m)?;
+    Ok(())
+}
+
+fn rows<'py, const K: usize>(
+    py: Python<'py>,
+    n: usize,
+    f: impl Fn(usize) -> [f64; K],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = (0..n).flat_map(f).collect();
+    PyArray1::from_vec(py, flat).reshape([n, K])
+}
+
+/// An object array of length `n` with `None` where `value(i)` is `None`.
+fn object_array<'py>(
+    py: Python<'py>,
+    n: usize,
+    value: impl Fn(usize) -> PyResult<Option<Bound<'py, PyAny>>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let np = py.import(intern!(py, "numpy"))?;
+    let kw = PyDict::new(py);
+    kw.set_item("dtype", py.get_type::<pyo3::types::PyAny>())?;
+    let arr = np
+        .getattr(intern!(py, "full"))?
+        .call((n, py.None()), Some(&kw))?;
+    for i in 0..n {
+        if let Some(v) = value(i)? {
+            arr.set_item(i, v)?;
+        }
+    }
+    Ok(arr)
+}
+
+impl PyVecEnv {
+    fn num_envs(&self) -> usize {
+        self.venv.num_envs()
+    }
+
+    /// Reset info of every env: time and errors, all present.
+    fn reset_info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let n = self.num_envs();
+        let envs = self.venv.envs();
+        let d = PyDict::new(py);
+        let m = all_true(py, n);
+        let times: Vec<f64> = envs.iter().map(|e| e.simulator().time()).collect();
+        put(&d, "time", PyArray1::from_vec(py, times), &m)?;
+        put(&d, "errors", rows(py, n, |i| current_errors(&envs[i]))?, &m)?;
+        Ok(d)
+    }
+
+    /// The `final_info` dict of the envs flagged in `done`.
+    fn final_info<'py>(
+        &self,
+        py: Python<'py>,
+        infos: &[StepInfo],
+        done: &[bool],
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let n = infos.len();
+        let d = PyDict::new(py);
+        let m = mask(py, done);
+        let pick = |i: usize, v: f64| if done[i] { v } else { 0.0 };
+        let times: Vec<f64> = (0..n).map(|i| pick(i, infos[i].time)).collect();
+        put(&d, "time", PyArray1::from_vec(py, times), &m)?;
+        put(
+            &d,
+            "errors",
+            rows(py, n, |i| infos[i].errors.map(|e| pick(i, e)))?,
+            &m,
+        )?;
+        let reasons = object_array(py, n, |i| {
+            Ok(match (done[i], infos[i].end) {
+                (true, Some(e)) => Some(e.name().into_pyobject(py)?.into_any()),
+                _ => None,
+            })
+        })?;
+        put(&d, "end_reason", reasons, &m)?;
+        let metrics = PyDict::new(py);
+        let stats = |i: usize| infos[i].stats;
+        let steps: Vec<i64> = (0..n)
+            .map(|i| if done[i] { stats(i).steps as i64 } else { 0 })
+            .collect();
+        put(&metrics, "steps", PyArray1::from_vec(py, steps), &m)?;
+        let seconds: Vec<f64> = (0..n).map(|i| pick(i, stats(i).seconds)).collect();
+        put(&metrics, "seconds", PyArray1::from_vec(py, seconds), &m)?;
+        let total: Vec<f64> = (0..n).map(|i| pick(i, stats(i).total_reward)).collect();
+        put(&metrics, "total_reward", PyArray1::from_vec(py, total), &m)?;
+        put(&metrics, "ise", rows(py, n, |i| stats(i).ise.map(|v| pick(i, v)))?, &m)?;
+        put(&metrics, "iae", rows(py, n, |i| stats(i).iae.map(|v| pick(i, v)))?, &m)?;
+        put(
+            &metrics,
+            "max_abs",
+            rows(py, n, |i| stats(i).max_abs.map(|v| pick(i, v)))?,
+            &m,
+        )?;
+        put(&metrics, "mse", rows(py, n, |i| stats(i).mse().map(|v| pick(i, v)))?, &m)?;
+        put(
+            &metrics,
+            "rmse",
+            rows(py, n, |i| stats(i).mse().map(|v| pick(i, v.sqrt())))?,
+            &m,
+        )?;
+        put(&d, "metrics", metrics, &m)?;
+        Ok(d)
+    }
+}
+
+#[pymethods]
+impl PyVecEnv {
+    /// `num_envs` environments of `config`; `num_threads` sizes a private rayon pool (`None`:
+    /// rayon's global pool, one thread per core).
+    #[new]
+    #[pyo3(signature = (config, num_envs, num_threads = None))]
+    fn new(config: PyEnvConfig, num_envs: usize, num_threads: Option<usize>) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(PyValueError::new_err("num_envs must be >= 1, got 0"));
+        }
+        let pool = match num_threads {
+            None => None,
+            Some(0) => return Err(PyValueError::new_err("num_threads must be >= 1, got 0")),
+            Some(k) => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(k)
+                    .build()
+                    .map_err(|e| PyRuntimeError::new_err(format!("cannot start {k} threads: {e}")))?,
+            ),
+        };
+        let inner = config.inner.clone();
+        let venv = guard("VecEnv()", || {
+            let l = attitude_loop(&inner)?;
+            VecEnv::new(inner, num_envs, l.as_deref()).map_err(config_error)
+        })?;
+        Ok(Self {
+            venv,
+            config,
+            actions: vec![0.0; num_envs * ACT_DIM],
+            pool,
+            num_threads,
+            poisoned: false,
+        })
+    }
+
+    #[getter(num_envs)]
+    fn get_num_envs(&self) -> usize {
+        self.num_envs()
+    }
+
+    #[getter]
+    fn num_threads(&self) -> Option<usize> {
+        self.num_threads
+    }
+
+    #[getter]
+    fn config(&self) -> PyEnvConfig {
+        self.config.clone()
+    }
+
+    /// Resets every env: env `i` with `seed + i` (`seed=None`: each draws its next episode), or
+    /// with `seeds[i]` when a list of per-env seeds (ints or None) is given.
+    #[pyo3(signature = (seed = None, seeds = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: Option<&Bound<'py, PyAny>>,
+        seeds: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
+        let n = self.num_envs();
+        let per_env: Vec<Option<u64>> = match seeds {
+            Some(list) if !list.is_none() => {
+                if seed.is_some_and(|s| !s.is_none()) {
+                    return Err(PyValueError::new_err("pass either seed or seeds, not both"));
+                }
+                let list = list.cast::<PyList>().map_err(|_| {
+                    PyValueError::new_err("seeds must be a list of ints or None, one per env")
+                })?;
+                if list.len() != n {
+                    return Err(PyValueError::new_err(format!(
+                        "got {} seeds for {n} envs",
+                        list.len()
+                    )));
+                }
+                list.iter()
+                    .map(|s| seed_from_py(Some(&s)))
+                    .collect::<PyResult<_>>()?
+            }
+            _ => {
+                let s = seed_from_py(seed)?;
+                (0..n).map(|i| s.map(|s| s.wrapping_add(i as u64))).collect()
+            }
+        };
+        let venv = &mut self.venv;
+        let pool = &self.pool;
+        let result = py.detach(|| {
+            catch(|| match pool {
+                Some(p) => p.install(|| venv.reset_with_seeds(&per_env).map(|_| ())),
+                None => venv.reset_with_seeds(&per_env).map(|_| ()),
+            })
+        });
+        match result {
+            Ok(r) => r.map_err(config_error)?,
+            Err(m) => {
+                self.poisoned = true;
+                return Err(panic_error("VecEnv.reset()", &m));
+            }
+        }
+        self.poisoned = false;
+        let obs = PyArray1::from_slice(py, self.venv.obs()).reshape([n, OBS_DIM])?;
+        Ok((obs, self.reset_info(py)?))
+    }
+
+    /// Steps every env with its row of `actions` (`(num_envs, 4)`, floats in [-1, 1]; values
+    /// outside are clipped by the env). Returns fresh arrays `(obs, rewards, terminated,
+    /// truncated, info)`; rewards are float32.
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepOut<'py>> {
+        let n = self.num_envs();
+        read_action(actions, &[n, ACT_DIM], &mut self.actions)?;
+        if self.poisoned {
+            return Err(PyRuntimeError::new_err(
+                "the vector env was interrupted by an internal error; call reset()",
+            ));
+        }
+        let venv = &mut self.venv;
+        let pool = &self.pool;
+        let acts = &self.actions;
+        let result = py.detach(|| {
+            catch(|| match pool {
+                Some(p) => p.install(|| venv.step(acts)),
+                None => venv.step(acts),
+            })
+        });
+        match result {
+            Ok(r) => r.map_err(step_error)?,
+            Err(m) => {
+                self.poisoned = true;
+                return Err(panic_error("VecEnv.step()", &m));
+            }
+        }
+        let v = &self.venv;
+        let obs = PyArray1::from_slice(py, v.obs()).reshape([n, OBS_DIM])?;
+        let rewards = PyArray1::from_slice(py, v.rewards());
+        let terminated = PyArray1::from_slice(py, v.terminated());
+        let truncated = PyArray1::from_slice(py, v.truncated());
+        let done: Vec<bool> = (0..n)
+            .map(|i| v.terminated()[i] || v.truncated()[i])
+            .collect();
+        let infos = v.infos();
+        let envs = v.envs();
+        let info = PyDict::new(py);
+        let m = all_true(py, n);
+        // Envs that ended were reset in this step: their top-level info is the new episode's.
+        let times: Vec<f64> = (0..n)
+            .map(|i| if done[i] { envs[i].simulator().time() } else { infos[i].time })
+            .collect();
+        put(&info, "time", PyArray1::from_vec(py, times), &m)?;
+        put(
+            &info,
+            "errors",
+            rows(py, n, |i| {
+                if done[i] {
+                    current_errors(&envs[i])
+                } else {
+                    infos[i].errors
+                }
+            })?,
+            &m,
+        )?;
+        if done.iter().any(|d| *d) {
+            let fin = v.final_obs();
+            let final_obs = object_array(py, n, |i| {
+                Ok(done[i].then(|| {
+                    PyArray1::from_slice(py, &fin[i * OBS_DIM..(i + 1) * OBS_DIM]).into_any()
+                }))
+            })?;
+            let dm = mask(py, &done);
+            put(&info, "final_obs", final_obs, &dm)?;
+            put(&info, "final_info", self.final_info(py, infos, &done)?, &dm)?;
+        }
+        Ok((obs, rewards, terminated, truncated, info))
+    }
+
+    /// The true state of env `index` (see `Env.state`).
+    fn state<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+        let env = self.venv.envs().get(index).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "index {index} out of range for {} envs",
+                self.num_envs()
+            ))
+        })?;
+        state_dict(py, env)
+    }
+
+    /// The reference positions over the episode, `(n, 3)` (the same for every env).
+    #[pyo3(signature = (n = 200))]
+    fn reference_path<'py>(&self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        reference_path(py, &self.venv.envs()[0], n)
+    }
+
+    /// Pickles as a fresh (not yet reset) vector env of the same configuration.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__(
+        slf: &Bound<'_, Self>,
+    ) -> PyResult<(Py<PyAny>, (PyEnvConfig, usize, Option<usize>))> {
+        let cls = slf.get_type().into_any().unbind();
+        let me = slf.borrow();
+        Ok((cls, (me.config.clone(), me.num_envs(), me.num_threads)))
+    }
+
+    fn __len__(&self) -> usize {
+        self.num_envs()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "VecEnv({}, num_envs={})",
+            self.config.describe(),
+            self.num_envs()
+        )
+    }
+}
