@@ -3,10 +3,16 @@
 //! Prints physics steps per second for each backend through the simulator core, the single
 //! environment (1 and 10 physics substeps per env step) and the vector environment (N = 1, 64,
 //! 1024; on one thread and on all cores), and the memory of 1024 environments.
+//!
+//! The default flight (`--scenario flight`) is the vehicle in the air at 2 m under hover thrust
+//! and the paper's `sin(0.5 t)` disturbance on x, y, z only (it drifts but stays level, so the
+//! run measures flight, not a tumble). `--scenario ground` measures it resting on the ground
+//! (rapier's contact solver runs every step: about 2× slower). Any preset or file works too.
 
 use clap::Parser;
 use quadsmc::env::{
-    BackendKind, Command, ConfigError, EnvConfig, QuadEnv, Scenario, SimConfig, Simulator, VecEnv,
+    BackendKind, Command, ConfigError, Disturbance, EnvConfig, QuadEnv, Scenario, SimConfig,
+    Simulator, VecEnv,
 };
 use std::time::Instant;
 
@@ -16,8 +22,8 @@ struct Args {
     /// Approximate physics steps per measurement.
     #[arg(long, default_value_t = 2_000_000)]
     steps: u64,
-    /// Scenario (a preset name or a file).
-    #[arg(long, default_value = "circle_disturbed")]
+    /// `flight`, `ground`, or a scenario (a preset name or a file).
+    #[arg(long, default_value = "flight")]
     scenario: String,
 }
 
@@ -44,7 +50,21 @@ fn env_config(scenario: &Scenario, backend: BackendKind, substeps: usize) -> Env
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let scenario = Scenario::load(&args.scenario)?;
+    let scenario = match args.scenario.as_str() {
+        "flight" | "ground" => {
+            let mut s = Scenario::preset("hover")?;
+            s.name = args.scenario.clone();
+            if s.name == "flight" {
+                s.initial_position = [0.0, 0.0, 2.0];
+                s.disturbance = Some(Disturbance {
+                    amplitude: [0.0, 0.0, 0.0, 1.0, 1.0, 1.0],
+                    ..Disturbance::paper()
+                });
+            }
+            s
+        }
+        other => Scenario::load(other)?,
+    };
     let threads = rayon::current_num_threads();
     println!(
         "quadsmc bench: scenario {}, {} rayon threads, physics dt 1 ms",
