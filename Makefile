@@ -5,7 +5,7 @@ VPY := $(VENV)/bin/python
 STAMP := $(VENV)/.deps-stamp
 CARGO ?= cargo
 
-.PHONY: demo test test-rust test-python lint develop venv bench reproduce clean
+.PHONY: demo test test-rust test-python lint develop venv bench clean
 
 $(STAMP): python/requirements-dev.txt
 	$(PY) -m venv $(VENV)
@@ -17,10 +17,12 @@ venv: $(STAMP)
 
 ## Build the Rust extension into the venv (release: the env is benchmarked through it).
 develop: $(STAMP)
-	$(VENV)/bin/maturin develop --release -m python/Cargo.toml
+	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
 
+## The main job: the paper's Table 3 flown (4 controllers x 8 scenarios), beside the paper's
+## values and MODEL.md's independent check; every metric to out/metrics.json.
 demo:
-	$(CARGO) run --release --example demo
+	$(CARGO) run --release --example reproduce -- --json out/metrics.json
 
 test: test-rust test-python
 
@@ -34,12 +36,11 @@ lint: $(STAMP)
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 	$(VENV)/bin/ruff check python
+	$(VPY) -m mypy python/quadsmc --ignore-missing-imports
 
 bench:
 	$(CARGO) run --release --example bench
 
-reproduce:
-	$(CARGO) run --release --example reproduce
 
 clean:
 	rm -rf $(VENV) target

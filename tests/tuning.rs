@@ -156,9 +156,15 @@ fn bits(r: &PsoResult) -> Vec<u64> {
         best_position,
         iteration_best,
         iteration_median,
+        failed,
     } in &r.history
     {
-        out.extend([*iteration as u64, *evaluations as u64, best_cost.to_bits()]);
+        out.extend([
+            *iteration as u64,
+            *evaluations as u64,
+            *failed as u64,
+            best_cost.to_bits(),
+        ]);
         out.extend(best_position.iter().map(|v| v.to_bits()));
         out.extend([iteration_best.to_bits(), iteration_median.to_bits()]);
     }
@@ -189,4 +195,191 @@ fn same_seed_same_result_whatever_the_thread_count() {
     // And a different seed gives a different search.
     let other = minimize(&config(6, 5.12, 40, 40, 8), rastrigin, &mut ()).unwrap();
     assert_ne!(bits(&one), bits(&other));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Closed-loop tuning on the hover scenario.
+
+use quadsmc_controllers::tuning::{tune, Outcome, TuningProblem, TuningResult};
+use quadsmc_controllers::{LawKind, SmcGains};
+use quadsmc_env::{BackendKind, Scenario};
+
+/// SSF-SMC on hover, CF1, with a box around sensible gains (the paper's [0, 500] box leaves a
+/// 24-particle swarm without a single finished flight in its first iteration).
+fn hover_problem(backend: BackendKind) -> (TuningProblem, quadsmc_controllers::tuning::PsoConfig) {
+    let problem = TuningProblem::paper(
+        LawKind::SmoothSign,
+        Scenario::preset("hover").unwrap(),
+        backend,
+    );
+    let mut pso = problem.pso_config(11);
+    pso.particles = 24;
+    pso.iterations = 8;
+    // [λφ λθ λψ λx λy λz | kφ kθ kψ kx ky kz]
+    pso.bounds = vec![
+        [20.0, 250.0],
+        [20.0, 250.0],
+        [20.0, 250.0],
+        [0.5, 10.0],
+        [0.5, 10.0],
+        [0.5, 10.0],
+        [0.0, 20.0],
+        [0.0, 20.0],
+        [0.0, 20.0],
+        [0.0, 10.0],
+        [0.0, 10.0],
+        [0.0, 10.0],
+    ];
+    (problem, pso)
+}
+
+fn temp_path(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("quadsmc-tuning-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn small_hover_run_improves_and_its_gains_reload_to_the_same_cost() {
+    let (problem, pso) = hover_problem(BackendKind::Analytic);
+    let result = tune(&problem, &pso, &mut ()).unwrap();
+    let costs = result.pso.best_costs();
+    assert_eq!(costs.len(), 8);
+    assert_eq!(result.pso.evaluations, 24 * 8);
+    assert!(
+        costs[0] < problem.penalty.base,
+        "no finished flight in the first iteration: {costs:?}"
+    );
+    assert!(
+        costs[7] < costs[0],
+        "no improvement over the first iteration: {costs:?}"
+    );
+    for w in costs.windows(2) {
+        assert!(w[1] <= w[0]);
+    }
+    // The re-flown best is the best the swarm saw, and it is a finished CF1.
+    assert_eq!(result.best.cost.to_bits(), result.best_cost.to_bits());
+    assert!(matches!(result.best.outcome, Outcome::Finished { .. }));
+    let m = result.best_metrics.as_ref().unwrap();
+    assert!((m.cf1 - result.best_cost).abs() < 1e-12);
+
+    // Saved as a preset, reloaded by the controllers, flown again: the same cost, bit for bit.
+    let path = temp_path("ssf_smc_hover.json");
+    result.gains.save(&path).unwrap();
+    let loaded = SmcGains::load(path.to_str().unwrap()).unwrap();
+    assert_eq!(loaded, result.gains);
+    let again = problem.evaluate_gains(&loaded);
+    assert_eq!(again.cost.to_bits(), result.best_cost.to_bits());
+    // And the report is written beside it.
+    let report = temp_path("ssf_smc_hover.report.json");
+    result.report(&problem, &pso).save(&report).unwrap();
+    let text = std::fs::read_to_string(&report).unwrap();
+    assert!(text.contains("\"best_costs\""));
+    let _ = std::fs::remove_file(path);
+    let _ = std::fs::remove_file(report);
+}
+
+fn tuning_bits(r: &TuningResult) -> Vec<u64> {
+    let mut out = bits(&r.pso);
+    out.extend(r.gains.to_vector().iter().map(|v| v.to_bits()));
+    out
+}
+
+#[test]
+fn closed_loop_tuning_is_the_same_on_one_and_two_threads() {
+    for backend in [BackendKind::Analytic, BackendKind::Rapier] {
+        let (mut problem, mut pso) = hover_problem(backend);
+        problem.flight.duration = Some(3.0);
+        pso.particles = 10;
+        pso.iterations = 4;
+        let one = pool(1).install(|| tune(&problem, &pso, &mut ())).unwrap();
+        let two = pool(2).install(|| tune(&problem, &pso, &mut ())).unwrap();
+        assert_eq!((one.threads, two.threads), (1, 2));
+        assert_eq!(tuning_bits(&one), tuning_bits(&two), "{backend:?}");
+        assert_eq!(one.gains, two.gains);
+    }
+}
+
+/// λx = kx = 500 with the paper's attitude gains tips the vehicle over within a few
+/// hundredths of a second. Its truncated flight has a *smaller* CF1 than any finished hover
+/// (little time to accumulate error), so only the penalty keeps it from winning.
+#[test]
+fn a_diverging_particle_never_becomes_the_best() {
+    let (problem, mut pso) = hover_problem(BackendKind::Analytic);
+    let paper = problem
+        .space
+        .position(&SmcGains::paper(LawKind::SmoothSign))
+        .unwrap();
+    let mut unstable = paper.clone();
+    unstable[3] = 500.0; // λx
+    unstable[9] = 500.0; // kx
+    pso.bounds[3] = [0.5, 500.0];
+    pso.bounds[9] = [0.0, 500.0];
+    pso.initial = vec![unstable.clone(), paper];
+
+    let e = problem.evaluate(&unstable);
+    let Outcome::Diverged { time, .. } = e.outcome else {
+        panic!("expected a divergence: {e:?}")
+    };
+    assert!(time < 1.0, "{time}");
+    assert!(e.cost > problem.penalty.base);
+    let (_, truncated) = problem
+        .fly(&problem.space.gains(&unstable).unwrap())
+        .unwrap();
+
+    let result = tune(&problem, &pso, &mut ()).unwrap();
+    assert!(
+        truncated.cf1 < result.best_cost,
+        "the truncated flight ({}) would have won without the penalty (best {})",
+        truncated.cf1,
+        result.best_cost
+    );
+    assert_ne!(result.pso.best_position, unstable);
+    assert!(
+        matches!(result.best.outcome, Outcome::Finished { .. }),
+        "{:?}",
+        result.best
+    );
+    assert!(result.pso.history[0].failed >= 1);
+    for r in &result.pso.history {
+        assert!(
+            r.best_cost < problem.penalty.base,
+            "iteration {}: {}",
+            r.iteration,
+            r.best_cost
+        );
+    }
+
+    // The same search through the generic optimiser, logging every evaluation: the same
+    // history, and every failed flight cost more than every finished one.
+    let log = std::sync::Mutex::new(Vec::new());
+    let plain = minimize(
+        &pso,
+        |x: &[f64]| {
+            let e = problem.evaluate(x);
+            log.lock().unwrap().push(e.clone());
+            e.cost
+        },
+        &mut (),
+    )
+    .unwrap();
+    // (`failed` differs: a plain function's failures are its non-finite costs.)
+    let mut tuned = result.pso.clone();
+    tuned.history.iter_mut().for_each(|r| r.failed = 0);
+    assert_eq!(bits(&plain), bits(&tuned));
+    let log = log.into_inner().unwrap();
+    let worst_finished = log
+        .iter()
+        .filter(|e| !e.failed())
+        .map(|e| e.cost)
+        .fold(f64::MIN, f64::max);
+    let best_failed = log
+        .iter()
+        .filter(|e| e.failed())
+        .map(|e| e.cost)
+        .fold(f64::MAX, f64::min);
+    let failed = log.iter().filter(|e| e.failed()).count();
+    assert!(failed > 0);
+    assert!(
+        worst_finished < best_failed,
+        "{worst_finished} vs {best_failed}"
+    );
 }

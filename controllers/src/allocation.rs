@@ -12,10 +12,13 @@ pub enum Allocation {
     /// Invert eq 24 exactly, then clamp each rotor to `[0, ω_max]` (what the actuator does with
     /// a wrench command): every component of the wrench may come out wrong.
     Clamp,
-    /// Thrust first, then roll and pitch, then yaw: `U1` is clamped to `[0, 4bω_max²]`, `U2`, `U3`
-    /// to the headroom the thrust leaves, `U4` to what remains. The usual priority of flight
-    /// stacks: a saturated yaw demand (the paper's gains ask for > 100 N·m on a 5 rad yaw step)
-    /// must not take the thrust and the attitude with it.
+    /// Roll and pitch first, then thrust, then yaw (the priority of common flight stacks):
+    /// `U2`, `U3` are clamped to `±bω_max²` (each moves one pair of rotors symmetrically, by at
+    /// most half the range), `U1` moves to the nearest value that leaves them room, `U4` gets
+    /// what remains. Without
+    /// attitude authority a quadcopter cannot recover; a thrust-first order leaves none when the
+    /// z loop saturates (the paper's gains ask `U1` ≈ 40–70 N > 4bω_max² ≈ 19 N on the hover
+    /// step), and a saturated yaw demand (> 100 N·m on a 5 rad step) must not take the rest.
     #[default]
     Prioritised,
 }
@@ -28,7 +31,10 @@ pub enum OutputMode {
     #[default]
     Wrench,
     /// `Command::RotorSpeeds` through the nominal mixer, limited to `[0, omega_max]`.
-    RotorSpeeds { omega_max: f64, allocation: Allocation },
+    RotorSpeeds {
+        omega_max: f64,
+        allocation: Allocation,
+    },
 }
 
 impl OutputMode {
@@ -103,18 +109,24 @@ impl OutputStage {
     }
 }
 
-/// Thrust > roll/pitch > yaw allocation in squared rotor speeds `s_i ∈ [0, ω_max²]`.
+/// Roll/pitch > thrust > yaw allocation in squared rotor speeds `s_i ∈ [0, ω_max²]`.
 fn prioritised(mixer: &RotorMixer, u: Wrench, omega_max: f64) -> [f64; 4] {
     let s_max = omega_max * omega_max;
     let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
-    let base = 0.25 * finite(u[0] / mixer.b).clamp(0.0, 4.0 * s_max);
-    // Roll (s4 − s2 = U2/b) and pitch (s3 − s1 = U3/b) move pairs symmetrically about `base`.
-    let head = base.min(s_max - base);
-    let roll = finite(0.5 * u[1] / mixer.b).clamp(-head, head);
-    let pitch = finite(0.5 * u[2] / mixer.b).clamp(-head, head);
+    // Roll (s4 − s2 = U2/b) and pitch (s3 − s1 = U3/b) move pairs symmetrically about the mean
+    // `base`; they can use at most half the range each.
+    let roll = finite(0.5 * u[1] / mixer.b).clamp(-0.5 * s_max, 0.5 * s_max);
+    let pitch = finite(0.5 * u[2] / mixer.b).clamp(-0.5 * s_max, 0.5 * s_max);
+    let att = roll.abs().max(pitch.abs());
+    // The thrust moves to the nearest value that leaves them room.
+    let base = (0.25 * finite(u[0] / mixer.b)).clamp(att, s_max - att);
     let mut s = [base - pitch, base - roll, base + pitch, base + roll];
     // Yaw (U4 = d(s1 − s2 + s3 − s4)) adds y to rotors 1, 3 and removes it from 2, 4.
-    let up = (s_max - s[0]).min(s_max - s[2]).min(s[1]).min(s[3]).max(0.0);
+    let up = (s_max - s[0])
+        .min(s_max - s[2])
+        .min(s[1])
+        .min(s[3])
+        .max(0.0);
     let down = s[0].min(s[2]).min(s_max - s[1]).min(s_max - s[3]).max(0.0);
     let yaw = finite(0.25 * u[3] / mixer.d).clamp(-down, up);
     s[0] += yaw;
@@ -143,7 +155,9 @@ mod tests {
         for a in [Allocation::Clamp, Allocation::Prioritised] {
             let out = stage(a);
             let u = [7.0, 0.2, -0.3, 0.01];
-            let Command::RotorSpeeds(w) = out.command(u) else { panic!() };
+            let Command::RotorSpeeds(w) = out.command(u) else {
+                panic!()
+            };
             let back = out.mixer().wrench(w);
             for i in 0..4 {
                 assert!((back[i] - u[i]).abs() < 1e-9, "{a:?} {i}");
@@ -152,10 +166,28 @@ mod tests {
     }
 
     #[test]
+    fn prioritised_keeps_attitude_over_thrust() {
+        let out = stage(Allocation::Prioritised);
+        let p = QuadParams::default();
+        // Full thrust and a roll demand: roll is kept, thrust gives way.
+        let Command::RotorSpeeds(w) = out.command([100.0, 1.0, 0.0, 0.0]) else {
+            panic!()
+        };
+        let back = out.mixer().wrench(w);
+        assert!((back[1] - 1.0).abs() < 1e-9, "{back:?}");
+        assert!(
+            back[0] < 4.0 * p.b * 400.0 * 400.0 && back[0] > 15.0,
+            "{back:?}"
+        );
+    }
+
+    #[test]
     fn prioritised_keeps_thrust_and_attitude_under_a_yaw_overload() {
         let out = stage(Allocation::Prioritised);
         let u = [8.0, 1.0, -0.5, -150.0];
-        let Command::RotorSpeeds(w) = out.command(u) else { panic!() };
+        let Command::RotorSpeeds(w) = out.command(u) else {
+            panic!()
+        };
         assert!(w.iter().all(|x| (0.0..=400.0).contains(x)));
         let back = out.mixer().wrench(w);
         assert!((back[0] - 8.0).abs() < 1e-9);
@@ -166,9 +198,22 @@ mod tests {
     #[test]
     fn prioritised_clamps_thrust_and_survives_nan() {
         let out = stage(Allocation::Prioritised);
-        let Command::RotorSpeeds(w) = out.command([1e3, f64::NAN, 0.0, 0.0]) else { panic!() };
+        let Command::RotorSpeeds(w) = out.command([1e3, f64::NAN, 0.0, 0.0]) else {
+            panic!()
+        };
         assert_eq!(w, [400.0; 4]);
-        let Command::RotorSpeeds(w) = out.command([-5.0, 1.0, 1.0, 1.0]) else { panic!() };
+        let Command::RotorSpeeds(w) = out.command([-5.0, 0.0, 0.0, 1.0]) else {
+            panic!()
+        };
         assert_eq!(w, [0.0; 4]);
+        // Negative thrust with a roll demand: the least thrust that delivers the roll.
+        let Command::RotorSpeeds(w) = out.command([-5.0, 1.0, 0.0, 0.0]) else {
+            panic!()
+        };
+        let back = out.mixer().wrench(w);
+        assert!(
+            (back[1] - 1.0).abs() < 1e-9 && (back[0] - 2.0).abs() < 1e-9,
+            "{back:?}"
+        );
     }
 }

@@ -30,7 +30,8 @@ pub struct MsmcAttitudeLoop {
 impl MsmcAttitudeLoop {
     /// MSMC's Table 2 attitude gains, ε = 0.1 (the hover value), `δ² = ε`, no torque limit.
     pub fn paper(params: &QuadParams) -> Self {
-        Self::new(params, &SmcGains::paper(LawKind::ModifiedExponential), 0.1).expect("paper gains are valid")
+        Self::new(params, &SmcGains::paper(LawKind::ModifiedExponential), 0.1)
+            .expect("paper gains are valid")
     }
 
     /// The attitude channels of `gains` (any law) with smoothing constant `epsilon`.
@@ -45,6 +46,35 @@ impl MsmcAttitudeLoop {
             }),
             limits: None,
         })
+    }
+
+    /// The paper's MSMC attitude channels with torques limited to what clamped rotors can add
+    /// around hover without touching the thrust: `|U2|, |U3| ≤ b ω_h²`, `|U4| ≤ d ω_h²` (hover
+    /// speed `ω_h`), so that even all three at their limits keep every rotor within
+    /// `[ω_h²/4, 1.75 ω_h²]` ⊂ `[0, ω_max²]` for `ω_max ≥ 1.33 ω_h`.
+    ///
+    /// Why: the environment's attitude mode sends a wrench to a rotor-speed actuator that clamps
+    /// each rotor; an unlimited yaw demand (MSMC asks `Iz λψ² · 1 rad ≈ 380 N·m` per radian of
+    /// yaw error) puts two rotors at 0 and two at ω_max, and the thrust jumps with it. The
+    /// sliding-mode loops themselves are unchanged: under saturation their steep sliding lines
+    /// (slope λ/2 ≈ 70–85/s) still overshoot large set-point steps.
+    pub fn for_rotors(params: &QuadParams, omega_max: f64) -> Result<Self, ControlError> {
+        crate::error::positive("omega_max", omega_max)?;
+        let hover_sq = params.hover_rotor_speed().powi(2);
+        if omega_max * omega_max < 1.75 * hover_sq {
+            return Err(ControlError::invalid(
+                "omega_max",
+                format!(
+                    "{omega_max} rad/s leaves no margin above hover ({:.0} rad/s)",
+                    hover_sq.sqrt()
+                ),
+            ));
+        }
+        Self::paper(params).with_limits([
+            params.b * hover_sq,
+            params.b * hover_sq,
+            params.d * hover_sq,
+        ])
     }
 
     /// Clamps the torques to `±limits` (e.g. what the rotors can deliver about hover: the
@@ -62,7 +92,13 @@ impl AttitudeLoop for MsmcAttitudeLoop {
     fn torques(&mut self, setpoint: [f64; 3], m: &Measurement, _dt: f64) -> [f64; 3] {
         let f = self.model.drift(m.output_rates());
         std::array::from_fn(|i| {
-            let (u, _) = self.channels[i].control(m.euler[i] - setpoint[i], m.euler_rates[i], 0.0, f[i], self.model.b[i]);
+            let (u, _) = self.channels[i].control(
+                m.euler[i] - setpoint[i],
+                m.euler_rates[i],
+                0.0,
+                f[i],
+                self.model.b[i],
+            );
             match self.limits {
                 Some(l) => u.clamp(-l[i], l[i]),
                 None => u,

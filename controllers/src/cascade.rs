@@ -39,6 +39,21 @@ pub enum SetpointRates {
     Filtered { bandwidth: f64 },
 }
 
+/// Which yaw eq 27 rotates the horizontal force demand by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Eq27Yaw {
+    /// The set-point ψd, as the paper writes eq 27. Right once the yaw has converged (a fraction
+    /// of a second with the paper's gains and ideal actuation).
+    #[default]
+    Desired,
+    /// The measured ψ: the tilt points the thrust where the x/y loops ask even while the yaw is
+    /// still turning. Needed when the yaw is slow (rotor-speed limits give ≈ 8 rad/s² of yaw
+    /// acceleration, seconds for the 5 rad step): with ψd the horizontal loops are rotated by
+    /// ψ − ψd and turn into positive feedback.
+    Measured,
+}
+
 /// Options of the cascade.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -47,13 +62,35 @@ pub struct CascadeOptions {
     /// Largest |φd|, |θd|, rad. **Choice**: `None` (no clamp) for reproduction, as the paper.
     pub tilt_limit: Option<f64>,
     pub setpoint_rates: SetpointRates,
+    pub eq27_yaw: Eq27Yaw,
 }
 
 impl CascadeOptions {
     /// The options the paper's controllers are reproduced with: `U1 = Uz`, no tilt clamp,
-    /// zero set-point rates.
+    /// zero set-point rates, eq 27 with ψd.
     pub fn paper() -> Self {
         Self::default()
+    }
+
+    /// For rotor-speed actuation: tilt-compensated thrust and roll/pitch set-points clamped to
+    /// 0.6 rad (34°, where a thrust-to-weight of 3 still holds altitude with margin,
+    /// `3 cos 0.6 ≈ 2.5`) — MODEL.md §2's options — and eq 27 with the measured yaw.
+    pub fn rotor() -> Self {
+        Self {
+            thrust: ThrustMode::TiltCompensated,
+            tilt_limit: Some(0.6),
+            setpoint_rates: SetpointRates::Zero,
+            eq27_yaw: Eq27Yaw::Measured,
+        }
+    }
+
+    /// The yaw for eq 27.
+    #[inline]
+    pub fn eq27_yaw(&self, psi_d: f64, psi: f64) -> f64 {
+        match self.eq27_yaw {
+            Eq27Yaw::Desired => psi_d,
+            Eq27Yaw::Measured => psi,
+        }
     }
 
     pub fn validate(&self) -> Result<(), ControlError> {

@@ -23,7 +23,12 @@ pub trait Controller: Send + std::fmt::Debug {
     /// Forget internal state (integrators, filters) before a new flight.
     fn reset(&mut self);
     /// One control step: `dt` is the time since the previous step (the control period).
-    fn control(&mut self, measurement: &Measurement, reference: &RefPoint, dt: f64) -> ControlOutput;
+    fn control(
+        &mut self,
+        measurement: &Measurement,
+        reference: &RefPoint,
+        dt: f64,
+    ) -> ControlOutput;
     /// A boxed copy in its current state.
     fn boxed_clone(&self) -> Box<dyn Controller>;
 }

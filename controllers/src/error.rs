@@ -51,10 +51,16 @@ impl ControlError {
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive(field: &str, value: f64) -> Result<(), ControlError> {
     if !value.is_finite() {
-        return Err(ControlError::invalid(field, format!("must be finite, got {value}")));
+        return Err(ControlError::invalid(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     if value <= 0.0 {
-        return Err(ControlError::invalid(field, format!("must be > 0, got {value}")));
+        return Err(ControlError::invalid(
+            field,
+            format!("must be > 0, got {value}"),
+        ));
     }
     Ok(())
 }
@@ -62,10 +68,16 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<(), ControlError> {
 /// Checks that `value` is finite and not negative.
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ControlError> {
     if !value.is_finite() {
-        return Err(ControlError::invalid(field, format!("must be finite, got {value}")));
+        return Err(ControlError::invalid(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     if value < 0.0 {
-        return Err(ControlError::invalid(field, format!("must be >= 0, got {value}")));
+        return Err(ControlError::invalid(
+            field,
+            format!("must be >= 0, got {value}"),
+        ));
     }
     Ok(())
 }

@@ -13,6 +13,7 @@
 //! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches.
 //! * [`metrics`]: ISE, MSE, IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy.
 //! * [`MsmcAttitudeLoop`]: the environment's attitude action mode.
+//! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
 //! * [`reproduce`]: the paper's Table 3, flown.
 
 pub mod allocation;
@@ -22,6 +23,7 @@ pub mod controller;
 pub mod error;
 pub mod metrics;
 pub mod model;
+pub mod paper_model;
 pub mod pid;
 pub mod presets;
 pub mod reaching;
@@ -32,10 +34,11 @@ pub mod smc;
 pub mod spec;
 mod spectrum;
 pub mod surface;
+pub mod tuning;
 
 pub use allocation::{Allocation, OutputMode, OutputStage};
 pub use attitude_loop::MsmcAttitudeLoop;
-pub use cascade::{attitude_setpoints, CascadeOptions, SetpointRates, ThrustMode};
+pub use cascade::{attitude_setpoints, CascadeOptions, Eq27Yaw, SetpointRates, ThrustMode};
 pub use controller::{ControlOutput, Controller};
 pub use error::ControlError;
 pub use metrics::{ChannelMetrics, ControlMetrics, FlightMetrics, MetricOptions, StepMetrics};
@@ -43,9 +46,13 @@ pub use model::{ControlModel, CHANNELS};
 pub use pid::{PidController, PidGains};
 pub use presets::SmcGains;
 pub use reaching::{
-    Boundary, Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw, SmoothSignLaw,
+    Boundary, Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw,
+    SmoothSignLaw,
 };
-pub use runner::{fly, fly_batch, fly_batch_map, Flight, FlightJob, FlightOptions, Record, Signals, StopConditions, StopReason};
+pub use runner::{
+    fly, fly_batch, fly_batch_map, Flight, FlightJob, FlightOptions, Record, Signals,
+    StopConditions, StopReason,
+};
 pub use se3::{Se3Controller, Se3Gains};
 pub use smc::{SlidingModeController, SmcBuilder, SmcChannel, SmcDiagnostics};
 pub use spec::ControllerSpec;

@@ -8,7 +8,6 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{positive, ControlError};
-use crate::model::CHANNELS;
 use crate::spectrum::band_power;
 
 /// `ISE = ∫ e² dt ≈ Σ_k e_k² dt`: the rectangle rule, i.e. the exact integral of the
@@ -73,12 +72,16 @@ pub fn step_metrics(e: &[f64], dt: f64, band: f64) -> StepMetrics {
     let overshoot = e.iter().fold(0.0f64, |m, &x| m.max(rho(x) - 1.0));
 
     let limit = band * e0.abs();
-    let settling_time = match e.iter().rposition(|x| !(x.abs() <= limit)) {
+    let settling_time = match e.iter().rposition(|x| x.abs() > limit || x.is_nan()) {
         None => 0.0,
         Some(k) if k + 1 == e.len() => e.len() as f64 * dt,
         Some(k) => {
             let (a, b) = (e[k].abs(), e[k + 1].abs());
-            let frac = if a > b { ((a - limit) / (a - b)).clamp(0.0, 1.0) } else { 1.0 };
+            let frac = if a > b {
+                ((a - limit) / (a - b)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
             (k as f64 + frac) * dt
         }
     };
@@ -162,7 +165,8 @@ pub fn total_variation_rate(u: &[f64], dt: f64) -> f64 {
 
 /// Content of `u` above `cutoff_hz`: `(share, rms)` where `share` is the fraction of the
 /// mean-removed signal's power above the cut-off and `rms` the RMS of that part (units of `u`).
-/// From a Hann-windowed periodogram (see [`crate::spectrum`]); a constant signal gives (0, 0).
+/// From a Hann-windowed periodogram of the signal zero-padded to a power of two (the window's
+/// 3/8 power loss compensated); a constant signal gives (0, 0).
 pub fn high_frequency_content(u: &[f64], dt: f64, cutoff_hz: f64) -> (f64, f64) {
     let (above, total) = band_power(u, dt, cutoff_hz);
     let share = if total > 0.0 { above / total } else { 0.0 };
@@ -234,19 +238,21 @@ impl Default for ChatteringOptions {
     }
 }
 
-/// Figures of the four applied controls `[U1, U2, U3, U4]` (N, N, N, N·m).
+/// Figures of the four applied controls `[U1, U2, U3, U4]` (N, N, N, N·m) and of the rotor speeds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ControlMetrics {
     /// `max |U|` over the flight.
     pub peak: [f64; 4],
     /// `∫ U² dt`.
     pub energy: [f64; 4],
-    /// Total variation per second over the chattering window.
+    /// Total variation per second of each `U` over the chattering window.
     pub total_variation_rate: [f64; 4],
-    /// Share of the power above the cut-off over the chattering window.
+    /// Share of each `U`'s power above the cut-off over the chattering window.
     pub hf_share: [f64; 4],
-    /// RMS above the cut-off over the chattering window.
+    /// RMS of each `U` above the cut-off over the chattering window.
     pub hf_rms: [f64; 4],
+    /// RMS of each rotor speed above the cut-off over the chattering window, rad/s.
+    pub rotor_hf_rms: [f64; 4],
 }
 
 /// Every metric of a flight.
@@ -255,25 +261,31 @@ pub struct FlightMetrics {
     /// Per channel `[φ, θ, ψ, x, y, z]`.
     pub channels: [ChannelMetrics; 6],
     pub control: ControlMetrics,
-    /// Rotor speeds: largest applied, rad/s, and the share of samples with any rotor at 0 or
-    /// at the largest speed seen to within 1e-9 (saturation indicator).
+    /// Largest rotor speed applied, rad/s.
     pub rotor_peak: f64,
     pub cf1: f64,
     pub cf2: f64,
-    /// Chattering index (see [`chattering_index`]); 0 when not computed.
+    /// See [`chattering_index`]; 0 when the chattering figures are off.
     pub chattering_index: f64,
     /// Seconds of flight the metrics cover.
     pub duration: f64,
 }
 
 impl FlightMetrics {
-    /// Metrics from error channels and applied controls sampled every `dt`.
-    pub fn compute(errors: &[Vec<f64>; 6], wrench: &[Vec<f64>; 4], rotor_speeds: &[Vec<f64>; 4], dt: f64, opts: &MetricOptions) -> Self {
-        let channels = std::array::from_fn(|i| ChannelMetrics::of(&errors[i], dt, opts.settle_band));
+    /// Metrics from error channels, applied wrench and rotor speeds sampled every `dt`.
+    pub fn compute(
+        errors: &[Vec<f64>; 6],
+        wrench: &[Vec<f64>; 4],
+        rotor_speeds: &[Vec<f64>; 4],
+        dt: f64,
+        opts: &MetricOptions,
+    ) -> Self {
+        let channels =
+            std::array::from_fn(|i| ChannelMetrics::of(&errors[i], dt, opts.settle_band));
         let mut control = ControlMetrics::default();
-        for c in 0..4 {
-            control.peak[c] = max_abs(&wrench[c]);
-            control.energy[c] = energy(&wrench[c], dt);
+        for (c, u) in wrench.iter().enumerate() {
+            control.peak[c] = max_abs(u);
+            control.energy[c] = energy(u, dt);
         }
         let mut index = 0.0;
         if let Some(ch) = &opts.chattering {
@@ -284,16 +296,17 @@ impl FlightMetrics {
                 let (share, rms) = high_frequency_content(u, dt, ch.cutoff_hz);
                 control.hf_share[c] = share;
                 control.hf_rms[c] = rms;
+                control.rotor_hf_rms[c] =
+                    high_frequency_content(&rotor_speeds[c][start..], dt, ch.cutoff_hz).1;
             }
             index = chattering_index(&control);
         }
-        let rotor_peak = rotor_speeds.iter().map(|w| max_abs(w)).fold(0.0, f64::max);
         Self {
             cf1: cf1(&channels),
             cf2: cf2(&channels),
             channels,
             control,
-            rotor_peak,
+            rotor_peak: rotor_speeds.iter().map(|w| max_abs(w)).fold(0.0, f64::max),
             chattering_index: index,
             duration: errors[0].len() as f64 * dt,
         }
@@ -308,15 +321,18 @@ impl FlightMetrics {
     pub fn mse(&self) -> [f64; 6] {
         self.channels.map(|c| c.mse)
     }
-
-    /// Channel names of [`FlightMetrics::channels`].
-    pub fn channel_names() -> [&'static str; 6] {
-        CHANNELS
-    }
 }
 
-/// The chattering index: the sum over the four controls of the RMS above the cut-off
-/// (placeholder until measured).
+/// The chattering index, rad/s: the mean over the four rotors of the RMS of the rotor speed's
+/// content above the cut-off (50 Hz), after the first 2 s ([`ChatteringOptions`]).
+///
+/// Why rotor speeds: the four wrench components have different units and scales, while a rotor
+/// speed is what the motors must follow; a ripple of a few rad/s at hundreds of Hz is what
+/// chattering costs in a real vehicle (heat, wear, vibration). In ideal actuation the speeds are
+/// those behind the wrench (inverse mixing). Why the window: the initial set-point step's
+/// transient has high-frequency content that is the same for every law. With the paper's sign
+/// law the index is O(10 rad/s) (the sign term switching at the 500 Hz Nyquist rate); smooth laws
+/// give ~0 once on the surface.
 pub fn chattering_index(c: &ControlMetrics) -> f64 {
-    c.hf_rms.iter().sum()
+    c.rotor_hf_rms.iter().sum::<f64>() / 4.0
 }

@@ -49,7 +49,14 @@ impl ControlModel {
                 (p.iz - p.ix) / p.iy,
                 (p.ix - p.iy) / p.iz,
             ],
-            b: [p.l / p.ix, p.l / p.iy, 1.0 / p.iz, 1.0 / p.m, 1.0 / p.m, 1.0 / p.m],
+            b: [
+                p.l / p.ix,
+                p.l / p.iy,
+                1.0 / p.iz,
+                1.0 / p.m,
+                1.0 / p.m,
+                1.0 / p.m,
+            ],
             g: p.g,
         }
     }

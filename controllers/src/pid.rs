@@ -26,6 +26,10 @@ pub struct PidGains {
     pub position_kd: [f64; 3],
     /// Bound on each position integral, m·s.
     pub position_integral_limit: f64,
+    /// The position integrals only run while `|e| ≤ zone`, m: they are for the steady offsets of
+    /// disturbances and model errors, not for the 1–2 m set-point steps (which would wind them
+    /// up and overshoot).
+    pub position_integral_zone: f64,
     /// `[φ, θ, ψ]`.
     pub attitude_kp: [f64; 3],
     pub attitude_ki: [f64; 3],
@@ -44,6 +48,7 @@ impl Default for PidGains {
             position_ki: [0.5, 0.5, 2.0],
             position_kd: [4.0, 4.0, 6.0],
             position_integral_limit: 5.0,
+            position_integral_zone: 0.5,
             attitude_kp: [400.0, 400.0, 25.0],
             attitude_ki: [0.0, 0.0, 0.0],
             attitude_kd: [36.0, 36.0, 10.0],
@@ -69,13 +74,15 @@ impl PidGains {
             }
         }
         non_negative("pid.position_integral_limit", self.position_integral_limit)?;
+        non_negative("pid.position_integral_zone", self.position_integral_zone)?;
         non_negative("pid.attitude_integral_limit", self.attitude_integral_limit)?;
         positive("pid.tilt_limit", self.tilt_limit)
     }
 }
 
 /// Cascaded PID: position PID → desired acceleration → force `[Ux, Uy, Uz]` → eq 27 set-points
-/// (clamped to the tilt limit) → attitude PID on the Euler angles → `U2..U4`.
+/// with the measured yaw (clamped to the tilt limit) → attitude PID on the Euler angles →
+/// `U2..U4`; thrust tilt-compensated by default.
 ///
 /// ```
 /// use quadsmc_controllers::{Controller, OutputMode, PidController, PidGains};
@@ -98,7 +105,11 @@ pub struct PidController {
 }
 
 impl PidController {
-    pub fn new(gains: PidGains, params: &QuadParams, output: OutputMode) -> Result<Self, ControlError> {
+    pub fn new(
+        gains: PidGains,
+        params: &QuadParams,
+        output: OutputMode,
+    ) -> Result<Self, ControlError> {
         gains.validate()?;
         params.validate()?;
         output.validate()?;
@@ -136,16 +147,32 @@ impl Controller for PidController {
     fn control(&mut self, m: &Measurement, r: &RefPoint, dt: f64) -> ControlOutput {
         let g = &self.gains;
         let mut force = [0.0; 3];
-        for i in 0..3 {
+        for (i, f) in force.iter_mut().enumerate() {
             let e = m.position[i] - r.position[i];
             let de = m.velocity[i] - r.velocity[i];
-            let ie = integrate(&mut self.position_integral[i], e, dt, g.position_integral_limit);
-            let acc = r.acceleration[i] - g.position_kp[i] * e - g.position_kd[i] * de - g.position_ki[i] * ie;
-            force[i] = self.m * acc;
+            let de_int = if e.abs() <= g.position_integral_zone {
+                e
+            } else {
+                0.0
+            };
+            let ie = integrate(
+                &mut self.position_integral[i],
+                de_int,
+                dt,
+                g.position_integral_limit,
+            );
+            let acc = r.acceleration[i]
+                - g.position_kp[i] * e
+                - g.position_kd[i] * de
+                - g.position_ki[i] * ie;
+            *f = self.m * acc;
         }
         force[2] += self.m * self.g;
         let psi_d = r.yaw[0];
-        let [phi_d, theta_d] = attitude_setpoints(force, psi_d).map(|a| a.clamp(-g.tilt_limit, g.tilt_limit));
+        // Eq 27 with the measured yaw: the tilt points the thrust where the position loops ask
+        // even while a large yaw step is still turning (slow under rotor limits).
+        let [phi_d, theta_d] =
+            attitude_setpoints(force, m.euler[2]).map(|a| a.clamp(-g.tilt_limit, g.tilt_limit));
 
         let target = [phi_d, theta_d, psi_d];
         let target_rate = [0.0, 0.0, r.yaw[1]];
@@ -154,13 +181,23 @@ impl Controller for PidController {
         for i in 0..3 {
             let e = m.euler[i] - target[i];
             let de = m.euler_rates[i] - target_rate[i];
-            let ie = integrate(&mut self.attitude_integral[i], e, dt, g.attitude_integral_limit);
-            let acc = feedforward[i] - g.attitude_kp[i] * e - g.attitude_kd[i] * de - g.attitude_ki[i] * ie;
+            let ie = integrate(
+                &mut self.attitude_integral[i],
+                e,
+                dt,
+                g.attitude_integral_limit,
+            );
+            let acc = feedforward[i]
+                - g.attitude_kp[i] * e
+                - g.attitude_kd[i] * de
+                - g.attitude_ki[i] * ie;
             torque[i] = self.torque_scale[i] * acc;
         }
         let u1 = match g.thrust {
             ThrustMode::Vertical => force[2],
-            ThrustMode::TiltCompensated => force[2] / (m.euler[0].cos() * m.euler[1].cos()).max(0.2),
+            ThrustMode::TiltCompensated => {
+                force[2] / (m.euler[0].cos() * m.euler[1].cos()).max(0.2)
+            }
         };
         let wrench = [u1, torque[0], torque[1], torque[2]];
         ControlOutput {

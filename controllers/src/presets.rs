@@ -265,7 +265,10 @@ impl SmcGains {
 fn check_epsilon(eps: f64) -> Result<(), ControlError> {
     positive("epsilon", eps)?;
     if eps >= 1.0 {
-        return Err(ControlError::invalid("epsilon", format!("must be < 1, got {eps}")));
+        return Err(ControlError::invalid(
+            "epsilon",
+            format!("must be < 1, got {eps}"),
+        ));
     }
     Ok(())
 }
@@ -294,18 +297,25 @@ mod tests {
         assert!(e.contains("k[phi]") && e.contains("finite"), "{e}");
         let e = SmcGains::paper_by_name("pid").unwrap_err().to_string();
         assert!(e.contains("pid"), "{e}");
-        let e = SmcGains::from_json(r#"{"name":"x","law":"tanh","lambda":[1,1,1,1,1,1],"k":[0,0,0,0,0,0]}"#)
+        let e = SmcGains::from_json(
+            r#"{"name":"x","law":"tanh","lambda":[1,1,1,1,1,1],"k":[0,0,0,0,0,0]}"#,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("tanh"), "{e}");
+        let e = SmcGains::paper(LawKind::SmoothSign)
+            .channels(1.5)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("tanh"), "{e}");
-        let e = SmcGains::paper(LawKind::SmoothSign).channels(1.5).unwrap_err().to_string();
         assert!(e.contains("epsilon"), "{e}");
     }
 
     #[test]
     fn json_accepts_controller_names_and_defaults() {
-        let g = SmcGains::from_json(r#"{"name":"x","law":"msmc","lambda":[1,1,1,1,1,1],"k":[0,0,0,0,0,0]}"#)
-            .unwrap();
+        let g = SmcGains::from_json(
+            r#"{"name":"x","law":"msmc","lambda":[1,1,1,1,1,1],"k":[0,0,0,0,0,0]}"#,
+        )
+        .unwrap();
         assert_eq!(g.law, LawKind::ModifiedExponential);
         assert_eq!(g.mu, DEFAULT_MU);
         assert_eq!(g.boundary, Boundary::Eps);

@@ -128,7 +128,11 @@ impl FromStr for Boundary {
         match s {
             "eps" => Ok(Self::Eps),
             "exp_inv_eps" => Ok(Self::ExpInvEps),
-            _ => Err(ControlError::unknown("smooth-signum boundary", s, &Self::NAMES)),
+            _ => Err(ControlError::unknown(
+                "smooth-signum boundary",
+                s,
+                &Self::NAMES,
+            )),
         }
     }
 }
@@ -155,7 +159,8 @@ impl LawKind {
         LawKind::SmoothSign,
         LawKind::ModifiedExponential,
     ];
-    pub const NAMES: [&'static str; 4] = ["sign", "saturation", "smooth_sign", "modified_exponential"];
+    pub const NAMES: [&'static str; 4] =
+        ["sign", "saturation", "smooth_sign", "modified_exponential"];
 
     pub fn name(&self) -> &'static str {
         Self::NAMES[*self as usize]
@@ -195,7 +200,12 @@ impl FromStr for LawKind {
                 return Err(ControlError::unknown(
                     "reaching law",
                     s,
-                    &["sign (smc)", "saturation (s-smc)", "smooth_sign (ssf-smc)", "modified_exponential (msmc)"],
+                    &[
+                        "sign (smc)",
+                        "saturation (s-smc)",
+                        "smooth_sign (ssf-smc)",
+                        "modified_exponential (msmc)",
+                    ],
                 ))
             }
         })
@@ -242,7 +252,11 @@ impl Law {
         non_negative("k", k)?;
         non_negative("r", r)?;
         positive("delta_sq", delta_sq)?;
-        Ok(Law::ModifiedExponential(ModifiedExponentialLaw { k, r, delta_sq }))
+        Ok(Law::ModifiedExponential(ModifiedExponentialLaw {
+            k,
+            r,
+            delta_sq,
+        }))
     }
 
     pub fn kind(&self) -> LawKind {

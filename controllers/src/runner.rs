@@ -215,7 +215,11 @@ impl Flight {
 
 /// Flies `controller` on `sim` from a reset with `opts.seed`. The controller must have been
 /// built for the simulator's nominal parameters and output mode; it is reset first.
-pub fn fly(sim: &mut Simulator, controller: &mut dyn Controller, opts: &FlightOptions) -> Result<Flight, ControlError> {
+pub fn fly(
+    sim: &mut Simulator,
+    controller: &mut dyn Controller,
+    opts: &FlightOptions,
+) -> Result<Flight, ControlError> {
     opts.validate()?;
     sim.reset(opts.seed);
     controller.reset();
@@ -252,7 +256,10 @@ pub fn fly(sim: &mut Simulator, controller: &mut dyn Controller, opts: &FlightOp
         ];
         let errors: [f64; 6] = std::array::from_fn(|i| x[i] - target[i]);
 
-        if !truth.is_finite() || !errors.iter().all(|e| e.is_finite()) || !o.wrench.iter().all(|u| u.is_finite()) {
+        if !truth.is_finite()
+            || !errors.iter().all(|e| e.is_finite())
+            || !o.wrench.iter().all(|u| u.is_finite())
+        {
             reason = Some(StopReason::NonFinite);
             break;
         }
@@ -275,8 +282,8 @@ pub fn fly(sim: &mut Simulator, controller: &mut dyn Controller, opts: &FlightOp
 
         let applied = sim.step(o.command);
         steps = k + 1;
-        for i in 0..6 {
-            signals.errors[i].push(errors[i]);
+        for (signal, e) in signals.errors.iter_mut().zip(errors) {
+            signal.push(e);
         }
         for i in 0..4 {
             signals.wrench[i].push(applied.wrench[i]);
@@ -346,7 +353,9 @@ impl FlightJob {
             .options
             .output
             .unwrap_or_else(|| OutputMode::for_actuator(&self.sim.actuator));
-        let mut controller = self.controller.build(sim.nominal_params(), &self.scenario, output)?;
+        let mut controller = self
+            .controller
+            .build(sim.nominal_params(), &self.scenario, output)?;
         fly(&mut sim, controller.as_mut(), &self.options)
     }
 }

@@ -28,6 +28,9 @@ pub struct Se3Gains {
     pub ki: [f64; 3],
     /// Bound on each position integral, m·s.
     pub integral_limit: f64,
+    /// The integrals only run while `|e| ≤ zone` (m) on their axis, so that set-point steps do
+    /// not wind them up.
+    pub integral_zone: f64,
     /// Attitude gain per body axis, N·m (per unit of `e_R`).
     pub kr: [f64; 3],
     /// Angular-rate gain, N·m·s/rad.
@@ -50,6 +53,7 @@ impl Se3Gains {
             kv: wp.map(|w| 2.0 * p.m * w),
             ki: [0.3 * p.m, 0.3 * p.m, 1.0 * p.m],
             integral_limit: 5.0,
+            integral_zone: 0.5,
             kr: std::array::from_fn(|i| j[i] * wr[i] * wr[i]),
             komega: std::array::from_fn(|i| 2.0 * zr[i] * j[i] * wr[i]),
             yaw_step_limit: 1.0,
@@ -65,6 +69,7 @@ impl Se3Gains {
             positive(&format!("se3.komega[{i}]"), self.komega[i])?;
         }
         non_negative("se3.integral_limit", self.integral_limit)?;
+        non_negative("se3.integral_zone", self.integral_zone)?;
         positive("se3.yaw_step_limit", self.yaw_step_limit)?;
         if self.yaw_step_limit >= std::f64::consts::FRAC_PI_2 {
             return Err(ControlError::invalid("se3.yaw_step_limit", "must be < π/2"));
@@ -104,7 +109,11 @@ pub struct Se3Controller {
 }
 
 impl Se3Controller {
-    pub fn new(gains: Se3Gains, params: &QuadParams, output: OutputMode) -> Result<Self, ControlError> {
+    pub fn new(
+        gains: Se3Gains,
+        params: &QuadParams,
+        output: OutputMode,
+    ) -> Result<Self, ControlError> {
         gains.validate()?;
         params.validate()?;
         output.validate()?;
@@ -144,7 +153,10 @@ impl Controller for Se3Controller {
         let ex = v3(m.position) - v3(r.position);
         let ev = v3(m.velocity) - v3(r.velocity);
         let lim = g.integral_limit;
-        self.integral = (self.integral + ex * dt).clamp(DVec3::splat(-lim), DVec3::splat(lim));
+        let zone = g.integral_zone;
+        let ex_int =
+            DVec3::from_array(ex.to_array().map(|e| if e.abs() <= zone { e } else { 0.0 }));
+        self.integral = (self.integral + ex_int * dt).clamp(DVec3::splat(-lim), DVec3::splat(lim));
         let force = -v3(g.kx) * ex - v3(g.kv) * ev - v3(g.ki) * self.integral
             + DVec3::new(0.0, 0.0, self.m * self.g)
             + self.m * v3(r.acceleration);

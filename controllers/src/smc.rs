@@ -149,7 +149,9 @@ impl SlidingModeController {
 
     /// A paper controller (Table 2 gains, paper cascade, ideal wrench output) for ε `epsilon`.
     pub fn paper(law: LawKind, params: &QuadParams, epsilon: f64) -> Result<Self, ControlError> {
-        Self::builder(SmcGains::paper(law)).epsilon(epsilon).build(params)
+        Self::builder(SmcGains::paper(law))
+            .epsilon(epsilon)
+            .build(params)
     }
 
     pub fn gains(&self) -> &SmcGains {
@@ -208,18 +210,27 @@ impl Controller for SlidingModeController {
         let mut u_pos = [0.0; 3];
         for (j, slot) in u_pos.iter_mut().enumerate() {
             let i = channel::X + j;
-            *slot = self.channel(i, x[i] - r.position[j], v[i] - r.velocity[j], r.acceleration[j], f[i]);
+            *slot = self.channel(
+                i,
+                x[i] - r.position[j],
+                v[i] - r.velocity[j],
+                r.acceleration[j],
+                f[i],
+            );
         }
         let [psi_d, dpsi_d, ddpsi_d] = r.yaw;
         let u4 = self.channel(channel::PSI, x[2] - psi_d, v[2] - dpsi_d, ddpsi_d, f[2]);
 
         // Eq 27, then the attitude loops U2, U3.
-        let sp = attitude_setpoints(u_pos, psi_d).map(|a| self.cascade.limit_tilt(a));
+        let yaw = self.cascade.eq27_yaw(psi_d, x[2]);
+        let sp = attitude_setpoints(u_pos, yaw).map(|a| self.cascade.limit_tilt(a));
         let mut u_att = [0.0; 2];
         for (i, slot) in u_att.iter_mut().enumerate() {
             let (rate, acc) = match self.cascade.setpoint_rates {
                 SetpointRates::Zero => (0.0, 0.0),
-                SetpointRates::Filtered { bandwidth } => self.filters[i].update(sp[i], bandwidth, dt),
+                SetpointRates::Filtered { bandwidth } => {
+                    self.filters[i].update(sp[i], bandwidth, dt)
+                }
             };
             *slot = self.channel(i, x[i] - sp[i], v[i] - rate, acc, f[i]);
         }

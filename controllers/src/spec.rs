@@ -103,7 +103,12 @@ impl ControllerSpec {
 
     /// The controller for a vehicle with nominal parameters `nominal` flying `scenario`
     /// (which gives ε to the smooth laws), handing `output` to the actuators.
-    pub fn build(&self, nominal: &QuadParams, scenario: &Scenario, output: OutputMode) -> Result<Box<dyn Controller>, ControlError> {
+    pub fn build(
+        &self,
+        nominal: &QuadParams,
+        scenario: &Scenario,
+        output: OutputMode,
+    ) -> Result<Box<dyn Controller>, ControlError> {
         Ok(match self {
             Self::Smc { gains, cascade } => Box::new(
                 SlidingModeController::builder(gains.clone())

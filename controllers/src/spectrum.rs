@@ -104,7 +104,8 @@ mod tests {
         let u: Vec<f64> = (0..20_000)
             .map(|k| {
                 let t = k as f64 * dt;
-                3.0 * (std::f64::consts::TAU * 2.0 * t).sin() + 1.0 * (std::f64::consts::TAU * 200.0 * t).sin()
+                3.0 * (std::f64::consts::TAU * 2.0 * t).sin()
+                    + 1.0 * (std::f64::consts::TAU * 200.0 * t).sin()
             })
             .collect();
         let (above, total) = band_power(&u, dt, 50.0);

@@ -130,7 +130,9 @@ impl Simulator {
             .reset(&params, &self.state, self.config.physics_dt);
         self.actuator.reset(&params);
         self.noise = self.scenario.noise.map(|spec| NoiseStream::new(spec, seed));
-        self.yaw = YawUnwrapper::new(yaw_zyx(self.state.attitude));
+        // The scenario's yaw, not the wrapped one of the attitude: a start at ψ = 5 rad must
+        // not hide a 2π step.
+        self.yaw = YawUnwrapper::new(self.scenario.initial_yaw);
         self.steps = 0;
         self.touchdown_speed = None;
     }

@@ -245,3 +245,15 @@ m = 0.8
     assert!(e.contains("no_such_scenario") && e.contains("hover"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn initial_yaw_beyond_pi_is_kept_continuous() {
+    let mut s = Scenario::preset("hover").unwrap();
+    s.initial_yaw = 5.0;
+    let mut sim = Simulator::new(SimConfig::default(), s).unwrap();
+    sim.reset(0);
+    assert!((sim.truth().euler[2] - 5.0).abs() < 1e-12, "{}", sim.truth().euler[2]);
+    let p = *sim.plant_params();
+    sim.step(Command::Wrench([p.m * p.g, 0.0, 0.0, 0.0]));
+    assert!((sim.truth().euler[2] - 5.0).abs() < 1e-9);
+}

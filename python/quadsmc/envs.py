@@ -12,7 +12,7 @@ from gymnasium.utils import EzPickle
 
 from quadsmc import _core
 
-__all__ = ["QuadSMCEnv", "make_config", "observation_space", "action_space"]
+__all__ = ["QuadSMCEnv", "action_space", "make_config", "observation_space"]
 
 ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
@@ -95,6 +95,20 @@ _EXTRA_KEYS = {
 }
 
 
+def check_seed(seed: Any) -> Optional[int]:
+    """``None`` or the seed as a Python int in ``[0, 2**64)``; ``TypeError``/``ValueError``
+    otherwise (before gymnasium's seeding, whose error is not a ``ValueError``)."""
+    if seed is None:
+        return None
+    if isinstance(seed, np.integer):
+        seed = int(seed)
+    if not isinstance(seed, int) or isinstance(seed, bool):
+        raise TypeError(f"seed must be None or an int, got {type(seed).__name__}")
+    if not 0 <= seed < 2**64:
+        raise ValueError(f"seed must be in [0, 2**64), got {seed}")
+    return seed
+
+
 class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     r"""A quadcopter tracking the paper's (or your) reference, simulated by the Rust core.
 
@@ -122,8 +136,10 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     | mode | a[0] | a[1] | a[2] | a[3] |
     |---|---|---|---|---|
     | ``rotor_speeds`` (default) | ω₁ = (a+1)/2 · ω_max | ω₂ | ω₃ | ω₄ |
-    | ``wrench`` | U1 = (a+1)/2 · 4bω_max² | U2 = a · bω_max² | U3 = a · bω_max² | U4 = a · 2dω_max² |
-    | ``attitude`` | U1 as in ``wrench`` | φ_d = a · max_tilt_command | θ_d = a · max_tilt_command | ψ_d = ψ_ref + a · π |
+    | ``wrench`` | U1 = (a+1)/2 · 4bω_max² | U2 = a · bω_max² | U3 = a · bω_max² | U4 = a·2dω_max² |
+    | ``attitude`` | U1 as in ``wrench`` | φ_d = a · φ_max | θ_d = a · φ_max | ψ_d = ψ_ref + a · π |
+
+    (``φ_max`` is ``max_tilt_command``.)
 
     In ``rotor_speeds`` mode the rotors (1 on +x, 2 on −y, 3 on −x, 4 on +y) produce the wrench
     through eq 24 and saturate physically. ``wrench`` applies ``U1..U4`` as an ideal wrench (the
@@ -156,8 +172,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``r = −Δt (w_p|e_p|² + w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²)) − w_u Δt |a − a_hover|²``
 
     and ``r = −w_crash`` on the step that terminates the episode. Defaults: ``w_p = 1``,
-    ``w_v = 0.05``, ``w_ψ = 0.1``, ``w_tilt = 0``, ``w_u = 0.01``, ``w_crash = 10``; change them with
-    ``reward={"position": ..., "velocity": ..., "yaw": ..., "tilt": ..., "control": ...,
+    ``w_v = 0.05``, ``w_ψ = 0.1``, ``w_tilt = 0``, ``w_u = 0.01``, ``w_crash = 10``; change them
+    with ``reward={"position": ..., "velocity": ..., "yaw": ..., "tilt": ..., "control": ...,
     "crash": ...}``.
 
     ## Starting State
@@ -226,7 +242,10 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * v0: Initial version.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention: a class-level dict)
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 25,
+    }
 
     def __init__(
         self,
@@ -289,6 +308,7 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Starts an episode; ``seed`` seeds it (``None``: the next episode of the generator)."""
+        seed = check_seed(seed)
         super().reset(seed=seed)
         out = self._env.reset(seed)
         if self._renderer is not None:

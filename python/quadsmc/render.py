@@ -16,6 +16,8 @@ __all__ = ["Renderer", "draw_frame"]
 
 WIDTH, HEIGHT, DPI = 640, 480, 100
 _NON_INTERACTIVE = {"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"}
+HEADLESS_WARNING = "render_mode='human' needs an interactive matplotlib backend"
+_warned_headless = False
 
 
 def draw_frame(
@@ -65,7 +67,6 @@ class Renderer:
         self._reference: Optional[np.ndarray] = None
         self._fig: Any = None
         self._ax: Any = None
-        self._warned = False
         config = env.config
         self._every = max(1, round(config.control_hz / fps))
         self._count = 0
@@ -113,14 +114,14 @@ class Renderer:
         import matplotlib
         import matplotlib.pyplot as plt
 
+        global _warned_headless
         if matplotlib.get_backend().lower() in _NON_INTERACTIVE:
-            if not self._warned:
+            if not _warned_headless:  # once per process
                 gym.logger.warn(
-                    f"render_mode='human' needs an interactive matplotlib backend, "
-                    f"got {matplotlib.get_backend()!r} (no display?); nothing is shown. "
-                    "Use render_mode='rgb_array' for frames."
+                    f"{HEADLESS_WARNING}, got {matplotlib.get_backend()!r} (no display?); "
+                    "nothing is shown. Use render_mode='rgb_array' for frames."
                 )
-                self._warned = True
+                _warned_headless = True
             return
         self._draw()
         plt.pause(1e-3)

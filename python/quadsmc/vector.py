@@ -9,7 +9,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from quadsmc import _core
-from quadsmc.envs import action_space, make_config, observation_space
+from quadsmc.envs import action_space, check_seed, make_config, observation_space
 
 __all__ = ["QuadSMCVectorEnv"]
 
@@ -39,7 +39,7 @@ class QuadSMCVectorEnv(VectorEnv):
     per core).
     """
 
-    metadata: dict[str, Any] = {
+    metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention)
         "autoreset_mode": AutoresetMode.SAME_STEP,
         "render_modes": [],
     }
@@ -68,7 +68,6 @@ class QuadSMCVectorEnv(VectorEnv):
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self._was_reset = False
 
     def reset(
         self,
@@ -78,8 +77,10 @@ class QuadSMCVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets every env (env ``i`` with ``seed + i``, or ``seed[i]`` for a list)."""
         if isinstance(seed, (list, tuple)):
+            seeds = [check_seed(s) for s in seed]
             super().reset(seed=None)
-            return self._venv.reset(seeds=list(seed))
+            return self._venv.reset(seeds=seeds)
+        seed = check_seed(seed)
         super().reset(seed=seed)
         return self._venv.reset(seed)
 

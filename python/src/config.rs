@@ -6,8 +6,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 use quadsmc_env::{
-    ActionMode, BackendKind, EnvConfig, NoiseSpec, QuadParams, RewardWeights, Scenario,
-    Termination,
+    ActionMode, BackendKind, EnvConfig, NoiseSpec, QuadParams, RewardWeights, Scenario, Termination,
 };
 use serde::de::DeserializeOwned;
 
@@ -15,7 +14,7 @@ use crate::errors::{config_error, invalid};
 
 /// A dict (or any JSON-serialisable object) as JSON text, through Python's `json` module (its
 /// float repr round-trips exactly).
-fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
+pub fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
     let json = obj.py().import("json")?;
     json.call_method1("dumps", (obj,))
         .and_then(|s| s.extract::<String>())
@@ -23,7 +22,7 @@ fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
 }
 
 /// A serde value from a Python dict; the error names `what` and the offending field.
-fn from_dict<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+pub fn from_dict<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
     if !obj.is_instance_of::<PyDict>() {
         return Err(PyTypeError::new_err(format!(
             "`{what}` must be a dict, got {}",
@@ -78,6 +77,42 @@ fn noise_from_py(obj: &Bound<'_, PyAny>) -> PyResult<Option<NoiseSpec>> {
     let spec: NoiseSpec = from_dict(obj, "noise")?;
     spec.validate().map_err(config_error)?;
     Ok(Some(spec))
+}
+
+/// The scenario (`None`: hover) with the `noise` and `plant_params` overrides applied.
+pub fn scenario_with(
+    scenario: Option<&Bound<'_, PyAny>>,
+    noise: Option<&Bound<'_, PyAny>>,
+    plant_params: Option<BTreeMap<String, f64>>,
+) -> PyResult<Scenario> {
+    let mut scenario = match scenario {
+        Some(s) => scenario_from_py(s)?,
+        None => Scenario::preset("hover").map_err(config_error)?,
+    };
+    if let Some(n) = noise {
+        scenario.noise = noise_from_py(n)?;
+    }
+    if let Some(overrides) = plant_params {
+        for (name, value) in overrides {
+            QuadParams::default()
+                .get(&name)
+                .map_err(|e| PyValueError::new_err(format!("in `plant_params`: {e}")))?;
+            scenario.params.overrides.insert(name, value);
+        }
+    }
+    scenario.validate().map_err(config_error)?;
+    Ok(scenario)
+}
+
+/// Table 1 overrides (`params`) on the nominal vehicle.
+pub fn apply_params(
+    nominal: &mut QuadParams,
+    params: Option<BTreeMap<String, f64>>,
+) -> PyResult<()> {
+    for (name, value) in params.unwrap_or_default() {
+        nominal.set(&name, value).map_err(config_error)?;
+    }
+    Ok(())
 }
 
 /// Everything that defines an environment (scenario, rates, action mode, backend, vehicle,
@@ -143,21 +178,7 @@ impl PyEnvConfig {
         reward: Option<&Bound<'_, PyAny>>,
         termination: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let mut scenario = match scenario {
-            Some(s) => scenario_from_py(s)?,
-            None => Scenario::preset("hover").map_err(config_error)?,
-        };
-        if let Some(n) = noise {
-            scenario.noise = noise_from_py(n)?;
-        }
-        if let Some(overrides) = plant_params {
-            for (name, value) in overrides {
-                QuadParams::default()
-                    .get(&name)
-                    .map_err(|e| PyValueError::new_err(format!("in `plant_params`: {e}")))?;
-                scenario.params.overrides.insert(name, value);
-            }
-        }
+        let scenario = scenario_with(scenario, noise, plant_params)?;
         let mut config = EnvConfig::new(scenario)
             .with_rates(physics_hz, control_hz)
             .map_err(config_error)?;
@@ -166,11 +187,7 @@ impl PyEnvConfig {
         config.sim.plant.ground = ground;
         config.episode_seconds = episode_seconds;
         config.randomize = randomize;
-        if let Some(p) = params {
-            for (name, value) in p {
-                config.sim.nominal.set(&name, value).map_err(config_error)?;
-            }
-        }
+        apply_params(&mut config.sim.nominal, params)?;
         if let Some(w) = omega_max {
             config.sim.actuator.omega_max = w;
         }
@@ -214,7 +231,6 @@ impl PyEnvConfig {
     fn __repr__(&self) -> String {
         self.describe()
     }
-
 
     #[getter]
     fn scenario(&self) -> String {

@@ -53,15 +53,26 @@ pub fn read_action<T: ActionElem>(
     out: &mut [T],
 ) -> PyResult<()> {
     debug_assert_eq!(out.len(), shape.iter().product::<usize>());
-    // Fast paths: contiguous float32 / float64 arrays of the right shape.
+    // Fast paths: float32 / float64 arrays of the right shape.
     if let Ok(a) = obj.cast::<PyArray<f32, IxDyn>>() {
         check_shape(a.shape(), shape)?;
-        let r = a.readonly();
+        if a.is_c_contiguous() {
+            // SAFETY: the GIL is held and no Rust code borrows this array mutably; the values
+            // are copied out before the GIL can be released.
+            let s = unsafe { a.as_slice() }.expect("contiguous");
+            return copy_checked(s.iter().map(|v| *v as f64), shape, out);
+        }
+        let r = a.try_readonly()?;
         return copy_checked(r.as_array().iter().map(|v| *v as f64), shape, out);
     }
     if let Ok(a) = obj.cast::<PyArray<f64, IxDyn>>() {
         check_shape(a.shape(), shape)?;
-        let r = a.readonly();
+        if a.is_c_contiguous() {
+            // SAFETY: as above.
+            let s = unsafe { a.as_slice() }.expect("contiguous");
+            return copy_checked(s.iter().copied(), shape, out);
+        }
+        let r = a.try_readonly()?;
         return copy_checked(r.as_array().iter().copied(), shape, out);
     }
     let py = obj.py();

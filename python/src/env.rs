@@ -87,7 +87,13 @@ impl PyEnv {
         &mut self,
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         let mut a = [0f64; ACT_DIM];
         read_action(action, &[ACT_DIM], &mut a)?;
         if self.poisoned {
@@ -142,7 +148,11 @@ impl PyEnv {
 
     /// The reference positions at `n` evenly spaced times over the episode, `(n, 3)`.
     #[pyo3(signature = (n = 200))]
-    fn reference_path<'py>(&self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn reference_path<'py>(
+        &self,
+        py: Python<'py>,
+        n: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         reference_path(py, &self.env, n)
     }
 
@@ -202,7 +212,34 @@ pub fn reference_path<'py>(
     let seconds = c.episode_seconds.unwrap_or(c.scenario.duration);
     let reference = &c.scenario.reference;
     let flat: Vec<f64> = (0..n)
-        .flat_map(|k| reference.sample(seconds * k as f64 / (n - 1) as f64).position)
+        .flat_map(|k| {
+            reference
+                .sample(seconds * k as f64 / (n - 1) as f64)
+                .position
+        })
         .collect();
     PyArray1::from_vec(py, flat).reshape([n, 3])
+}
+
+/// Seconds to run `steps` steps of a fresh env of `config` with the hover action, in Rust
+/// alone (the benchmark's baseline for the Python overhead); episodes are reset as they end.
+#[pyfunction]
+pub fn bench_native(py: Python<'_>, config: PyEnvConfig, steps: u64) -> PyResult<f64> {
+    let inner = config.inner.clone();
+    py.detach(|| {
+        guard("bench_native()", || {
+            let l = attitude_loop(&inner)?;
+            let mut env = QuadEnv::with_attitude_loop(inner, l).map_err(config_error)?;
+            env.reset(Some(0));
+            let a = env.hover_action();
+            let t = std::time::Instant::now();
+            for _ in 0..steps {
+                let r = env.step(&a).map_err(step_error)?;
+                if r.terminated || r.truncated {
+                    env.reset(None);
+                }
+            }
+            Ok(t.elapsed().as_secs_f64())
+        })
+    })
 }

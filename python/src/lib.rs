@@ -12,6 +12,9 @@ mod config;
 mod convert;
 mod env;
 mod errors;
+mod fly;
+mod policy;
+mod tuning;
 mod vec_env;
 
 use quadsmc_env::{ActionMode, BackendKind, QuadParams, Scenario, ACT_DIM, OBS_DIM};
@@ -39,9 +42,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BACKENDS", BackendKind::NAMES.to_vec())?;
     m.add("PARAM_NAMES", QuadParams::NAMES.to_vec())?;
     m.add("CHANNELS", convert::CHANNELS.to_vec())?;
+    m.add(
+        "CONTROLLERS",
+        quadsmc_controllers::ControllerSpec::NAMES.to_vec(),
+    )?;
+    m.add("FLIGHT_CHANNELS", quadsmc_controllers::CHANNELS.to_vec())?;
     m.add_class::<config::PyEnvConfig>()?;
     m.add_class::<env::PyEnv>()?;
     m.add_class::<vec_env::PyVecEnv>()?;
+    m.add_class::<policy::PyController>()?;
+    m.add_function(wrap_pyfunction!(env::bench_native, m)?)?;
+    m.add_function(wrap_pyfunction!(fly::fly, m)?)?;
+    m.add_function(wrap_pyfunction!(fly::flight_job, m)?)?;
+    m.add_function(wrap_pyfunction!(fly::fly_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(tuning::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(tuning::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     Ok(())

@@ -20,6 +20,10 @@ use crate::convert::{current_errors, read_action};
 use crate::env::{reference_path, seed_from_py, state_dict};
 use crate::errors::{catch, config_error, guard, panic_error, step_error};
 
+/// Most envs one vector env holds: each is a rapier world; far more would exhaust memory (and a
+/// failed allocation aborts instead of raising).
+pub const MAX_ENVS: usize = 1 << 16;
+
 /// What `VecEnv.step` returns.
 type StepOut<'py> = (
     Bound<'py, PyArray2<f32>>,
@@ -143,15 +147,30 @@ impl PyVecEnv {
         put(&metrics, "seconds", PyArray1::from_vec(py, seconds), &m)?;
         let total: Vec<f64> = (0..n).map(|i| pick(i, stats(i).total_reward)).collect();
         put(&metrics, "total_reward", PyArray1::from_vec(py, total), &m)?;
-        put(&metrics, "ise", rows(py, n, |i| stats(i).ise.map(|v| pick(i, v)))?, &m)?;
-        put(&metrics, "iae", rows(py, n, |i| stats(i).iae.map(|v| pick(i, v)))?, &m)?;
+        put(
+            &metrics,
+            "ise",
+            rows(py, n, |i| stats(i).ise.map(|v| pick(i, v)))?,
+            &m,
+        )?;
+        put(
+            &metrics,
+            "iae",
+            rows(py, n, |i| stats(i).iae.map(|v| pick(i, v)))?,
+            &m,
+        )?;
         put(
             &metrics,
             "max_abs",
             rows(py, n, |i| stats(i).max_abs.map(|v| pick(i, v)))?,
             &m,
         )?;
-        put(&metrics, "mse", rows(py, n, |i| stats(i).mse().map(|v| pick(i, v)))?, &m)?;
+        put(
+            &metrics,
+            "mse",
+            rows(py, n, |i| stats(i).mse().map(|v| pick(i, v)))?,
+            &m,
+        )?;
         put(
             &metrics,
             "rmse",
@@ -173,6 +192,11 @@ impl PyVecEnv {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be >= 1, got 0"));
         }
+        if num_envs > MAX_ENVS {
+            return Err(PyValueError::new_err(format!(
+                "num_envs must be <= {MAX_ENVS} (each env is a physics world), got {num_envs}"
+            )));
+        }
         let pool = match num_threads {
             None => None,
             Some(0) => return Err(PyValueError::new_err("num_threads must be >= 1, got 0")),
@@ -180,7 +204,9 @@ impl PyVecEnv {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(k)
                     .build()
-                    .map_err(|e| PyRuntimeError::new_err(format!("cannot start {k} threads: {e}")))?,
+                    .map_err(|e| {
+                        PyRuntimeError::new_err(format!("cannot start {k} threads: {e}"))
+                    })?,
             ),
         };
         let inner = config.inner.clone();
@@ -243,7 +269,9 @@ impl PyVecEnv {
             }
             _ => {
                 let s = seed_from_py(seed)?;
-                (0..n).map(|i| s.map(|s| s.wrapping_add(i as u64))).collect()
+                (0..n)
+                    .map(|i| s.map(|s| s.wrapping_add(i as u64)))
+                    .collect()
             }
         };
         let venv = &mut self.venv;
@@ -269,7 +297,11 @@ impl PyVecEnv {
     /// Steps every env with its row of `actions` (`(num_envs, 4)`, floats in [-1, 1]; values
     /// outside are clipped by the env). Returns fresh arrays `(obs, rewards, terminated,
     /// truncated, info)`; rewards are float32.
-    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepOut<'py>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<StepOut<'py>> {
         let n = self.num_envs();
         read_action(actions, &[n, ACT_DIM], &mut self.actions)?;
         if self.poisoned {
@@ -307,7 +339,13 @@ impl PyVecEnv {
         let m = all_true(py, n);
         // Envs that ended were reset in this step: their top-level info is the new episode's.
         let times: Vec<f64> = (0..n)
-            .map(|i| if done[i] { envs[i].simulator().time() } else { infos[i].time })
+            .map(|i| {
+                if done[i] {
+                    envs[i].simulator().time()
+                } else {
+                    infos[i].time
+                }
+            })
             .collect();
         put(&info, "time", PyArray1::from_vec(py, times), &m)?;
         put(
@@ -349,7 +387,11 @@ impl PyVecEnv {
 
     /// The reference positions over the episode, `(n, 3)` (the same for every env).
     #[pyo3(signature = (n = 200))]
-    fn reference_path<'py>(&self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn reference_path<'py>(
+        &self,
+        py: Python<'py>,
+        n: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         reference_path(py, &self.venv.envs()[0], n)
     }
 

@@ -1,15 +1,46 @@
 //! PSO gain tuning (the paper's Section 5), parallel and reproducible.
 //!
-//! * [`pso`]: the optimiser, generic over the cost ([`minimize`], [`minimize_batch`]).
+//! * [`pso`]: the optimiser, generic over the cost ([`minimize`], [`minimize_batch`]); its
+//!   semantics (iterations, boundary handling, velocity clamp, reproducibility) are documented
+//!   there.
+//! * [`GainSpace`]: which gains are searched, which are fixed.
+//! * [`Cost`]: CF1, CF2 or a weighted sum of named metrics.
+//! * [`TuningProblem`]: scenario + simulator + controller + cost; one evaluation is one
+//!   closed-loop flight, failed flights are penalised by the documented [`Penalty`] rule.
+//! * [`tune`]: the whole run, evaluating each iteration's swarm in parallel on the current
+//!   rayon pool, returning the best gains as an [`SmcGains`] preset plus the history.
+//!
+//! ```no_run
+//! use quadsmc_controllers::tuning::{tune, TuningProblem};
+//! use quadsmc_controllers::LawKind;
+//! use quadsmc_env::{BackendKind, Scenario};
+//! let problem = TuningProblem::paper(LawKind::ModifiedExponential, Scenario::preset("hover")?, BackendKind::Analytic);
+//! let result = tune(&problem, &problem.pso_config(0), &mut ())?;
+//! result.gains.save("msmc_hover.json".as_ref())?;
+//! println!("CF1 {} after {} flights in {:.0} s", result.best_cost, result.pso.evaluations, result.pso.wall_time_s);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
+pub mod cost;
+pub mod fitness;
 pub mod pso;
+pub mod space;
 
+pub use cost::{Cost, CostTerm, Metric};
+pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
 pub use pso::{
     minimize, minimize_batch, Boundary, IterationRecord, Observer, OnIteration, Progress,
     PsoConfig, PsoResult,
 };
+pub use space::GainSpace;
 
+use serde::{Deserialize, Serialize};
+use std::path::Path;
 use thiserror::Error;
+
+use crate::error::ControlError;
+use crate::metrics::{FlightMetrics, MetricOptions};
+use crate::presets::SmcGains;
 
 /// Why a tuning run could not be set up or carried out. Every variant names what is wrong.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -20,6 +51,21 @@ pub enum TuningError {
     /// A batch cost function returned the wrong number of costs.
     #[error("the cost function returned {got} costs, expected {expected} (one per particle)")]
     CostCount { expected: usize, got: usize },
+    /// Every particle of the run was infeasible: there are no gains to return.
+    #[error("no feasible gains found: every evaluation was rejected ({reason})")]
+    NoFeasible { reason: String },
+    /// The controllers or the simulator refused a setting.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// A report that could not be written.
+    #[error("cannot write `{path}`: {reason}")]
+    File { path: String, reason: String },
+}
+
+impl From<quadsmc_env::ConfigError> for TuningError {
+    fn from(e: quadsmc_env::ConfigError) -> Self {
+        TuningError::Control(e.into())
+    }
 }
 
 impl TuningError {
@@ -29,4 +75,165 @@ impl TuningError {
             reason: reason.into(),
         }
     }
+}
+
+/// What [`tune`] returns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TuningResult {
+    /// The best gains: a preset the controllers load directly ([`SmcGains::save`] /
+    /// [`SmcGains::load`]).
+    pub gains: SmcGains,
+    /// Their cost (penalised, as the swarm saw it).
+    pub best_cost: f64,
+    /// The best gains flown once more after the search (not counted in `pso.evaluations`).
+    pub best: Evaluation,
+    /// Every metric of that flight (with the chattering figures), if it finished.
+    pub best_metrics: Option<FlightMetrics>,
+    /// The search: best position and cost per iteration, evaluation count, wall time.
+    pub pso: PsoResult,
+    /// Names of the searched gains, in dimension order.
+    pub names: Vec<String>,
+    /// Threads of the rayon pool the swarm was evaluated on.
+    pub threads: usize,
+}
+
+impl TuningResult {
+    /// A serialisable record of the run (problem, settings, result, history, timings).
+    pub fn report(&self, problem: &TuningProblem, pso: &PsoConfig) -> TuningReport {
+        TuningReport {
+            controller: self.gains.law.controller_name().to_string(),
+            scenario: problem.scenario.name.clone(),
+            backend: problem.sim.plant.backend.name().to_string(),
+            cost: problem.cost.to_string(),
+            names: self.names.clone(),
+            gains: self.gains.clone(),
+            best_cost: self.best_cost,
+            best_position: self.pso.best_position.clone(),
+            best: self.best.clone(),
+            best_metrics: self.best_metrics.clone(),
+            best_costs: self.pso.best_costs(),
+            history: self.pso.history.clone(),
+            evaluations: self.pso.evaluations,
+            wall_time_s: self.pso.wall_time_s,
+            evaluations_per_s: self.pso.evaluations_per_s(),
+            threads: self.threads,
+            stopped_early: self.pso.stopped_early,
+            pso: pso.clone(),
+            problem: problem.clone(),
+        }
+    }
+}
+
+/// A tuning run as written to disk by the example (and read back by front ends).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuningReport {
+    pub controller: String,
+    pub scenario: String,
+    pub backend: String,
+    pub cost: String,
+    pub names: Vec<String>,
+    pub gains: SmcGains,
+    pub best_cost: f64,
+    pub best_position: Vec<f64>,
+    pub best: Evaluation,
+    pub best_metrics: Option<FlightMetrics>,
+    /// Best cost after each iteration.
+    pub best_costs: Vec<f64>,
+    pub history: Vec<IterationRecord>,
+    pub evaluations: usize,
+    pub wall_time_s: f64,
+    pub evaluations_per_s: f64,
+    pub threads: usize,
+    pub stopped_early: bool,
+    pub pso: PsoConfig,
+    pub problem: TuningProblem,
+}
+
+impl TuningReport {
+    /// Writes the report as pretty JSON (creating parent directories).
+    pub fn save(&self, path: &Path) -> Result<(), TuningError> {
+        let io = |e: std::io::Error| TuningError::File {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let text = serde_json::to_string_pretty(self).map_err(|e| TuningError::File {
+            path: path.display().to_string(),
+            reason: e.to_string(),
+        })?;
+        std::fs::write(path, text).map_err(io)
+    }
+}
+
+/// Tunes `problem` with `pso` (its dimensions must be the problem's), evaluating each
+/// iteration's swarm in parallel on the current rayon pool (`ThreadPool::install` chooses it).
+/// `observer` sees every evaluation and iteration and may stop the run.
+///
+/// Deterministic: the same problem and seed give the same gains and history on any number of
+/// threads (see [`pso`]).
+pub fn tune<O: Observer>(
+    problem: &TuningProblem,
+    pso: &PsoConfig,
+    observer: &mut O,
+) -> Result<TuningResult, TuningError> {
+    problem.validate()?;
+    pso.validate()?;
+    if pso.dims() != problem.dims() {
+        return Err(TuningError::invalid(
+            "bounds",
+            format!(
+                "the PSO has {} dimensions, the gain space searches {} ({})",
+                pso.dims(),
+                problem.dims(),
+                problem.space.names().join(", ")
+            ),
+        ));
+    }
+    let threads = rayon::current_num_threads();
+    let mut last_infeasible = None;
+    let result = pso::run(pso, observer, |positions, obs| {
+        let evals = pso::evaluate_parallel(positions, obs, |x| problem.evaluate(x));
+        let failed = evals.iter().filter(|e| e.failed()).count();
+        if let Some(Outcome::Infeasible { reason }) = evals
+            .iter()
+            .map(|e| &e.outcome)
+            .find(|o| matches!(o, Outcome::Infeasible { .. }))
+        {
+            last_infeasible = Some(reason.clone());
+        }
+        Ok(pso::Batch {
+            costs: evals.into_iter().map(|e| e.cost).collect(),
+            failed: Some(failed),
+        })
+    })?;
+    let gains =
+        problem
+            .space
+            .gains(&result.best_position)
+            .map_err(|e| TuningError::NoFeasible {
+                reason: last_infeasible.unwrap_or_else(|| e.to_string()),
+            })?;
+    let best = problem.evaluate_gains(&gains);
+    let best_metrics = match &best.outcome {
+        Outcome::Finished { .. } => {
+            let flight = problem.job(&gains).fly()?;
+            let opts = MetricOptions {
+                settle_band: problem.metrics.settle_band,
+                ..MetricOptions::default()
+            };
+            Some(flight.metrics(&opts))
+        }
+        _ => None,
+    };
+    Ok(TuningResult {
+        gains,
+        best_cost: result.best_cost,
+        best,
+        best_metrics,
+        names: problem.space.names(),
+        threads,
+        pso: result,
+    })
 }

@@ -252,6 +252,9 @@ pub struct IterationRecord {
     pub iteration_best: f64,
     /// Median cost of this iteration's evaluations.
     pub iteration_median: f64,
+    /// Evaluations of this iteration that failed: a non-finite cost for a plain function, a
+    /// diverged or infeasible flight for the closed-loop fitness (which penalises them).
+    pub failed: usize,
 }
 
 /// What a run returns.
@@ -336,18 +339,11 @@ where
     O: Observer,
 {
     run(config, observer, |positions, obs| {
-        let done = std::sync::atomic::AtomicUsize::new(0);
-        let n = positions.len();
-        let costs = positions
-            .par_iter()
-            .map(|x| {
-                let c = cost(x);
-                let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                obs.on_evaluation(k, n);
-                c
-            })
-            .collect();
-        Ok(costs)
+        let costs = evaluate_parallel(positions, obs, |x| cost(x));
+        Ok(Batch {
+            costs,
+            failed: None,
+        })
     })
 }
 
@@ -363,7 +359,40 @@ where
     F: FnMut(&[Vec<f64>]) -> Vec<f64>,
     O: Observer,
 {
-    run(config, observer, |positions, _| Ok(cost(positions)))
+    run(config, observer, |positions, _| {
+        Ok(Batch {
+            costs: cost(positions),
+            failed: None,
+        })
+    })
+}
+
+/// Evaluates `f` on every position in parallel (current rayon pool), results in position
+/// order, ticking the observer after each evaluation.
+pub(crate) fn evaluate_parallel<T, F, O>(positions: &[Vec<f64>], observer: &O, f: F) -> Vec<T>
+where
+    T: Send,
+    F: Fn(&[f64]) -> T + Sync,
+    O: Observer,
+{
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let n = positions.len();
+    positions
+        .par_iter()
+        .map(|x| {
+            let out = f(x);
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            observer.on_evaluation(k, n);
+            out
+        })
+        .collect()
+}
+
+/// One evaluated swarm: a cost per particle, in particle order, and how many evaluations
+/// failed (`None`: count the non-finite costs).
+pub(crate) struct Batch {
+    pub costs: Vec<f64>,
+    pub failed: Option<usize>,
 }
 
 /// Sanitised cost: NaN ranks as +∞.
@@ -395,7 +424,7 @@ pub(crate) fn run<O, E>(
 ) -> Result<PsoResult, TuningError>
 where
     O: Observer,
-    E: FnMut(&[Vec<f64>], &O) -> Result<Vec<f64>, TuningError>,
+    E: FnMut(&[Vec<f64>], &O) -> Result<Batch, TuningError>,
 {
     config.validate()?;
     let start = Instant::now();
@@ -455,7 +484,7 @@ where
             }
         }
 
-        let costs = evaluate(&x, observer)?;
+        let Batch { costs, failed } = evaluate(&x, observer)?;
         if costs.len() != n {
             return Err(TuningError::CostCount {
                 expected: n,
@@ -463,6 +492,7 @@ where
             });
         }
         evaluations += n;
+        let failed = failed.unwrap_or_else(|| costs.iter().filter(|c| !c.is_finite()).count());
         let costs: Vec<f64> = costs.into_iter().map(rank).collect();
         for i in 0..n {
             if costs[i] < pbest_cost[i] || iteration == 1 {
@@ -484,6 +514,7 @@ where
             best_position: gbest.clone(),
             iteration_best: costs.iter().copied().fold(f64::INFINITY, f64::min),
             iteration_median: median(&costs),
+            failed,
         };
         let progress = Progress {
             record: &record,

@@ -1,0 +1,236 @@
+//! PSO gain tuning from the command line: the paper's settings by default.
+//!
+//! ```text
+//! cargo run --release --example tune -- --controller msmc --scenario hover --backend analytic
+//! cargo run --release --example tune -- --controller smc --particles 24 --iterations 8 --seed 3 --threads 2
+//! ```
+//!
+//! Writes the best gains as a preset JSON (`--out`, loadable by `SmcGains::load` and every
+//! `--controller path.json` option) and a report beside it (`*.report.json`: history, timings,
+//! settings, metrics of the best flight). All the logic is in `quadsmc_controllers::tuning`.
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use quadsmc_controllers::tuning::{tune, Boundary, Cost, Observer, Progress, TuningProblem};
+use quadsmc_controllers::{LawKind, SmcGains};
+use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(about = "Tune a sliding-mode controller's gains with PSO (the paper's Section 5)")]
+struct Args {
+    /// smc, s-smc, ssf-smc or msmc.
+    #[arg(long, default_value = "msmc")]
+    controller: String,
+    /// A scenario preset (hover, circle_disturbed, ...) or a .json/.toml scenario file.
+    #[arg(long, default_value = "hover")]
+    scenario: String,
+    /// cf1, cf2, or a weighted sum such as "cf1 + 0.001*energy.u1" (default: the paper's for the
+    /// scenario: CF2 with a disturbance, CF1 without).
+    #[arg(long)]
+    cost: Option<String>,
+    #[arg(long, default_value_t = 200)]
+    particles: usize,
+    #[arg(long, default_value_t = 50)]
+    iterations: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// rapier or analytic.
+    #[arg(long, default_value = "rapier")]
+    backend: String,
+    /// wrench (ideal U1..U4, the paper's) or rotor_speeds (clamped rotor speeds).
+    #[arg(long, default_value = "wrench")]
+    actuator: String,
+    /// Where to write the best gains (default tuned/<controller>_<scenario>_<backend>_s<seed>.json).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Lower bound of every dimension.
+    #[arg(long, default_value_t = 0.0)]
+    lower: f64,
+    /// Upper bound of every dimension.
+    #[arg(long, default_value_t = 500.0)]
+    upper: f64,
+    /// Bounds of one gain or group (lambda, k, r): NAME=LO:HI, repeatable, after --lower/--upper.
+    #[arg(long = "bound", value_name = "NAME=LO:HI")]
+    bound: Vec<String>,
+    /// Inertia weight w.
+    #[arg(long, default_value_t = 0.8)]
+    inertia: f64,
+    /// Cognitive coefficient c1.
+    #[arg(long, default_value_t = 0.8)]
+    cognitive: f64,
+    /// Social coefficient c2.
+    #[arg(long, default_value_t = 1.2)]
+    social: f64,
+    /// Velocity clamp as a fraction of each dimension's range (default: none, as the paper).
+    #[arg(long)]
+    velocity_clamp: Option<f64>,
+    /// absorb, clamp or reflect.
+    #[arg(long, default_value = "absorb")]
+    boundary: String,
+    /// Fix a gain (or a group: lambda, k, r) instead of searching it: NAME=VALUE, repeatable.
+    #[arg(long = "fix", value_name = "NAME=VALUE")]
+    fix: Vec<String>,
+    /// Put the paper's Table 2 gains in the initial swarm (as particle 0).
+    #[arg(long)]
+    warm_start: bool,
+    /// Flight length override, s (default: the scenario's, 20 s).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+struct Bar {
+    bar: ProgressBar,
+    particles: usize,
+}
+
+impl Observer for Bar {
+    fn on_evaluation(&self, _done: usize, _of: usize) {
+        self.bar.inc(1);
+    }
+
+    fn on_iteration(&mut self, p: &Progress<'_>) -> ControlFlow<()> {
+        let r = p.record;
+        self.bar.set_message(format!("best {:.5}", r.best_cost));
+        self.bar.println(format!(
+            "iteration {:>3}/{}: best {:.6}  (this iteration: best {:.6}, median {:.4}, failed {}/{})  {:.1} s",
+            r.iteration, p.iterations, r.best_cost, r.iteration_best, r.iteration_median, r.failed, self.particles, p.elapsed_s
+        ));
+        ControlFlow::Continue(())
+    }
+}
+
+fn main() {
+    if let Err(e) = run(Args::parse()) {
+        eprintln!("error: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
+    let law: LawKind = args.controller.parse()?;
+    let backend: BackendKind = args.backend.parse()?;
+    let scenario = Scenario::load(&args.scenario)?;
+    let mut problem = TuningProblem::paper(law, scenario, backend);
+    problem.sim.actuator.mode = args.actuator.parse::<ActuatorMode>()?;
+    if let Some(c) = &args.cost {
+        problem.cost = c.parse::<Cost>()?;
+    }
+    problem.flight.duration = args.duration;
+    for f in &args.fix {
+        let (name, value) = f
+            .split_once('=')
+            .ok_or_else(|| format!("--fix expects NAME=VALUE, got `{f}`"))?;
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| format!("--fix {name}: `{value}` is not a number"))?;
+        problem.space = problem.space.clone().fix(name.trim(), value)?;
+    }
+
+    let mut pso = problem.pso_config(args.seed);
+    pso.particles = args.particles;
+    pso.iterations = args.iterations;
+    pso.bounds = vec![[args.lower, args.upper]; problem.dims()];
+    for b in &args.bound {
+        let bad = || format!("--bound expects NAME=LO:HI, got `{b}`");
+        let (name, range) = b.split_once('=').ok_or_else(bad)?;
+        let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+        let (lo, hi): (f64, f64) = (
+            lo.trim().parse().map_err(|_| bad())?,
+            hi.trim().parse().map_err(|_| bad())?,
+        );
+        for d in problem.space.dimensions(name.trim())? {
+            pso.bounds[d] = [lo, hi];
+        }
+    }
+    pso.inertia = args.inertia;
+    pso.cognitive = args.cognitive;
+    pso.social = args.social;
+    pso.velocity_clamp = args.velocity_clamp;
+    pso.boundary = args.boundary.parse::<Boundary>()?;
+    if args.warm_start {
+        pso.initial = vec![problem.space.position(&SmcGains::paper(law))?];
+    }
+    problem.validate()?;
+    pso.validate()?;
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()?;
+    let total = (pso.particles * pso.iterations) as u64;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total)
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} flights, {per_sec}, eta {eta} {msg}",
+        )?
+        .progress_chars("=> "),
+    );
+    println!(
+        "tuning {} on {} ({} backend, cost {}): {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
+        law.controller_name(),
+        problem.scenario.name,
+        backend.name(),
+        problem.cost,
+        problem.dims(),
+        problem.space.names().join(" "),
+        pso.particles,
+        pso.iterations,
+        pso.seed,
+        pool.current_num_threads()
+    );
+    let mut observer = Bar {
+        bar,
+        particles: pso.particles,
+    };
+    let result = pool.install(|| tune(&problem, &pso, &mut observer))?;
+    observer.bar.finish_and_clear();
+
+    let out = args.out.unwrap_or_else(|| {
+        PathBuf::from(format!(
+            "tuned/{}_{}_{}_s{}.json",
+            law.controller_name().to_ascii_lowercase(),
+            problem.scenario.name,
+            backend.name(),
+            args.seed
+        ))
+    });
+    result.gains.save(&out)?;
+    let report_path = out.with_extension("report.json");
+    result.report(&problem, &pso).save(&report_path)?;
+
+    let g = &result.gains;
+    println!(
+        "best cost {:.6} after {} flights in {:.1} s ({:.1} flights/s on {} threads)",
+        result.best_cost,
+        result.pso.evaluations,
+        result.pso.wall_time_s,
+        result.pso.evaluations_per_s(),
+        result.threads
+    );
+    println!("  lambda {:.5?}", g.lambda);
+    println!("  k      {:.5?}", g.k);
+    if law == LawKind::ModifiedExponential {
+        println!("  R      {:.5?}", g.r);
+    }
+    if let Some(m) = &result.best_metrics {
+        println!("  ISE {:.4?}  CF1 {:.4}  CF2 {:.4}", m.ise(), m.cf1, m.cf2);
+    }
+    println!(
+        "gains: {}\nreport: {}",
+        out.display(),
+        report_path.display()
+    );
+    Ok(())
+}

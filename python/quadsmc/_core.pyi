@@ -1,0 +1,251 @@
+"""Type stubs of the native module ``quadsmc._core`` (the pyo3 crate ``quadsmc-python``)."""
+
+from os import PathLike
+from typing import Any, Callable, Mapping, Optional, Sequence, Union, final
+
+import numpy as np
+import numpy.typing as npt
+from typing_extensions import TypeAlias
+
+__all__ = [
+    "ACTION_MODES",
+    "ACT_DIM",
+    "BACKENDS",
+    "CHANNELS",
+    "CONTROLLERS",
+    "FLIGHT_CHANNELS",
+    "OBS_DIM",
+    "PARAM_NAMES",
+    "SCENARIOS",
+    "Controller",
+    "Env",
+    "EnvConfig",
+    "VecEnv",
+    "__version__",
+    "bench_native",
+    "default_params",
+    "flight_job",
+    "fly",
+    "fly_batch",
+    "reproduce",
+    "scenario_json",
+    "tune",
+]
+
+__version__: str
+OBS_DIM: int
+ACT_DIM: int
+SCENARIOS: list[str]
+ACTION_MODES: list[str]
+BACKENDS: list[str]
+PARAM_NAMES: list[str]
+CHANNELS: list[str]
+CONTROLLERS: list[str]
+FLIGHT_CHANNELS: list[str]
+
+_ScenarioLike: TypeAlias = Union[str, PathLike[str], Mapping[str, Any]]
+_ActionLike: TypeAlias = Union[npt.ArrayLike, Sequence[float]]
+_Info: TypeAlias = dict[str, Any]
+
+@final
+class EnvConfig:
+    """An environment's validated, immutable configuration (picklable)."""
+
+    def __new__(
+        cls,
+        scenario: Optional[_ScenarioLike] = None,
+        *,
+        action_mode: str = "rotor_speeds",
+        control_hz: float = 100.0,
+        physics_hz: float = 1000.0,
+        episode_seconds: Optional[float] = None,
+        backend: str = "rapier",
+        params: Optional[Mapping[str, float]] = None,
+        plant_params: Optional[Mapping[str, float]] = None,
+        noise: Union[bool, str, Mapping[str, Any], None] = None,
+        randomize: float = 0.0,
+        omega_max: Optional[float] = None,
+        motor_time_constant: Optional[float] = None,
+        max_tilt_command: Optional[float] = None,
+        ground: bool = True,
+        reward: Optional[Mapping[str, float]] = None,
+        termination: Optional[Mapping[str, Any]] = None,
+    ) -> EnvConfig: ...
+    @staticmethod
+    def from_json(text: str) -> EnvConfig: ...
+    def to_json(self) -> str: ...
+    def __eq__(self, other: object, /) -> bool: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def action_mode(self) -> str: ...
+    @property
+    def backend(self) -> str: ...
+    @property
+    def physics_hz(self) -> float: ...
+    @property
+    def control_hz(self) -> float: ...
+    @property
+    def substeps(self) -> int: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def episode_seconds(self) -> float: ...
+    @property
+    def params(self) -> dict[str, float]: ...
+    @property
+    def omega_max(self) -> float: ...
+    @property
+    def max_tilt_command(self) -> float: ...
+
+@final
+class Env:
+    """One environment (``quadsmc_env::QuadEnv``); see ``quadsmc.QuadSMCEnv``."""
+
+    def __new__(cls, config: EnvConfig) -> Env: ...
+    def reset(self, seed: Optional[int] = None) -> tuple[npt.NDArray[np.float32], _Info]: ...
+    def step(
+        self, action: _ActionLike
+    ) -> tuple[npt.NDArray[np.float32], float, bool, bool, _Info]: ...
+    @property
+    def config(self) -> EnvConfig: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def hover_action(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def end_reason(self) -> Optional[str]: ...
+    def state(self) -> dict[str, Any]: ...
+    def reference_path(self, n: int = 200) -> npt.NDArray[np.float64]: ...
+    def plant_params(self) -> dict[str, float]: ...
+
+@final
+class VecEnv:
+    """``num_envs`` environments stepped together (GIL released, same-step autoreset)."""
+
+    def __new__(
+        cls, config: EnvConfig, num_envs: int, num_threads: Optional[int] = None
+    ) -> VecEnv: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def num_threads(self) -> Optional[int]: ...
+    @property
+    def config(self) -> EnvConfig: ...
+    def reset(
+        self, seed: Optional[int] = None, seeds: Optional[list[Optional[int]]] = None
+    ) -> tuple[npt.NDArray[np.float32], _Info]: ...
+    def step(
+        self, actions: npt.ArrayLike
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float32],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        _Info,
+    ]: ...
+    def state(self, index: int) -> dict[str, Any]: ...
+    def reference_path(self, n: int = 200) -> npt.NDArray[np.float64]: ...
+    def __len__(self) -> int: ...
+
+@final
+class Controller:
+    """A benchmark controller as a policy for envs of one configuration."""
+
+    def __new__(
+        cls, name: str, config: EnvConfig, gains: Union[str, Mapping[str, Any], None] = None
+    ) -> Controller: ...
+    @staticmethod
+    def from_spec(config: EnvConfig, spec: Union[str, Mapping[str, Any]]) -> Controller: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def config(self) -> EnvConfig: ...
+    def spec_json(self) -> str: ...
+    def reset(self) -> None: ...
+    def act(
+        self, obs: npt.ArrayLike, episode_start: Union[bool, npt.ArrayLike, None] = None
+    ) -> npt.NDArray[np.float32]: ...
+    def reconstruct(self, obs: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
+
+def fly(
+    scenario: Optional[_ScenarioLike] = None,
+    controller: str = "msmc",
+    *,
+    gains: Union[str, Mapping[str, Any], None] = None,
+    backend: str = "rapier",
+    physics_hz: float = 1000.0,
+    control_hz: Optional[float] = None,
+    actuator: str = "wrench",
+    omega_max: Optional[float] = None,
+    motor_time_constant: Optional[float] = None,
+    duration: Optional[float] = None,
+    seed: int = 0,
+    record_every: Optional[int] = None,
+    stop: Union[str, Mapping[str, Any], None] = None,
+    params: Optional[Mapping[str, float]] = None,
+    plant_params: Optional[Mapping[str, float]] = None,
+    noise: Union[bool, str, Mapping[str, Any], None] = None,
+    ground: bool = True,
+    metrics: str = "full",
+) -> dict[str, Any]: ...
+def flight_job(
+    scenario: Optional[_ScenarioLike] = None,
+    controller: str = "msmc",
+    *,
+    gains: Union[str, Mapping[str, Any], None] = None,
+    backend: str = "rapier",
+    physics_hz: float = 1000.0,
+    control_hz: Optional[float] = None,
+    actuator: str = "wrench",
+    omega_max: Optional[float] = None,
+    motor_time_constant: Optional[float] = None,
+    duration: Optional[float] = None,
+    seed: int = 0,
+    record_every: Optional[int] = None,
+    stop: Union[str, Mapping[str, Any], None] = None,
+    params: Optional[Mapping[str, float]] = None,
+    plant_params: Optional[Mapping[str, float]] = None,
+    noise: Union[bool, str, Mapping[str, Any], None] = None,
+    ground: bool = True,
+    metrics: str = "full",
+) -> dict[str, Any]: ...
+def fly_batch(
+    jobs: list[dict[str, Any]], *, metrics: str = "full", signals: bool = False
+) -> list[dict[str, Any]]: ...
+def tune(
+    controller: str = "msmc",
+    scenario: _ScenarioLike | None = None,
+    *,
+    backend: str = "analytic",
+    actuator: str = "wrench",
+    cost: str | None = None,
+    particles: int = 200,
+    iterations: int = 50,
+    seed: int = 0,
+    duration: float | None = None,
+    lower: float = 0.0,
+    upper: float = 500.0,
+    inertia: float = 0.8,
+    cognitive: float = 0.8,
+    social: float = 1.2,
+    velocity_clamp: float | None = None,
+    boundary: str = "absorb",
+    fix: Mapping[str, float] | None = None,
+    warm_start: bool = False,
+    threads: int | None = None,
+    callback: Callable[[str, dict[str, float]], object] | None = None,
+) -> dict[str, Any]: ...
+def reproduce(
+    *,
+    backend: str = "rapier",
+    ground: bool = False,
+    scenarios: list[str] | None = None,
+    both_boundaries: bool = True,
+    tilt_limit: float | None = None,
+) -> tuple[str, dict[str, Any]]: ...
+def bench_native(config: EnvConfig, steps: int) -> float: ...
+def scenario_json(scenario: _ScenarioLike) -> str: ...
+def default_params() -> dict[str, float]: ...

@@ -1,0 +1,273 @@
+"""The ``quadsmc`` command: ``fly``, ``reproduce``, ``tune`` and ``bench`` over the library."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+__all__ = ["main"]
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def _write_json(path: str, data: Any) -> None:
+    p = Path(path)
+    if p.parent != Path():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(json.dumps(data, indent=2, default=_json_default))
+    print(f"wrote {p}")
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _table(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
+    cells = [[_fmt(r.get(c, "")) for c in columns] for r in rows]
+    widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(columns)]
+    out = ["  ".join(c.ljust(w) for c, w in zip(columns, widths))]
+    out.append("  ".join("-" * w for w in widths))
+    out += ["  ".join(v.ljust(w) for v, w in zip(row, widths)) for row in cells]
+    return "\n".join(out)
+
+
+# --- fly ---------------------------------------------------------------------------------
+def _cmd_fly(args: argparse.Namespace) -> int:
+    from quadsmc.flight import FLIGHT_CHANNELS, fly
+
+    flight = fly(
+        args.scenario,
+        args.controller,
+        gains=args.gains,
+        backend=args.backend,
+        physics_hz=args.physics_hz,
+        actuator=args.actuator,
+        duration=args.duration,
+        seed=args.seed,
+        record_every=10 if args.plot else None,
+    )
+    status = "completed" if flight.completed else f"stopped early: {flight.stop}"
+    print(
+        f"{flight.controller} on {flight.scenario} ({flight.backend}, {flight.actuator}): "
+        f"{flight.time_flown:.2f} s of {flight.duration:.2f} s, {status}"
+    )
+    if flight.metrics:
+        m = flight.metrics
+        rows = [
+            {"channel": name, "ise": ch["ise"], "mse": ch["mse"], "iae": ch["iae"],
+             "max_abs": ch["max_abs"], "final_abs": ch["final_abs"]}
+            for name, ch in zip(FLIGHT_CHANNELS, m["channels"])
+        ]
+        print(_table(rows, ["channel", "ise", "mse", "iae", "max_abs", "final_abs"]))
+        print(f"CF1 {m['cf1']:.6g}  CF2 {m['cf2']:.6g}  chattering index "
+              f"{m.get('chattering_index', float('nan')):.4g}")
+    if args.json:
+        _write_json(args.json, flight.__dict__)
+    if args.plot:
+        _plot_flight(flight, args.plot)
+    return 0
+
+
+def _plot_flight(flight: Any, path: str) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from quadsmc.flight import FLIGHT_CHANNELS
+
+    fig = Figure(figsize=(10, 6), dpi=100)
+    FigureCanvasAgg(fig)
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    s = flight.samples
+    ax3.plot(*s["ref_position"].T, "--", color="tab:gray", label="reference")
+    ax3.plot(*s["position"].T, color="tab:blue", label="flown")
+    ax3.set_title(f"{flight.controller} on {flight.scenario}")
+    ax3.legend()
+    ax = fig.add_subplot(1, 2, 2)
+    for i, name in enumerate(FLIGHT_CHANNELS[2:], start=2):
+        ax.plot(flight.time, flight.errors[:, i], label=f"e_{name}")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("error")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    print(f"wrote {path}")
+
+
+# --- reproduce ---------------------------------------------------------------------------
+PAPER_CONTROLLERS = ["smc", "s-smc", "ssf-smc", "msmc"]
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from quadsmc.tuning import reproduce
+
+    table, report = reproduce(
+        backend=args.backend,
+        ground=args.ground,
+        scenarios=None if args.scenarios == "all" else args.scenarios.split(","),
+        both_boundaries=not args.paper_boundary_only,
+        tilt_limit=args.tilt_limit,
+        progress=not args.quiet,
+    )
+    print(table, end="")
+    if args.json:
+        _write_json(args.json, report)
+    return 0
+
+
+# --- tune --------------------------------------------------------------------------------
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from quadsmc.tuning import tune
+
+    fix = {}
+    for item in args.fix:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--fix expects NAME=VALUE, got {item!r}")
+        try:
+            fix[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--fix {name}: {value!r} is not a number") from None
+    result = tune(
+        args.controller,
+        args.scenario,
+        backend=args.backend,
+        actuator=args.actuator,
+        cost=args.cost,
+        particles=args.particles,
+        iterations=args.iterations,
+        seed=args.seed,
+        duration=args.duration,
+        fix=fix or None,
+        warm_start=args.warm_start,
+        threads=args.threads,
+        progress=not args.quiet,
+    )
+    print(
+        f"best cost {result['best_cost']:.6g} after {result['evaluations']} flights in "
+        f"{result['wall_time_s']:.1f} s on {result['threads']} threads"
+    )
+    g = result["gains"]
+    for key in ("lambda", "k", "r"):
+        print(f"  {key:<6} {np.round(g[key], 5).tolist()}")
+    if args.out:
+        _write_json(args.out, g)
+    if args.report:
+        _write_json(args.report, result)
+    return 0
+
+
+# --- bench -------------------------------------------------------------------------------
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from quadsmc.bench import format_table, run_bench
+
+    threads: list[Optional[int]] = [None]
+    if args.threads:
+        threads = [None if t == "all" else int(t) for t in args.threads.split(",")]
+    rows = run_bench(
+        backends=args.backends.split(","),
+        substeps=[int(s) for s in args.substeps.split(",")],
+        num_envs=[int(n) for n in args.num_envs.split(",")],
+        threads=threads,
+        min_seconds=args.seconds,
+        progress=not args.quiet,
+    )
+    print(format_table(rows))
+    if args.json:
+        _write_json(args.json, [r.__dict__ | {"physics_steps_per_s": r.physics_steps_per_s}
+                                for r in rows])
+    return 0
+
+
+def _parser() -> argparse.ArgumentParser:
+    import quadsmc
+
+    p = argparse.ArgumentParser(
+        prog="quadsmc", description="Quadcopter sliding-mode control simulator and benchmark."
+    )
+    p.add_argument("--version", action="version", version=f"quadsmc {quadsmc.__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    f = sub.add_parser("fly", help="fly one controller on one scenario (Rust, 1 kHz)")
+    f.add_argument("--scenario", default="hover", help="preset name or .json/.toml file")
+    f.add_argument("--controller", default="msmc",
+                   help="smc, s-smc, ssf-smc, msmc, pid, se3 or an SMC gains .json")
+    f.add_argument("--gains", default=None, help="gains .json file (sliding-mode controllers)")
+    f.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS)
+    f.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
+    f.add_argument("--physics-hz", type=float, default=1000.0)
+    f.add_argument("--duration", type=float, default=None)
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--json", default=None, help="write the flight (signals, metrics) here")
+    f.add_argument("--plot", default=None, help="write a PNG of the path and errors here")
+    f.set_defaults(func=_cmd_fly)
+
+    r = sub.add_parser("reproduce", help="fly the paper's Table 3 (the four SMCs, Table 2 gains)")
+    r.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS)
+    r.add_argument("--ground", action="store_true",
+                   help="fly with the ground collider (off: the paper's model has no ground)")
+    r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
+    r.add_argument("--paper-boundary-only", action="store_true",
+                   help="skip the δ² = exp(-1/ε) variants of SSF-SMC and MSMC")
+    r.add_argument("--tilt-limit", type=float, default=None,
+                   help="clamp the roll/pitch set-points (rad; off as in the paper)")
+    r.add_argument("--json", default=None, help="write every metric of every flight here")
+    r.add_argument("--quiet", action="store_true")
+    r.set_defaults(func=_cmd_reproduce)
+
+    t = sub.add_parser("tune", help="PSO-tune a sliding-mode controller's gains")
+    t.add_argument("--controller", default="msmc", choices=PAPER_CONTROLLERS)
+    t.add_argument("--scenario", default="hover", help="preset name or .json/.toml file")
+    t.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS)
+    t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
+    t.add_argument("--cost", default=None,
+                   help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
+    t.add_argument("--particles", type=int, default=200)
+    t.add_argument("--iterations", type=int, default=50)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--duration", type=float, default=None, help="flight length, s")
+    t.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
+                   help="pin a gain (or a group: lambda, k, r); repeatable")
+    t.add_argument("--warm-start", action="store_true", help="seed the swarm with Table 2")
+    t.add_argument("--threads", type=int, default=None)
+    t.add_argument("--out", default=None, help="write the best gains (.json preset) here")
+    t.add_argument("--report", default=None, help="write the full report (.json) here")
+    t.add_argument("--quiet", action="store_true")
+    t.set_defaults(func=_cmd_tune)
+
+    b = sub.add_parser("bench", help="steps per second of the env layers")
+    b.add_argument("--backends", default="rapier,analytic")
+    b.add_argument("--substeps", default="1,10")
+    b.add_argument("--num-envs", default="1,64,1024")
+    b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
+    b.add_argument("--seconds", type=float, default=1.0, help="time per measurement")
+    b.add_argument("--json", default=None)
+    b.add_argument("--quiet", action="store_true")
+    b.set_defaults(func=_cmd_bench)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``quadsmc`` console script."""
+    args = _parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ValueError, TypeError) as e:
+        print(f"quadsmc {args.command}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,133 @@
+"""``quadsmc.fly``: the closed loop flown in Rust (1 kHz by default), numpy arrays out."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping, Optional, Union
+
+import numpy as np
+
+from quadsmc import _core
+from quadsmc.controllers import ControllerPolicy, _kind_and_gains
+
+__all__ = ["FLIGHT_CHANNELS", "Flight", "fly", "fly_batch"]
+
+FLIGHT_CHANNELS: list[str] = list(_core.FLIGHT_CHANNELS)
+
+
+@dataclass
+class Flight:
+    """A flown flight.
+
+    ``errors`` is ``(steps, 6)`` in the channel order ``[φ, θ, ψ, x, y, z]``
+    (``FLIGHT_CHANNELS``; φ and θ against the commanded set-points), ``wrench`` and
+    ``rotor_speeds`` are ``(steps, 4)``, all at the physics rate (``time``, ``dt``). ``metrics``
+    is the core's ``FlightMetrics`` (per-channel ISE/MSE/IAE/step figures, CF1, CF2, control
+    and chattering figures) as a dict; ``samples`` (with ``record_every``) the full state,
+    reference and set-points every ``record_every`` physics steps.
+    """
+
+    controller: str
+    scenario: str
+    backend: str
+    actuator: str
+    duration: float
+    steps: int
+    completed: bool
+    time_flown: float
+    stop: Optional[dict[str, Any]]
+    dt: float
+    time: np.ndarray
+    errors: np.ndarray
+    wrench: np.ndarray
+    rotor_speeds: np.ndarray
+    metrics: Optional[dict[str, Any]]
+    samples: Optional[dict[str, np.ndarray]]
+
+    @property
+    def cf1(self) -> float:
+        """The paper's cost CF1 (NaN without metrics)."""
+        return float(self.metrics["cf1"]) if self.metrics else float("nan")
+
+    @property
+    def cf2(self) -> float:
+        """The paper's cost CF2 (NaN without metrics)."""
+        return float(self.metrics["cf2"]) if self.metrics else float("nan")
+
+    def error(self, channel: str) -> np.ndarray:
+        """The error signal of one channel (``"x"``, ``"psi"``, ...)."""
+        return self.errors[:, FLIGHT_CHANNELS.index(channel)]
+
+    def summary(self) -> dict[str, Any]:
+        """A flat dict for tables: controller, scenario, completed, CF1, CF2, per-channel MSE."""
+        out: dict[str, Any] = {
+            "controller": self.controller,
+            "scenario": self.scenario,
+            "completed": self.completed,
+            "time_flown": self.time_flown,
+            "cf1": self.cf1,
+            "cf2": self.cf2,
+        }
+        if self.metrics:
+            for name, ch in zip(FLIGHT_CHANNELS, self.metrics["channels"]):
+                out[f"mse_{name}"] = ch["mse"]
+        return out
+
+
+def _flight(d: Mapping[str, Any]) -> Flight:
+    return Flight(**d)
+
+
+def _prepare(scenario: Any, controller: Union[str, ControllerPolicy], kw: dict[str, Any]) -> dict:
+    if isinstance(scenario, os.PathLike):
+        scenario = os.fspath(scenario)
+    name, gains = _kind_and_gains(controller)
+    if gains is not None and kw.get("gains") is None:
+        kw["gains"] = gains
+    return {"scenario": scenario, "controller": name, **kw}
+
+
+def fly(
+    scenario: Any = "hover",
+    controller: Union[str, ControllerPolicy] = "msmc",
+    **kwargs: Any,
+) -> Flight:
+    """Flies ``controller`` on ``scenario`` in Rust, the GIL released.
+
+    Args:
+        scenario: a preset name, a ``.json``/``.toml`` file or a dict.
+        controller: ``smc``, ``s-smc``, ``ssf-smc``, ``msmc``, ``pid``, ``se3`` (or an SMC gains
+            ``.json`` file, or a :class:`quadsmc.controllers.ControllerPolicy`).
+        gains: ``"paper"``/``"default"``, a ``.json`` file or a dict (see the controllers).
+        backend: ``"rapier"`` (default) or ``"analytic"``.
+        physics_hz: physics rate (1000); ``control_hz``: controller rate (default: every
+            physics step).
+        actuator: ``"wrench"`` (ideal, unlimited: the paper's model; default) or
+            ``"rotor_speeds"`` (rotors clamped to ``[0, omega_max]``).
+        omega_max, motor_time_constant, params, plant_params, noise, ground: as for the env.
+        duration: seconds (default: the scenario's). seed: the noise seed (0).
+        record_every: keep full samples every this many physics steps.
+        stop: ``None``/``"none"`` (fly to the end unless non-finite), ``"divergence"`` (the
+            tuner's bounds) or a dict ``{"max_abs_error": [6], "max_tilt", "max_impact_speed"}``.
+        metrics: ``"full"`` (default), ``"cheap"`` (no chattering figures) or ``"none"``.
+
+    Raises ``ValueError`` / ``TypeError`` naming a bad argument.
+    """
+    return _flight(_core.fly(**_prepare(scenario, controller, dict(kwargs))))
+
+
+def fly_batch(
+    jobs: Iterable[Mapping[str, Any]], metrics: str = "full", signals: bool = False
+) -> list[Flight]:
+    """Flies many flights in parallel in Rust (all cores, GIL released). Each job is a dict of
+    :func:`fly`'s arguments (``scenario``, ``controller``, ...). ``signals=False`` drops the
+    time series and keeps the metrics."""
+    prepared = []
+    for job in jobs:
+        kw = dict(job)
+        scenario = kw.pop("scenario", "hover")
+        controller = kw.pop("controller", "msmc")
+        kw.pop("metrics", None)
+        prepared.append(_core.flight_job(**_prepare(scenario, controller, kw)))
+    return [_flight(d) for d in _core.fly_batch(prepared, metrics=metrics, signals=signals)]

@@ -1,0 +1,133 @@
+"""PSO gain tuning and the paper's Table 3 reproduction, run by the Rust core.
+
+``tune`` wraps ``quadsmc_controllers::tuning::tune`` (the paper's Section 5 PSO: 200 particles,
+50 iterations, ``[0, 500]`` per gain by default; each evaluation is one closed-loop flight,
+the swarm evaluated in parallel). ``reproduce`` wraps ``quadsmc_controllers::reproduce::run``.
+Both release the GIL; ``progress=True`` shows a tqdm bar.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any, Callable, Optional, TypeVar
+
+from quadsmc import _core
+
+__all__ = ["reproduce", "tune"]
+
+T = TypeVar("T")
+
+
+def tune(
+    controller: str = "msmc",
+    scenario: Any = "hover",
+    *,
+    backend: str = "analytic",
+    actuator: str = "wrench",
+    cost: Optional[str] = None,
+    particles: Optional[int] = None,
+    iterations: Optional[int] = None,
+    seed: int = 0,
+    duration: Optional[float] = None,
+    fix: Optional[dict[str, float]] = None,
+    warm_start: bool = False,
+    threads: Optional[int] = None,
+    progress: bool = True,
+    callback: Optional[Callable[[str, dict[str, float]], None]] = None,
+    **pso: Any,
+) -> dict[str, Any]:
+    """Tunes ``controller``'s gains (``smc``, ``s-smc``, ``ssf-smc``, ``msmc``) on ``scenario``.
+
+    Returns the tuner's report: ``gains`` (a preset: pass it as ``gains=`` or save it as
+    ``.json``), ``best_cost``, ``best_metrics``, ``history``, ``evaluations``,
+    ``wall_time_s``, ... ``cost`` is ``"cf1"``, ``"cf2"`` or a weighted sum such as
+    ``"cf1 + 0.001*energy.u1"`` (default: the paper's for the scenario). ``pso`` takes
+    ``lower``, ``upper``, ``inertia``, ``cognitive``, ``social``, ``velocity_clamp``,
+    ``boundary``. Deterministic for a seed, whatever the thread count.
+    """
+    particles = 200 if particles is None else particles
+    iterations = 50 if iterations is None else iterations
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=particles * iterations, desc=f"tune {controller}", unit="flight")
+
+    def on_event(event: str, info: dict[str, float]) -> None:
+        if bar is not None:
+            bar.n = int(info["evaluations"])
+            if event == "iteration":
+                bar.set_postfix(best=f"{info['best_cost']:.5g}", refresh=False)
+            bar.refresh()
+        if callback is not None:
+            callback(event, info)
+
+    try:
+        return _core.tune(
+            controller,
+            scenario,
+            backend=backend,
+            actuator=actuator,
+            cost=cost,
+            particles=particles,
+            iterations=iterations,
+            seed=seed,
+            duration=duration,
+            fix=fix,
+            warm_start=warm_start,
+            threads=threads,
+            callback=on_event if (bar is not None or callback is not None) else None,
+            **pso,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _with_spinner(fn: Callable[[], T], desc: str) -> T:
+    """Runs `fn` (which releases the GIL) in a thread while a tqdm bar shows the elapsed time."""
+    from tqdm import tqdm
+
+    out: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            out["value"] = fn()
+        except BaseException as e:  # re-raised below, on the calling thread
+            out["error"] = e
+
+    t = threading.Thread(target=work, daemon=True)
+    with tqdm(desc=desc, bar_format="{desc}: {elapsed}") as bar:
+        t.start()
+        while t.is_alive():
+            t.join(0.2)
+            bar.refresh()
+            time.sleep(0)
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
+
+
+def reproduce(
+    *,
+    backend: str = "rapier",
+    ground: bool = False,
+    scenarios: Optional[list[str]] = None,
+    both_boundaries: bool = True,
+    tilt_limit: Optional[float] = None,
+    progress: bool = True,
+) -> tuple[str, dict[str, Any]]:
+    """Flies the paper's Table 3 (the four SMCs with Table 2 gains through the scenarios) and
+    returns ``(table, report)``: the printed comparison with the paper and its data."""
+
+    def run() -> tuple[str, dict[str, Any]]:
+        return _core.reproduce(
+            backend=backend,
+            ground=ground,
+            scenarios=scenarios,
+            both_boundaries=both_boundaries,
+            tilt_limit=tilt_limit,
+        )
+
+    return _with_spinner(run, "reproduce") if progress else run()

@@ -1,0 +1,414 @@
+//! `Controller`: a `quadsmc-controllers` controller driving the gym env from its observation.
+//!
+//! The observation carries errors, not absolute positions; every controller of the benchmark
+//! depends on the position and velocity only through `x − x_ref`, `x' − x_ref'` and on yaw
+//! through `ψ − ψ_ref` and trigonometric functions of ψ, so the measurement and reference are
+//! rebuilt with the reference at the origin: position = error, velocity = error rate, attitude
+//! from `R` (wrapped ψ), `ψ_ref = ψ − e_ψ`, reference acceleration and yaw rate/acceleration as
+//! observed. The command becomes the env's normalised action for its action mode.
+
+use std::sync::Mutex;
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use quadsmc_controllers::{
+    Allocation, ControlOutput, Controller, ControllerSpec, OutputMode, PidGains, Se3Gains, SmcGains,
+};
+use quadsmc_env::math::{euler_rates, DVec3};
+use quadsmc_env::{
+    ActionMode, Command, EnvConfig, Measurement, RefPoint, RotorMixer, ACT_DIM, OBS_DIM,
+};
+
+use crate::config::{from_dict, to_json, PyEnvConfig};
+use crate::convert::read_action;
+use crate::errors::{catch, invalid, panic_error};
+
+/// A controller error as `ValueError`.
+pub fn control_error(e: quadsmc_controllers::ControlError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// The controller spec for `name` (`smc`, `s-smc`, `ssf-smc`, `msmc`, `pid`, `se3`, or an SMC
+/// gains `.json` file) with `gains`: `None`/`"paper"`/`"default"`, a `.json` path (SMC) or a dict
+/// of the gains' JSON form (missing PID/SE(3) fields keep their defaults; an SMC dict may omit
+/// `name` and `law`).
+pub fn controller_spec(
+    name: &str,
+    gains: Option<&Bound<'_, PyAny>>,
+    nominal: &quadsmc_env::QuadParams,
+) -> PyResult<ControllerSpec> {
+    let base = ControllerSpec::by_name(name).map_err(control_error)?;
+    let Some(g) = gains.filter(|g| !g.is_none()) else {
+        return Ok(base);
+    };
+    if let Ok(s) = g.extract::<String>() {
+        return match s.as_str() {
+            "paper" | "default" => Ok(base),
+            path if path.ends_with(".json") => match base {
+                ControllerSpec::Smc { cascade, .. } => Ok(ControllerSpec::Smc {
+                    gains: SmcGains::load(path).map_err(control_error)?,
+                    cascade,
+                }),
+                _ => Err(PyValueError::new_err(format!(
+                    "a gains file is for the sliding-mode controllers, not `{name}`"
+                ))),
+            },
+            other => Err(PyValueError::new_err(format!(
+                "unknown gains `{other}` (expected \"paper\", \"default\", a .json file or a dict)"
+            ))),
+        };
+    }
+    Ok(match base {
+        ControllerSpec::Smc { gains, cascade } => {
+            // Complete a partial dict from the preset it refines.
+            let mut full: serde_json::Value =
+                serde_json::from_str(&gains.to_json()).expect("gains serialise");
+            let patch: serde_json::Value = from_dict(g, "gains")?;
+            if let (Some(obj), serde_json::Value::Object(p)) = (full.as_object_mut(), patch) {
+                for (k, v) in p {
+                    obj.insert(k, v);
+                }
+            }
+            let gains = SmcGains::from_json(&full.to_string()).map_err(control_error)?;
+            ControllerSpec::Smc { gains, cascade }
+        }
+        ControllerSpec::Pid { .. } => {
+            let gains: PidGains = from_dict(g, "gains")?;
+            gains.validate().map_err(control_error)?;
+            ControllerSpec::Pid { gains }
+        }
+        ControllerSpec::Se3 { .. } => {
+            let mut full: serde_json::Value =
+                serde_json::to_value(Se3Gains::for_params(nominal)).expect("gains serialise");
+            let patch: serde_json::Value = from_dict(g, "gains")?;
+            if let (Some(obj), serde_json::Value::Object(p)) = (full.as_object_mut(), patch) {
+                for (k, v) in p {
+                    obj.insert(k, v);
+                }
+            }
+            let gains: Se3Gains = serde_json::from_value(full).map_err(|e| invalid("gains", e))?;
+            gains.validate().map_err(control_error)?;
+            ControllerSpec::Se3 { gains: Some(gains) }
+        }
+    })
+}
+
+/// What the controller hands to the actuators for an env of `config`.
+pub fn output_mode(config: &EnvConfig) -> OutputMode {
+    match config.action_mode {
+        ActionMode::RotorSpeeds => OutputMode::RotorSpeeds {
+            omega_max: config.sim.actuator.omega_max,
+            allocation: Allocation::Prioritised,
+        },
+        ActionMode::Wrench | ActionMode::Attitude => OutputMode::Wrench,
+    }
+}
+
+/// The measurement and reference behind an observation (see the module documentation).
+pub fn reconstruct(obs: &[f64], time: f64) -> (Measurement, RefPoint) {
+    let r = |i: usize, j: usize| obs[6 + 3 * i + j];
+    let phi = r(2, 1).atan2(r(2, 2));
+    let theta = (-r(2, 0)).clamp(-1.0, 1.0).asin();
+    let psi = r(1, 0).atan2(r(0, 0));
+    let euler = [phi, theta, psi];
+    let body_rates = [obs[16], obs[17], obs[18]];
+    let m = Measurement {
+        time,
+        position: [obs[0], obs[1], obs[2]],
+        velocity: [obs[3], obs[4], obs[5]],
+        euler,
+        euler_rates: euler_rates(euler, DVec3::from_array(body_rates)),
+        body_rates,
+    };
+    let reference = RefPoint {
+        position: [0.0; 3],
+        velocity: [0.0; 3],
+        acceleration: [obs[19], obs[20], obs[21]],
+        yaw: [psi - obs[15], obs[22], obs[23]],
+    };
+    (m, reference)
+}
+
+/// The env's normalised action for a controller output, clipped to `[-1, 1]` (NaN stays NaN).
+pub fn to_action(out: &ControlOutput, config: &EnvConfig, yaw_ref: f64) -> [f64; ACT_DIM] {
+    let p = &config.sim.nominal;
+    let wmax = config.sim.actuator.omega_max;
+    let f = p.b * wmax * wmax;
+    let thrust = 2.0 * out.wrench[0] / (4.0 * f) - 1.0;
+    let a = match config.action_mode {
+        ActionMode::RotorSpeeds => {
+            let w = match out.command {
+                Command::RotorSpeeds(w) => w,
+                Command::Wrench(u) => RotorMixer::new(p).rotor_speeds(u, wmax),
+            };
+            w.map(|w| 2.0 * w / wmax - 1.0)
+        }
+        ActionMode::Wrench => {
+            let u = match out.command {
+                Command::Wrench(u) => u,
+                Command::RotorSpeeds(w) => RotorMixer::new(p).wrench(w),
+            };
+            [
+                2.0 * u[0] / (4.0 * f) - 1.0,
+                u[1] / f,
+                u[2] / f,
+                u[3] / (2.0 * p.d * wmax * wmax),
+            ]
+        }
+        ActionMode::Attitude => {
+            let mt = config.max_tilt_command;
+            [
+                thrust,
+                out.setpoint[0] / mt,
+                out.setpoint[1] / mt,
+                (out.setpoint[2] - yaw_ref) / std::f64::consts::PI,
+            ]
+        }
+    };
+    a.map(|v| {
+        if v.is_finite() {
+            v.clamp(-1.0, 1.0)
+        } else {
+            0.0
+        }
+    })
+}
+
+struct State {
+    /// The controller as built (cloned for each row).
+    template: Box<dyn Controller>,
+    /// One controller per row of a batched observation (row 0 for a single one).
+    rows: Vec<Box<dyn Controller>>,
+    /// Control steps since each row's last reset.
+    steps: Vec<u64>,
+}
+
+/// A controller of the benchmark as a policy for the gym env of `config`.
+#[pyclass(name = "Controller", module = "quadsmc._core")]
+pub struct PyController {
+    spec: ControllerSpec,
+    config: PyEnvConfig,
+    /// Controllers are `Send`, not `Sync`: the mutex makes the pyclass `Sync`.
+    state: Mutex<State>,
+    dt: f64,
+}
+
+impl PyController {
+    fn build(spec: ControllerSpec, config: PyEnvConfig) -> PyResult<Self> {
+        let c = &config.inner;
+        let template = spec
+            .build(&c.sim.nominal, &c.scenario, output_mode(c))
+            .map_err(control_error)?;
+        let dt = c.sim.physics_dt * c.substeps as f64;
+        Ok(Self {
+            spec,
+            dt,
+            state: Mutex::new(State {
+                template,
+                rows: Vec::new(),
+                steps: Vec::new(),
+            }),
+            config,
+        })
+    }
+}
+
+fn fresh(template: &dyn Controller) -> Box<dyn Controller> {
+    let mut c = template.boxed_clone();
+    c.reset();
+    c
+}
+
+#[pymethods]
+impl PyController {
+    /// `name`: `smc`, `s-smc`, `ssf-smc`, `msmc`, `pid`, `se3` (or an SMC gains `.json`);
+    /// `gains`: see `controller_spec`. Built for the nominal vehicle of `config`, its scenario's
+    /// ε, its control period and its action mode.
+    #[new]
+    #[pyo3(signature = (name, config, gains = None))]
+    fn new(name: &str, config: PyEnvConfig, gains: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let spec = controller_spec(name, gains, &config.inner.sim.nominal)?;
+        Self::build(spec, config)
+    }
+
+    /// Display name (`"MSMC"`, `"PID"`, ...).
+    #[getter]
+    fn name(&self) -> String {
+        self.spec.name()
+    }
+
+    /// The controller description as JSON (`{"type": "smc", "gains": {...}}`, ...).
+    fn spec_json(&self) -> String {
+        serde_json::to_string(&self.spec).expect("specs serialise")
+    }
+
+    /// Control period, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    #[getter]
+    fn config(&self) -> PyEnvConfig {
+        self.config.clone()
+    }
+
+    /// Forgets the internal state (integrators, filters) of every row.
+    fn reset(&self) {
+        let mut s = self.state.lock().expect("not poisoned");
+        s.rows.clear();
+        s.steps.clear();
+    }
+
+    /// Actions for an observation `(24,)` or a batch `(n, 24)`; `episode_start` (a bool or `n`
+    /// bools) resets the rows whose episode starts with this observation. Returns float32
+    /// actions of the matching shape, clipped to `[-1, 1]`. Each row has its own controller
+    /// state; a change of batch size starts fresh controllers.
+    #[pyo3(signature = (obs, episode_start = None))]
+    fn act<'py>(
+        &self,
+        py: Python<'py>,
+        obs: &Bound<'py, PyAny>,
+        episode_start: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let shape: Vec<usize> = numpy_shape(obs)?;
+        let (n, batched) = match shape.as_slice() {
+            [d] if *d == OBS_DIM => (1, false),
+            [n, d] if *d == OBS_DIM && *n > 0 => (*n, true),
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "observation has shape {shape:?}, expected (24,) or (n, 24)"
+                )))
+            }
+        };
+        let mut flat = vec![0f64; n * OBS_DIM];
+        let dims: Vec<usize> = if batched {
+            vec![n, OBS_DIM]
+        } else {
+            vec![OBS_DIM]
+        };
+        read_action(obs, &dims, &mut flat).map_err(|e| rename(py, e))?;
+        let starts: Vec<bool> = match episode_start {
+            None => vec![false; n],
+            Some(s) if s.is_none() => vec![false; n],
+            Some(s) => {
+                let v: Vec<bool> = if let Ok(b) = s.extract::<bool>() {
+                    vec![b; n]
+                } else {
+                    let np = py.import("numpy")?;
+                    np.call_method1("asarray", (s,))?
+                        .call_method1("astype", ("bool",))?
+                        .call_method0("ravel")?
+                        .extract()?
+                };
+                if v.len() != n {
+                    return Err(PyValueError::new_err(format!(
+                        "episode_start has {} entries for {n} observations",
+                        v.len()
+                    )));
+                }
+                v
+            }
+        };
+        let config = &self.config.inner;
+        let dt = self.dt;
+        let mut state = self.state.lock().expect("not poisoned");
+        if state.rows.len() != n {
+            state.rows = (0..n).map(|_| fresh(state.template.as_ref())).collect();
+            state.steps = vec![0; n];
+        }
+        let State { rows, steps, .. } = &mut *state;
+        let actions = catch(|| {
+            let mut out = vec![0f32; n * ACT_DIM];
+            for i in 0..n {
+                if starts[i] {
+                    rows[i].reset();
+                    steps[i] = 0;
+                }
+                let o = &flat[i * OBS_DIM..(i + 1) * OBS_DIM];
+                let (m, r) = reconstruct(o, steps[i] as f64 * dt);
+                let c = rows[i].control(&m, &r, dt);
+                steps[i] += 1;
+                let a = to_action(&c, config, r.yaw[0]);
+                for k in 0..ACT_DIM {
+                    out[i * ACT_DIM + k] = a[k] as f32;
+                }
+            }
+            out
+        })
+        .map_err(|m| panic_error("Controller.act()", &m))?;
+        let arr = PyArray1::from_vec(py, actions);
+        Ok(if batched {
+            arr.reshape([n, ACT_DIM])?.into_any()
+        } else {
+            arr.into_any()
+        })
+    }
+
+    /// The measurement and reference the controller sees for one observation (for checks).
+    fn reconstruct<'py>(
+        &self,
+        py: Python<'py>,
+        obs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mut o = [0f64; OBS_DIM];
+        read_action(obs, &[OBS_DIM], &mut o).map_err(|e| rename(py, e))?;
+        let (m, r) = reconstruct(&o, 0.0);
+        let d = PyDict::new(py);
+        d.set_item("position", PyArray1::from_slice(py, &m.position))?;
+        d.set_item("velocity", PyArray1::from_slice(py, &m.velocity))?;
+        d.set_item("euler", PyArray1::from_slice(py, &m.euler))?;
+        d.set_item("euler_rates", PyArray1::from_slice(py, &m.euler_rates))?;
+        d.set_item(
+            "ref_acceleration",
+            PyArray1::from_slice(py, &r.acceleration),
+        )?;
+        d.set_item("ref_yaw", PyArray1::from_slice(py, &r.yaw))?;
+        Ok(d)
+    }
+
+    /// Pickles as a fresh controller of the same description and env configuration.
+    fn __reduce__(slf: &Bound<'_, Self>) -> PyResult<(Py<PyAny>, (PyEnvConfig, String))> {
+        let restore = slf.get_type().getattr("from_spec")?;
+        let me = slf.borrow();
+        Ok((restore.unbind(), (me.config.clone(), me.spec_json())))
+    }
+
+    /// A controller from `spec_json()`'s form (a dict or JSON text).
+    #[staticmethod]
+    fn from_spec(config: PyEnvConfig, spec: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let text = match spec.extract::<String>() {
+            Ok(s) => s,
+            Err(_) => to_json(spec, "spec")?,
+        };
+        let spec: ControllerSpec = serde_json::from_str(&text).map_err(|e| invalid("spec", e))?;
+        Self::build(spec, config)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller({:?}, {})",
+            self.spec.name(),
+            self.config.describe()
+        )
+    }
+}
+
+fn numpy_shape(obs: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
+    let np = obs.py().import("numpy")?;
+    np.call_method1("shape", (obs,))
+        .and_then(|s| s.extract())
+        .map_err(|e| PyTypeError::new_err(format!("observation must be an array: {e}")))
+}
+
+/// `read_action`'s messages say "action"; here it is the observation.
+fn rename(py: Python<'_>, e: PyErr) -> PyErr {
+    let msg = e.value(py).to_string().replacen("action", "observation", 1);
+    if e.is_instance_of::<PyTypeError>(py) {
+        PyTypeError::new_err(msg)
+    } else {
+        PyValueError::new_err(msg)
+    }
+}

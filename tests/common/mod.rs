@@ -1,0 +1,51 @@
+//! Shared set-up of the closed-loop tests.
+#![allow(dead_code)]
+
+use quadsmc_controllers::*;
+use quadsmc_env::*;
+
+/// The reproduction configuration (`controllers::reproduce`): 1 kHz physics, ideal wrench
+/// actuation, no ground collider (the paper's model has no ground reaction).
+pub fn paper_sim(backend: BackendKind) -> SimConfig {
+    let mut sim = SimConfig::default();
+    sim.plant.backend = backend;
+    sim.plant.ground = false;
+    sim
+}
+
+/// Flies a paper SMC (Table 2, paper cascade) through a preset.
+pub fn fly_paper(law: LawKind, scenario: &str, backend: BackendKind) -> Flight {
+    fly_gains(SmcGains::paper(law), scenario, backend)
+}
+
+pub fn fly_gains(gains: SmcGains, scenario: &str, backend: BackendKind) -> Flight {
+    let job = FlightJob::new(
+        paper_sim(backend),
+        Scenario::preset(scenario).unwrap(),
+        ControllerSpec::smc(gains),
+    );
+    job.fly().unwrap()
+}
+
+/// Largest |e| of channel `i` from time `from` (s) on.
+pub fn max_abs_from(f: &Flight, i: usize, from: f64) -> f64 {
+    let k = ((from / f.signals.dt).round() as usize).min(f.signals.len());
+    f.signals.errors[i][k..]
+        .iter()
+        .fold(0.0, |m, e| m.max(e.abs()))
+}
+
+/// Every recorded signal is finite.
+pub fn all_finite(f: &Flight) -> bool {
+    let s = &f.signals;
+    s.errors
+        .iter()
+        .chain(&s.wrench)
+        .chain(&s.rotor_speeds)
+        .all(|v| v.iter().all(|x| x.is_finite()))
+}
+
+/// Relative difference `a/b − 1`.
+pub fn rel(a: f64, b: f64) -> f64 {
+    a / b - 1.0
+}
