@@ -42,6 +42,10 @@ struct Args {
     /// wrench (ideal U1..U4, the paper's) or rotor_speeds (clamped rotor speeds).
     #[arg(long, default_value = "wrench")]
     actuator: String,
+    /// Fly with the ground collider (off by default, as in the reproduction: the paper's model
+    /// has no ground).
+    #[arg(long)]
+    ground: bool,
     /// Where to write the best gains (default tuned/<controller>_<scenario>_<backend>_s<seed>.json).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -120,6 +124,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = Scenario::load(&args.scenario)?;
     let mut problem = TuningProblem::paper(law, scenario, backend);
     problem.sim.actuator.mode = args.actuator.parse::<ActuatorMode>()?;
+    problem.sim.plant.ground = args.ground;
     if let Some(c) = &args.cost {
         problem.cost = c.parse::<Cost>()?;
     }

@@ -145,6 +145,11 @@ impl TuningProblem {
     pub fn paper(law: LawKind, scenario: Scenario, backend: BackendKind) -> Self {
         let mut sim = SimConfig::default();
         sim.plant.backend = backend;
+        // As in the reproduction (`reproduce.rs`): the paper's model has no ground reaction, and
+        // with the collider the paper-style gains' first attitude commands roll the airframe on
+        // its edge, so tuned gains would not be comparable with Table 2. Set
+        // `sim.plant.ground = true` to tune for take-off from the ground.
+        sim.plant.ground = false;
         Self {
             sim,
             cost: Cost::for_scenario(&scenario),
