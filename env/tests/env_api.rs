@@ -198,7 +198,8 @@ fn bad_actions_and_order_are_errors() {
 
 #[test]
 fn bad_configs_name_the_field() {
-    let cases: Vec<(Box<dyn Fn(&mut EnvConfig)>, &str)> = vec![
+    type Mutation = Box<dyn Fn(&mut EnvConfig)>;
+    let cases: Vec<(Mutation, &str)> = vec![
         (Box::new(|c| c.sim.physics_dt = 0.0), "physics_dt"),
         (Box::new(|c| c.sim.physics_dt = f64::NAN), "physics_dt"),
         (Box::new(|c| c.sim.nominal.m = -1.0), "params.m"),

@@ -1,5 +1,8 @@
 //! Scenario references, disturbance and noise against their definitions (MODEL.md §5).
 
+// The paper writes the period as 6.28 s, not 2π.
+#![allow(clippy::approx_constant)]
+
 use quadsmc_env::*;
 use std::f64::consts::PI;
 
@@ -252,7 +255,11 @@ fn initial_yaw_beyond_pi_is_kept_continuous() {
     s.initial_yaw = 5.0;
     let mut sim = Simulator::new(SimConfig::default(), s).unwrap();
     sim.reset(0);
-    assert!((sim.truth().euler[2] - 5.0).abs() < 1e-12, "{}", sim.truth().euler[2]);
+    assert!(
+        (sim.truth().euler[2] - 5.0).abs() < 1e-12,
+        "{}",
+        sim.truth().euler[2]
+    );
     let p = *sim.plant_params();
     sim.step(Command::Wrench([p.m * p.g, 0.0, 0.0, 0.0]));
     assert!((sim.truth().euler[2] - 5.0).abs() < 1e-9);
