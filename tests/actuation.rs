@@ -109,12 +109,7 @@ fn every_controller_holds_a_hover_with_clamped_rotors() {
             })
             .count() as f64
             / n as f64;
-        let e: Vec<f64> = f
-            .signals
-            .errors
-            .iter()
-            .map(|c| c.last().unwrap().abs())
-            .collect();
+        let e = final_abs_errors(&f);
         eprintln!(
             "{:8} final |e| {e:.4?}, rotors saturated on {:.1} % of the samples",
             f.controller,
@@ -187,12 +182,7 @@ fn hover_step_with_clamped_rotors() {
             .iter()
             .flatten()
             .fold(0.0f64, |m, w| m.max(*w));
-        let e: Vec<f64> = f
-            .signals
-            .errors
-            .iter()
-            .map(|c| c.last().unwrap().abs())
-            .collect();
+        let e = final_abs_errors(&f);
         eprintln!(
             "{:26} {:?} at {:.2} s, final |e| {e:.4?}, peak rotor {peak:.0} rad/s",
             f.controller,

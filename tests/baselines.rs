@@ -33,9 +33,7 @@ fn pid_and_se3_fly_every_scenario_with_ideal_actuation() {
         ControllerSpec::by_name("se3").unwrap(),
     ] {
         for f in every_scenario(sim, &spec) {
-            let late = (3..6)
-                .map(|i| max_abs_from(&f, i, 10.0))
-                .fold(0.0, f64::max);
+            let late = max_position_error_from(&f, 10.0);
             let m = f.metrics(&MetricOptions::cheap());
             eprintln!(
                 "{:4} {:17} {:?} max position error after 10 s {late:.3} m, CF1 {:.2}, CF2 {:.3}",
@@ -70,9 +68,7 @@ fn baselines_with_clamped_rotors() {
         ControllerSpec::by_name("se3").unwrap(),
     ] {
         for f in every_scenario(sim, &spec) {
-            let late = (3..6)
-                .map(|i| max_abs_from(&f, i, 10.0))
-                .fold(0.0, f64::max);
+            let late = max_position_error_from(&f, 10.0);
             eprintln!(
                 "{:4} {:17} {:?} at {:.2} s, max position error after 10 s {late:.3} m",
                 f.controller,

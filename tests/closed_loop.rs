@@ -24,12 +24,7 @@ fn every_smc_hovers_at_the_setpoint() {
     for f in all_paper("hover", BackendKind::Rapier) {
         assert!(f.completed(), "{}: {:?}", f.controller, f.stop);
         assert!(all_finite(&f), "{}", f.controller);
-        let e: Vec<f64> = f
-            .signals
-            .errors
-            .iter()
-            .map(|c| c.last().unwrap().abs())
-            .collect();
+        let e = final_abs_errors(&f);
         eprintln!("{:8} final |e| = {e:.3?}", f.controller);
         for i in 3..6 {
             assert!(e[i] < 0.01, "{} {}: {}", f.controller, CHANNELS[i], e[i]);
@@ -178,45 +173,77 @@ fn simplified_model_reproduces_the_independent_check() {
 }
 
 /// Lyapunov (eqs 38–46): with `V = S²/2`, `V' = S(−λS − σ(S) + d)` is negative whenever the
-/// disturbance the channel sees is below what the law rejects, `|d| < λ|S| + |σ(S)|`. Along the
-/// reaching phase of every channel (from the start until |S| has fallen to 1 % of its largest
-/// value) of a disturbed hover (d = sin 0.5t on all six channels), V must decrease at every step
-/// where that bound holds, with the lumped disturbance estimated from the flight,
-/// `d_k = (S_{k+1} − S_k)/dt + λS_k + σ(S_k)`. The bound must hold on most of the reaching phase
-/// of the decoupled channels ψ and z, so that the check is not vacuous.
+/// disturbance the channel sees is below what the law rejects, `|d| < λ|S| + |σ(S)|`.
+///
+/// Checked on the two channels whose lumped disturbance has a bound known from the model alone,
+/// each excited on its own so that nothing couples into it:
+/// * z in a pure climb (0 → 2 m, level, disturbance `sin 0.5t` on z only):
+///   `d = sin 0.5t − Kftz z'/m`, so `|d| ≤ 1 + Kftz|z'|/m`;
+/// * ψ in a pure yaw step (0 → 2 rad at constant height, disturbance on ψ only; p = q = 0 so no
+///   coupling): `d = sin 0.5t − Kfaz r|r|/Iz`, so `|d| ≤ 1 + Kfaz r²/Iz`.
+///
+/// Along the reaching phase (until |S| has fallen to 1 % of its peak), at every step where
+/// `λ|S| + |σ(S)|` exceeds that bound by 10 %, V must fall. A wrong sign in σ, a wrong λ term
+/// or a law that is not odd fails it; and the bound must hold on most of the phase, so the
+/// check is not vacuous.
 #[test]
 fn lyapunov_function_decreases_while_reaching() {
-    let mut scenario = Scenario::preset("hover").unwrap();
-    scenario.disturbance = Some(Disturbance::paper());
-    for law in LawKind::ALL {
-        let mut sim = Simulator::new(paper_sim(BackendKind::Analytic), scenario.clone()).unwrap();
-        let mut c =
-            SlidingModeController::paper(law, sim.nominal_params(), scenario.epsilon).unwrap();
-        let dt = sim.dt();
-        sim.reset(0);
-        c.reset();
-        let (mut s, mut sigma) = (Vec::new(), Vec::new());
-        for _ in 0..3000 {
-            let m = sim.measure();
-            let out = c.control(&m, &sim.reference(), dt);
-            s.push(c.diagnostics().surface);
-            sigma.push(c.diagnostics().switching);
-            sim.step(out.command);
-        }
-        for i in 0..6 {
+    let p = QuadParams::default();
+    // (channel index, reference, disturbance amplitudes, bound on |d| from the measurement)
+    type Bound = fn(&QuadParams, &Measurement) -> f64;
+    let z_bound: Bound = |p, m| 1.0 + p.kftz * m.velocity[2].abs() / p.m;
+    let yaw_bound: Bound = |p, m| 1.0 + p.kfaz * m.body_rates[2].powi(2) / p.iz;
+    let cases: [(usize, Reference, [f64; 6], [f64; 3], Bound); 2] = [
+        (
+            5,
+            Reference::hold(0.0, 0.0, 2.0, 0.0),
+            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            [0.0; 3],
+            z_bound,
+        ),
+        (
+            2,
+            Reference::hold(0.0, 0.0, 1.0, 2.0),
+            [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            yaw_bound,
+        ),
+    ];
+    for (i, reference, amplitude, start, bound) in cases {
+        let mut scenario = Scenario::preset("hover").unwrap();
+        scenario.reference = reference;
+        scenario.initial_position = start;
+        scenario.disturbance = Some(Disturbance {
+            amplitude,
+            ..Disturbance::paper()
+        });
+        for law in LawKind::ALL {
+            let mut sim =
+                Simulator::new(paper_sim(BackendKind::Analytic), scenario.clone()).unwrap();
+            let mut c = SlidingModeController::paper(law, &p, scenario.epsilon).unwrap();
+            let dt = sim.dt();
+            sim.reset(0);
+            c.reset();
+            let (mut s, mut sigma, mut d_max) = (Vec::new(), Vec::new(), Vec::new());
+            for _ in 0..3000 {
+                let m = sim.measure();
+                let out = c.control(&m, &sim.reference(), dt);
+                s.push(c.diagnostics().surface[i]);
+                sigma.push(c.diagnostics().switching[i]);
+                d_max.push(bound(&p, &m));
+                sim.step(out.command);
+            }
             let lambda = c.channels()[i].surface.lambda;
-            let s_peak = s.iter().fold(0.0f64, |a, v| a.max(v[i].abs()));
+            let s_peak = s.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let end = s
                 .iter()
-                .position(|v| v[i].abs() <= 0.01 * s_peak)
+                .position(|v| v.abs() <= 0.01 * s_peak)
                 .unwrap_or(s.len() - 1);
             let (mut held, mut violations) = (0, 0);
             for k in 0..end {
-                let (s0, s1) = (s[k][i], s[k + 1][i]);
-                let d = (s1 - s0) / dt + lambda * s0 + sigma[k][i];
-                if d.abs() < lambda * s0.abs() + sigma[k][i].abs() {
+                if lambda * s[k].abs() + sigma[k].abs() > 1.1 * d_max[k] {
                     held += 1;
-                    if s1 * s1 >= s0 * s0 {
+                    if s[k + 1] * s[k + 1] >= s[k] * s[k] {
                         violations += 1;
                     }
                 }
@@ -229,14 +256,16 @@ fn lyapunov_function_decreases_while_reaching() {
                 end,
                 100.0 * share
             );
-            assert_eq!(violations, 0, "{law:?} {}", CHANNELS[i]);
-            if i == 2 || i == 5 {
-                assert!(
-                    share > 0.8,
-                    "{law:?} {}: bound held on {share}",
-                    CHANNELS[i]
-                );
-            }
+            assert_eq!(
+                violations, 0,
+                "{law:?} {}: V rose where the bound held",
+                CHANNELS[i]
+            );
+            assert!(
+                share > 0.8,
+                "{law:?} {}: bound held on only {share}",
+                CHANNELS[i]
+            );
         }
     }
 }

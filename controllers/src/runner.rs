@@ -227,10 +227,14 @@ pub fn fly(
     let duration = opts.duration.unwrap_or(sim.scenario().duration);
     let n = (duration / dt).round() as usize;
     let control_dt = dt * opts.control_every as f64;
-    let mut signals = Signals::with_capacity(n, dt);
+    // Reserve for the planned flight, but no more than a bound: `n` comes from user input (a
+    // very long duration or a tiny step would make the reservation itself fail); longer
+    // flights grow their buffers as they go.
+    const MAX_RESERVE: usize = 1 << 16;
+    let mut signals = Signals::with_capacity(n.min(MAX_RESERVE), dt);
     let mut samples = Vec::new();
     if let Record::Every(every) = opts.record {
-        samples.reserve(n / every + 1);
+        samples.reserve((n / every + 1).min(MAX_RESERVE));
     }
     let stop = &opts.stop;
     let mut out = None;

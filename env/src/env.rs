@@ -264,6 +264,21 @@ impl EnvConfig {
                 "must be < 1 (a fraction)",
             ));
         }
+        if self.randomize > 0.0 {
+            // Every randomised parameter lies between these two extremes (the product is
+            // monotonic in the factor), so `reset` can never draw an invalid plant.
+            let plant = self.scenario.params.apply(&self.sim.nominal)?;
+            for factor in [1.0 - self.randomize, 1.0 + self.randomize] {
+                plant.scaled(factor).validate().map_err(|e| {
+                    ConfigError::invalid(
+                        "randomize",
+                        format!(
+                            "scaling the plant's parameters by {factor} makes them invalid: {e}"
+                        ),
+                    )
+                })?;
+            }
+        }
         positive("max_tilt_command", self.max_tilt_command)
     }
 

@@ -100,12 +100,16 @@ impl QuadParams {
     }
 
     /// Sets the parameter called `name`; the value is checked by [`QuadParams::validate`].
+    /// On an error the parameters are left unchanged.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
-        let slot = self
+        let mut next = *self;
+        let slot = next
             .slot(name)
             .ok_or_else(|| ConfigError::unknown("parameter", name, &Self::NAMES))?;
         *slot = value;
-        self.validate()
+        next.validate()?;
+        *self = next;
+        Ok(())
     }
 
     /// Rejects non-finite values, non-positive mass, inertia, arm, coefficients and gravity, and
@@ -197,6 +201,8 @@ mod tests {
         assert!(e.to_string().contains("params.iz"), "{e}");
         let e = p.set("mass", 1.0).unwrap_err();
         assert!(e.to_string().contains("mass"), "{e}");
+        // A refused value is not kept.
+        assert_eq!(p, QuadParams::default());
     }
 
     #[test]

@@ -82,6 +82,19 @@ impl Simulator {
     pub fn new(config: SimConfig, scenario: Scenario) -> Result<Self, ConfigError> {
         config.validate()?;
         scenario.validate()?;
+        if let Some(noise) = &scenario.noise {
+            // The measurement is taken once per physics step: a shorter hold never shows, and
+            // the stream would draw `duration / sample_time` samples (a hang for tiny values).
+            if noise.sample_time < config.physics_dt * (1.0 - 1e-9) {
+                return Err(ConfigError::invalid(
+                    "noise.sample_time",
+                    format!(
+                        "must be >= physics_dt ({}), got {}",
+                        config.physics_dt, noise.sample_time
+                    ),
+                ));
+            }
+        }
         let plant_params = scenario.params.apply(&config.nominal)?;
         let state = Self::initial_state(&scenario);
         let plant = Plant::new(&config.plant, &plant_params, &state, config.physics_dt);

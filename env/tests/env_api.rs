@@ -222,6 +222,25 @@ fn bad_configs_name_the_field() {
         ),
         (Box::new(|c| c.randomize = 1.5), "randomize"),
         (Box::new(|c| c.sim.actuator.omega_max = -5.0), "omega_max"),
+        // Valid alone, but randomisation could draw an infinite mass: refused up front.
+        (
+            Box::new(|c| {
+                c.sim.nominal.m = 1.5e308;
+                c.randomize = 0.5;
+            }),
+            "randomize",
+        ),
+        // A hold shorter than a physics step never shows and would draw without end.
+        (
+            Box::new(|c| {
+                c.scenario.noise = Some(NoiseSpec {
+                    power: 0.01,
+                    sample_time: 1e-12,
+                    seed: None,
+                })
+            }),
+            "noise.sample_time",
+        ),
     ];
     for (mutate, field) in cases {
         let mut c = config("hover");

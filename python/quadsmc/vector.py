@@ -35,8 +35,10 @@ class QuadSMCVectorEnv(VectorEnv):
     env reset with ``s + i`` bit for bit; ``seed`` may also be a list of per-env seeds.
 
     Arguments: those of :class:`quadsmc.QuadSMCEnv` (without ``render_mode``), plus
-    ``num_envs`` and ``num_threads`` (a private thread pool of that size; default: one thread
-    per core).
+    ``num_envs`` and ``num_threads`` (a private thread pool of that size; default: rayon's
+    global pool, one thread per core). Each step hands the work to the pool and waits, which
+    costs tens of µs: the vector env pays off from a few dozen envs on (one env is stepped on
+    the calling thread).
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention)

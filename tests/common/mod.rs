@@ -35,6 +35,21 @@ pub fn max_abs_from(f: &Flight, i: usize, from: f64) -> f64 {
         .fold(0.0, |m, e| m.max(e.abs()))
 }
 
+/// Largest |e| of the position channels x, y, z from time `from` (s) on.
+pub fn max_position_error_from(f: &Flight, from: f64) -> f64 {
+    (3..6).map(|i| max_abs_from(f, i, from)).fold(0.0, f64::max)
+}
+
+/// |e| of every channel at the last recorded sample (NaN for a flight with no samples, so that
+/// a bound on it fails with the flight's name rather than panicking).
+pub fn final_abs_errors(f: &Flight) -> Vec<f64> {
+    f.signals
+        .errors
+        .iter()
+        .map(|c| c.last().map_or(f64::NAN, |x| x.abs()))
+        .collect()
+}
+
 /// Every recorded signal is finite.
 pub fn all_finite(f: &Flight) -> bool {
     let s = &f.signals;

@@ -26,12 +26,47 @@ use crate::reaching::LawKind;
 /// assert!(GainSpace::paper(LawKind::Sign).fix("mu", 1.0).is_err());
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(try_from = "GainSpaceFields")]
 pub struct GainSpace {
     /// Where the fixed entries (and law, μ, ε, boundary) come from.
     pub base: SmcGains,
     /// Indices of the searched entries in the flat vector, ascending.
     tuned: Vec<usize>,
+}
+
+/// A [`GainSpace`] as it reads from JSON, before its indices are checked: an index past the
+/// law's vector (or a repeated one) from a front end must be an error, not a panic later.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GainSpaceFields {
+    base: SmcGains,
+    tuned: Vec<usize>,
+}
+
+impl TryFrom<GainSpaceFields> for GainSpace {
+    type Error = TuningError;
+    fn try_from(f: GainSpaceFields) -> Result<Self, TuningError> {
+        let n = SmcGains::dims(f.base.law);
+        if let Some(&i) = f.tuned.iter().find(|&&i| i >= n) {
+            return Err(TuningError::invalid(
+                "space.tuned",
+                format!(
+                    "index {i} is out of range: {} has {n} gains",
+                    f.base.law.controller_name()
+                ),
+            ));
+        }
+        if f.tuned.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(TuningError::invalid(
+                "space.tuned",
+                format!("indices must be strictly ascending, got {:?}", f.tuned),
+            ));
+        }
+        Ok(Self {
+            base: f.base,
+            tuned: f.tuned,
+        })
+    }
 }
 
 impl GainSpace {
@@ -257,5 +292,30 @@ mod tests {
             .position(&SmcGains::paper(LawKind::ModifiedExponential))
             .unwrap_err();
         assert!(e.to_string().contains("gains.law"));
+    }
+
+    #[test]
+    fn json_indices_are_checked() {
+        let s = GainSpace::paper(LawKind::Sign).tune_only(&["k"]).unwrap();
+        let text = serde_json::to_string(&s).unwrap();
+        assert_eq!(serde_json::from_str::<GainSpace>(&text).unwrap(), s);
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for (tuned, why) in [
+            (serde_json::json!([0, 12]), "out of range"),
+            (serde_json::json!([3, 3]), "ascending"),
+        ] {
+            v["tuned"] = tuned;
+            let e = serde_json::from_value::<GainSpace>(v.clone())
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("space.tuned") && e.contains(why), "{e}");
+        }
+        v["tuned"] = serde_json::json!([6, 7]);
+        assert!(serde_json::from_value::<GainSpace>(v.clone()).is_ok());
+        v["extra"] = serde_json::json!(1);
+        let e = serde_json::from_value::<GainSpace>(v)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field"), "{e}");
     }
 }
