@@ -15,10 +15,20 @@ use crate::errors::{config_error, invalid};
 /// A dict (or any JSON-serialisable object) as JSON text, through Python's `json` module (its
 /// float repr round-trips exactly).
 pub fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
-    let json = obj.py().import("json")?;
-    json.call_method1("dumps", (obj,))
+    let py = obj.py();
+    let json = py.import("json")?;
+    let kw = PyDict::new(py);
+    kw.set_item("allow_nan", false)?;
+    json.getattr("dumps")?
+        .call((obj,), Some(&kw))
         .and_then(|s| s.extract::<String>())
-        .map_err(|e| PyTypeError::new_err(format!("`{what}` is not JSON-serialisable: {e}")))
+        .map_err(|e| {
+            if e.is_instance_of::<PyValueError>(py) {
+                invalid(what, "contains a NaN or infinite number")
+            } else {
+                PyTypeError::new_err(format!("`{what}` is not JSON-serialisable: {e}"))
+            }
+        })
 }
 
 /// A serde value from a Python dict; the error names `what` and the offending field.

@@ -55,10 +55,6 @@ impl PyEnv {
             poisoned: false,
         })
     }
-
-    pub fn inner(&self) -> &QuadEnv {
-        &self.env
-    }
 }
 
 #[pymethods]
