@@ -350,12 +350,14 @@ pub struct StepResult {
 /// | 19–21 | reference acceleration `ξ_ref''`, m/s² |
 /// | 22–23 | reference yaw rate and acceleration |
 pub fn observation(m: &Measurement, r: &RefPoint) -> [f32; OBS_DIM] {
+    // Saturating cast: a huge but finite state must not become an infinite observation.
+    let f = |x: f64| x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
     let mut o = [0f32; OBS_DIM];
     for i in 0..3 {
-        o[i] = (m.position[i] - r.position[i]) as f32;
-        o[3 + i] = (m.velocity[i] - r.velocity[i]) as f32;
-        o[16 + i] = m.body_rates[i] as f32;
-        o[19 + i] = r.acceleration[i] as f32;
+        o[i] = f(m.position[i] - r.position[i]);
+        o[3 + i] = f(m.velocity[i] - r.velocity[i]);
+        o[16 + i] = f(m.body_rates[i]);
+        o[19 + i] = f(r.acceleration[i]);
     }
     let rot = DMat3::from_quat(quat_from_euler_zyx(m.euler[0], m.euler[1], m.euler[2]));
     for row in 0..3 {
@@ -363,9 +365,9 @@ pub fn observation(m: &Measurement, r: &RefPoint) -> [f32; OBS_DIM] {
             o[6 + 3 * row + col] = rot.col(col)[row] as f32;
         }
     }
-    o[15] = (m.euler[2] - r.yaw[0]) as f32;
-    o[22] = r.yaw[1] as f32;
-    o[23] = r.yaw[2] as f32;
+    o[15] = f(m.euler[2] - r.yaw[0]);
+    o[22] = f(r.yaw[1]);
+    o[23] = f(r.yaw[2]);
     o
 }
 

@@ -317,3 +317,15 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn observation_saturates_instead_of_overflowing() {
+    let m = Measurement {
+        velocity: [1e300, -1e300, 0.0],
+        ..Default::default()
+    };
+    let o = observation(&m, &RefPoint::default());
+    assert!(o.iter().all(|x| x.is_finite()));
+    assert_eq!(o[3], f32::MAX);
+    assert_eq!(o[4], -f32::MAX);
+}
