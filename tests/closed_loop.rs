@@ -193,7 +193,8 @@ fn lyapunov_function_decreases_while_reaching() {
     type Bound = fn(&QuadParams, &Measurement) -> f64;
     let z_bound: Bound = |p, m| 1.0 + p.kftz * m.velocity[2].abs() / p.m;
     let yaw_bound: Bound = |p, m| 1.0 + p.kfaz * m.body_rates[2].powi(2) / p.iz;
-    let cases: [(usize, Reference, [f64; 6], [f64; 3], Bound); 2] = [
+    type Case = (usize, Reference, [f64; 6], [f64; 3], Bound);
+    let cases: [Case; 2] = [
         (
             5,
             Reference::hold(0.0, 0.0, 2.0, 0.0),
