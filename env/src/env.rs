@@ -10,7 +10,8 @@ use std::str::FromStr;
 
 use crate::actuator::{ActuatorMode, Command};
 use crate::error::{non_negative, positive, ConfigError, StepError};
-use crate::math::{quat_from_euler_zyx, wrap_angle, DMat3};
+use crate::math::{euler_rates, quat_from_euler_zyx, wrap_angle, DMat3, DVec3};
+use crate::mixer::RotorMixer;
 use crate::params::QuadParams;
 use crate::reference::RefPoint;
 use crate::scenario::Scenario;
@@ -65,6 +66,101 @@ impl FromStr for ActionMode {
             "wrench" => Ok(Self::Wrench),
             "attitude" => Ok(Self::Attitude),
             _ => Err(ConfigError::unknown("action mode", s, &Self::NAMES)),
+        }
+    }
+}
+
+/// The physical ranges behind the normalised actions of an environment: one place for the
+/// mapping in both directions (the env's `step` and a controller acting through the env).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActionScale {
+    pub mode: ActionMode,
+    /// Upper rotor speed ω_max, rad/s.
+    pub omega_max: f64,
+    /// `b ω_max²`: one rotor's largest thrust, N (U1 spans `[0, 4bω_max²]`, U2 and U3
+    /// `±bω_max²`).
+    pub rotor_thrust: f64,
+    /// `2 d ω_max²`: the yaw moment range ±, N·m.
+    pub yaw_moment: f64,
+    /// Roll/pitch set-point range ±, rad (attitude mode).
+    pub max_tilt: f64,
+}
+
+impl ActionScale {
+    pub fn new(config: &EnvConfig) -> Self {
+        let p = &config.sim.nominal;
+        let wmax = config.sim.actuator.omega_max;
+        Self {
+            mode: config.action_mode,
+            omega_max: wmax,
+            rotor_thrust: p.b * wmax * wmax,
+            yaw_moment: 2.0 * p.d * wmax * wmax,
+            max_tilt: config.max_tilt_command,
+        }
+    }
+
+    /// The command of a normalised action (in attitude mode the wrench's U1; U2..U4 come from
+    /// the attitude loop).
+    pub fn command(&self, a: &[f64; ACT_DIM]) -> Command {
+        let half = |x: f64| 0.5 * (x + 1.0);
+        match self.mode {
+            ActionMode::RotorSpeeds => Command::RotorSpeeds(a.map(|x| half(x) * self.omega_max)),
+            ActionMode::Wrench | ActionMode::Attitude => Command::Wrench([
+                half(a[0]) * 4.0 * self.rotor_thrust,
+                a[1] * self.rotor_thrust,
+                a[2] * self.rotor_thrust,
+                a[3] * self.yaw_moment,
+            ]),
+        }
+    }
+
+    /// Attitude mode: the set-points `[φd, θd, ψd]` of a normalised action.
+    pub fn attitude_setpoint(&self, a: &[f64; ACT_DIM], yaw_ref: f64) -> [f64; 3] {
+        [
+            a[1] * self.max_tilt,
+            a[2] * self.max_tilt,
+            yaw_ref + a[3] * std::f64::consts::PI,
+        ]
+    }
+
+    /// The normalised action (not clipped) that asks for `command` (rotor speeds and wrench
+    /// modes) or for thrust `command`'s U1 and `setpoint` (attitude mode); `mixer` converts
+    /// between wrench and rotor speeds.
+    pub fn action(
+        &self,
+        command: Command,
+        setpoint: [f64; 3],
+        yaw_ref: f64,
+        mixer: &RotorMixer,
+    ) -> [f64; ACT_DIM] {
+        let wrench = |c: Command| match c {
+            Command::Wrench(u) => u,
+            Command::RotorSpeeds(w) => mixer.wrench(w),
+        };
+        let thrust = |u: [f64; 4]| 2.0 * u[0] / (4.0 * self.rotor_thrust) - 1.0;
+        match self.mode {
+            ActionMode::RotorSpeeds => {
+                let w = match command {
+                    Command::RotorSpeeds(w) => w,
+                    Command::Wrench(u) => mixer.rotor_speeds(u, self.omega_max),
+                };
+                w.map(|w| 2.0 * w / self.omega_max - 1.0)
+            }
+            ActionMode::Wrench => {
+                let u = wrench(command);
+                [
+                    thrust(u),
+                    u[1] / self.rotor_thrust,
+                    u[2] / self.rotor_thrust,
+                    u[3] / self.yaw_moment,
+                ]
+            }
+            ActionMode::Attitude => [
+                thrust(wrench(command)),
+                setpoint[0] / self.max_tilt,
+                setpoint[1] / self.max_tilt,
+                (setpoint[2] - yaw_ref) / std::f64::consts::PI,
+            ],
         }
     }
 }
@@ -371,6 +467,35 @@ pub fn observation(m: &Measurement, r: &RefPoint) -> [f32; OBS_DIM] {
     o
 }
 
+/// The measurement and reference an observation was made from: the inverse of
+/// [`observation`] up to what it drops (absolute position and reference position and velocity
+/// become zero, the reference yaw is `ψ − e_ψ` with ψ from `R`, wrapped). Enough for a
+/// controller that acts on errors, which is how controllers drive the env as policies.
+pub fn measurement_from_observation(obs: &[f64; OBS_DIM], time: f64) -> (Measurement, RefPoint) {
+    let r = |i: usize, j: usize| obs[6 + 3 * i + j];
+    let euler = [
+        r(2, 1).atan2(r(2, 2)),
+        (-r(2, 0)).clamp(-1.0, 1.0).asin(),
+        r(1, 0).atan2(r(0, 0)),
+    ];
+    let body_rates = [obs[16], obs[17], obs[18]];
+    let m = Measurement {
+        time,
+        position: [obs[0], obs[1], obs[2]],
+        velocity: [obs[3], obs[4], obs[5]],
+        euler,
+        euler_rates: euler_rates(euler, DVec3::from_array(body_rates)),
+        body_rates,
+    };
+    let reference = RefPoint {
+        position: [0.0; 3],
+        velocity: [0.0; 3],
+        acceleration: [obs[19], obs[20], obs[21]],
+        yaw: [euler[2] - obs[15], obs[22], obs[23]],
+    };
+    (m, reference)
+}
+
 /// A single quadcopter environment.
 ///
 /// ```
@@ -454,14 +579,8 @@ impl QuadEnv {
 
     fn compute_hover_action(&self) -> [f64; ACT_DIM] {
         let p = &self.config.sim.nominal;
-        let wmax = self.config.sim.actuator.omega_max;
-        match self.config.action_mode {
-            ActionMode::RotorSpeeds => [2.0 * p.hover_rotor_speed() / wmax - 1.0; ACT_DIM],
-            ActionMode::Wrench | ActionMode::Attitude => {
-                let u1_max = 4.0 * p.b * wmax * wmax;
-                [2.0 * p.m * p.g / u1_max - 1.0, 0.0, 0.0, 0.0]
-            }
-        }
+        let hover = Command::Wrench([p.m * p.g, 0.0, 0.0, 0.0]);
+        ActionScale::new(&self.config).action(hover, [0.0; 3], 0.0, &RotorMixer::new(p))
     }
 
     /// Starts an episode. `Some(seed)` reseeds the episode generator; `None` draws the next
@@ -522,24 +641,6 @@ impl QuadEnv {
 
     /// The physical command of a normalised action (attitude mode: set-points, handled per
     /// physics step).
-    fn command(&mut self, a: &[f64; ACT_DIM]) -> Command {
-        let p = &self.config.sim.nominal;
-        let wmax = self.config.sim.actuator.omega_max;
-        let half = |x: f64| 0.5 * (x + 1.0);
-        match self.config.action_mode {
-            ActionMode::RotorSpeeds => Command::RotorSpeeds(a.map(|x| half(x) * wmax)),
-            ActionMode::Wrench | ActionMode::Attitude => {
-                let f = p.b * wmax * wmax;
-                Command::Wrench([
-                    half(a[0]) * 4.0 * f,
-                    a[1] * f,
-                    a[2] * f,
-                    a[3] * 2.0 * p.d * wmax * wmax,
-                ])
-            }
-        }
-    }
-
     /// One environment step: the action held for `substeps` physics steps.
     pub fn step(&mut self, action: &[f64]) -> Result<StepResult, StepError> {
         Self::check_action(action)?;
@@ -552,7 +653,8 @@ impl QuadEnv {
             });
         }
         let a: [f64; ACT_DIM] = std::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
-        let command = self.command(&a);
+        let scale = ActionScale::new(&self.config);
+        let command = scale.command(&a);
         let dt = self.sim.dt();
         let mut end = None;
         for _ in 0..self.config.substeps {
@@ -560,8 +662,7 @@ impl QuadEnv {
                 (Some(inner), ActionMode::Attitude) => {
                     let m = self.sim.measure();
                     let yaw_ref = self.sim.reference().yaw[0];
-                    let mt = self.config.max_tilt_command;
-                    let sp = [a[1] * mt, a[2] * mt, yaw_ref + a[3] * std::f64::consts::PI];
+                    let sp = scale.attitude_setpoint(&a, yaw_ref);
                     let [u2, u3, u4] = inner.torques(sp, &m, dt);
                     let Command::Wrench(u) = command else {
                         unreachable!()

@@ -40,8 +40,9 @@ pub mod sim;
 pub use sim::{SimConfig, Simulator};
 pub mod env;
 pub use env::{
-    observation, ActionMode, AttitudeLoop, EndReason, EnvConfig, EpisodeStats, QuadEnv,
-    RewardWeights, StepInfo, StepResult, Termination, ACT_DIM, OBS_DIM,
+    measurement_from_observation, observation, ActionMode, ActionScale, AttitudeLoop, EndReason,
+    EnvConfig, EpisodeStats, QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
+    OBS_DIM,
 };
 pub mod vec_env;
 pub use vec_env::VecEnv;

@@ -329,3 +329,45 @@ fn observation_saturates_instead_of_overflowing() {
     assert_eq!(o[3], f32::MAX);
     assert_eq!(o[4], -f32::MAX);
 }
+
+#[test]
+fn action_scale_round_trips() {
+    let mixer = RotorMixer::new(&QuadParams::default());
+    for mode in [
+        ActionMode::RotorSpeeds,
+        ActionMode::Wrench,
+        ActionMode::Attitude,
+    ] {
+        let mut cfg = config("hover");
+        cfg.action_mode = mode;
+        let scale = ActionScale::new(&cfg);
+        let a = [0.3, -0.2, 0.1, 0.05];
+        let sp = scale.attitude_setpoint(&a, 1.5);
+        let back = scale.action(scale.command(&a), sp, 1.5, &mixer);
+        for i in 0..4 {
+            assert!((back[i] - a[i]).abs() < 1e-12, "{mode:?} {i}: {back:?}");
+        }
+    }
+}
+
+#[test]
+fn observation_inverts_to_the_errors_a_controller_needs() {
+    let mut env = QuadEnv::new(config("circle_disturbed")).unwrap();
+    env.reset(Some(0));
+    let hover = env.hover_action();
+    for _ in 0..30 {
+        env.step(&[hover[0] + 0.01, hover[1] - 0.01, hover[2], hover[3] + 0.005])
+            .unwrap();
+    }
+    let truth = env.simulator().truth();
+    let r = env.simulator().reference();
+    let obs = env.last_obs().map(|x| x as f64);
+    let (m, back) = measurement_from_observation(&obs, truth.time);
+    for i in 0..3 {
+        assert!((m.position[i] - (truth.position[i] - r.position[i])).abs() < 1e-6);
+        assert!((m.euler[i] - truth.euler[i]).abs() < 1e-5 || i == 2);
+        assert!((back.acceleration[i] - r.acceleration[i]).abs() < 1e-5);
+    }
+    let yaw_err = m.euler[2] - back.yaw[0];
+    assert!((yaw_err - (truth.euler[2] - r.yaw[0])).abs() < 1e-5);
+}

@@ -16,9 +16,9 @@ use pyo3::types::PyDict;
 use quadsmc_controllers::{
     Allocation, ControlOutput, Controller, ControllerSpec, OutputMode, PidGains, Se3Gains, SmcGains,
 };
-use quadsmc_env::math::{euler_rates, DVec3};
 use quadsmc_env::{
-    ActionMode, Command, EnvConfig, Measurement, RefPoint, RotorMixer, ACT_DIM, OBS_DIM,
+    measurement_from_observation, ActionMode, ActionScale, EnvConfig, Measurement, RefPoint,
+    RotorMixer, ACT_DIM, OBS_DIM,
 };
 
 use crate::config::{from_dict, to_json, PyEnvConfig};
@@ -106,67 +106,17 @@ pub fn output_mode(config: &EnvConfig) -> OutputMode {
     }
 }
 
-/// The measurement and reference behind an observation (see the module documentation).
+/// The measurement and reference behind an observation (see the module documentation and
+/// `quadsmc_env::measurement_from_observation`).
 pub fn reconstruct(obs: &[f64], time: f64) -> (Measurement, RefPoint) {
-    let r = |i: usize, j: usize| obs[6 + 3 * i + j];
-    let phi = r(2, 1).atan2(r(2, 2));
-    let theta = (-r(2, 0)).clamp(-1.0, 1.0).asin();
-    let psi = r(1, 0).atan2(r(0, 0));
-    let euler = [phi, theta, psi];
-    let body_rates = [obs[16], obs[17], obs[18]];
-    let m = Measurement {
-        time,
-        position: [obs[0], obs[1], obs[2]],
-        velocity: [obs[3], obs[4], obs[5]],
-        euler,
-        euler_rates: euler_rates(euler, DVec3::from_array(body_rates)),
-        body_rates,
-    };
-    let reference = RefPoint {
-        position: [0.0; 3],
-        velocity: [0.0; 3],
-        acceleration: [obs[19], obs[20], obs[21]],
-        yaw: [psi - obs[15], obs[22], obs[23]],
-    };
-    (m, reference)
+    let obs: &[f64; OBS_DIM] = obs.try_into().expect("rows are OBS_DIM long");
+    measurement_from_observation(obs, time)
 }
 
-/// The env's normalised action for a controller output, clipped to `[-1, 1]` (NaN stays NaN).
+/// The env's normalised action for a controller output, clipped to `[-1, 1]` (non-finite → 0).
 pub fn to_action(out: &ControlOutput, config: &EnvConfig, yaw_ref: f64) -> [f64; ACT_DIM] {
-    let p = &config.sim.nominal;
-    let wmax = config.sim.actuator.omega_max;
-    let f = p.b * wmax * wmax;
-    let thrust = 2.0 * out.wrench[0] / (4.0 * f) - 1.0;
-    let a = match config.action_mode {
-        ActionMode::RotorSpeeds => {
-            let w = match out.command {
-                Command::RotorSpeeds(w) => w,
-                Command::Wrench(u) => RotorMixer::new(p).rotor_speeds(u, wmax),
-            };
-            w.map(|w| 2.0 * w / wmax - 1.0)
-        }
-        ActionMode::Wrench => {
-            let u = match out.command {
-                Command::Wrench(u) => u,
-                Command::RotorSpeeds(w) => RotorMixer::new(p).wrench(w),
-            };
-            [
-                2.0 * u[0] / (4.0 * f) - 1.0,
-                u[1] / f,
-                u[2] / f,
-                u[3] / (2.0 * p.d * wmax * wmax),
-            ]
-        }
-        ActionMode::Attitude => {
-            let mt = config.max_tilt_command;
-            [
-                thrust,
-                out.setpoint[0] / mt,
-                out.setpoint[1] / mt,
-                (out.setpoint[2] - yaw_ref) / std::f64::consts::PI,
-            ]
-        }
-    };
+    let mixer = RotorMixer::new(&config.sim.nominal);
+    let a = ActionScale::new(config).action(out.command, out.setpoint, yaw_ref, &mixer);
     a.map(|v| {
         if v.is_finite() {
             v.clamp(-1.0, 1.0)
