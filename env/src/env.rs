@@ -496,6 +496,16 @@ pub fn measurement_from_observation(obs: &[f64; OBS_DIM], time: f64) -> (Measure
     (m, reference)
 }
 
+/// True tracking errors `[x, y, z, ψ]` of `truth` against `r`.
+fn tracking_errors(truth: &Measurement, r: &RefPoint) -> [f64; 4] {
+    [
+        truth.position[0] - r.position[0],
+        truth.position[1] - r.position[1],
+        truth.position[2] - r.position[2],
+        truth.euler[2] - r.yaw[0],
+    ]
+}
+
 /// A single quadcopter environment.
 ///
 /// ```
@@ -682,12 +692,7 @@ impl QuadEnv {
         let r = self.sim.reference();
         let control_dt = dt * self.config.substeps as f64;
         let errors = if truth.is_finite() {
-            [
-                truth.position[0] - r.position[0],
-                truth.position[1] - r.position[1],
-                truth.position[2] - r.position[2],
-                truth.euler[2] - r.yaw[0],
-            ]
+            tracking_errors(&truth, &r)
         } else {
             [f64::NAN; 4]
         };
@@ -773,6 +778,11 @@ impl QuadEnv {
             return Some(EndReason::OutOfBounds);
         }
         None
+    }
+
+    /// The true tracking errors `[x, y, z, ψ]` now (ψ continuous), as `info.errors` reports them.
+    pub fn errors(&self) -> [f64; 4] {
+        tracking_errors(&self.sim.truth(), &self.sim.reference())
     }
 
     /// Whether the episode has ended (and why).

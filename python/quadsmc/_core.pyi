@@ -25,8 +25,8 @@ __all__ = [
     "bench_native",
     "default_params",
     "flight_job",
-    "fly",
     "fly_batch",
+    "fly_job",
     "reproduce",
     "scenario_json",
     "tune",
@@ -170,27 +170,7 @@ class Controller:
     ) -> npt.NDArray[np.float32]: ...
     def reconstruct(self, obs: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
 
-def fly(
-    scenario: Optional[_ScenarioLike] = None,
-    controller: str = "msmc",
-    *,
-    gains: Union[str, Mapping[str, Any], None] = None,
-    backend: str = "rapier",
-    physics_hz: float = 1000.0,
-    control_hz: Optional[float] = None,
-    actuator: str = "wrench",
-    omega_max: Optional[float] = None,
-    motor_time_constant: Optional[float] = None,
-    duration: Optional[float] = None,
-    seed: int = 0,
-    record_every: Optional[int] = None,
-    stop: Union[str, Mapping[str, Any], None] = None,
-    params: Optional[Mapping[str, float]] = None,
-    plant_params: Optional[Mapping[str, float]] = None,
-    noise: Union[bool, str, Mapping[str, Any], None] = None,
-    ground: bool = True,
-    metrics: str = "full",
-) -> dict[str, Any]: ...
+def fly_job(job: Mapping[str, Any], *, metrics: str = "full") -> dict[str, Any]: ...
 def flight_job(
     scenario: Optional[_ScenarioLike] = None,
     controller: str = "msmc",

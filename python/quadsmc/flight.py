@@ -114,7 +114,9 @@ def fly(
 
     Raises ``ValueError`` / ``TypeError`` naming a bad argument.
     """
-    return _flight(_core.fly(**_prepare(scenario, controller, dict(kwargs))))
+    prepared = _prepare(scenario, controller, dict(kwargs))
+    job = _core.flight_job(**prepared)
+    return _flight(_core.fly_job(job, metrics=prepared.get("metrics", "full")))
 
 
 def fly_batch(

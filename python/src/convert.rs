@@ -153,26 +153,13 @@ fn copy_checked<T: ActionElem>(
     Ok(())
 }
 
-/// The true tracking errors `[x, y, z, ψ]` of an env's current state (ψ continuous).
-pub fn current_errors(env: &QuadEnv) -> [f64; 4] {
-    let sim = env.simulator();
-    let t = sim.truth();
-    let r = sim.reference();
-    [
-        t.position[0] - r.position[0],
-        t.position[1] - r.position[1],
-        t.position[2] - r.position[2],
-        t.euler[2] - r.yaw[0],
-    ]
-}
-
 /// `{"time": t, "errors": array([ex, ey, ez, eψ])}` of a reset.
 pub fn reset_info<'py>(py: Python<'py>, env: &QuadEnv) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item(intern!(py, "time"), env.simulator().time())?;
     d.set_item(
         intern!(py, "errors"),
-        PyArray1::from_slice(py, &current_errors(env)),
+        PyArray1::from_slice(py, &env.errors()),
     )?;
     Ok(d)
 }

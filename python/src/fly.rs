@@ -245,16 +245,7 @@ fn build_job<'py>(
             ratio.round() as usize
         }
     };
-    let metric_opts = match metrics {
-        "full" => Some(MetricOptions::default()),
-        "cheap" => Some(MetricOptions::cheap()),
-        "none" => None,
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "unknown metrics `{metrics}` (expected \"full\", \"cheap\" or \"none\")"
-            )))
-        }
-    };
+    let metric_opts = metric_options(metrics, true)?;
     let seconds = duration.unwrap_or(scenario.duration);
     check_flight_size(seconds, sim.physics_dt, record_every)?;
     let spec = controller_spec(controller, gains, &sim.nominal)?;
@@ -275,78 +266,48 @@ fn build_job<'py>(
     Ok((job, metric_opts))
 }
 
-/// Flies `controller` on `scenario` in Rust (GIL released) and returns the flight: signals at
-/// the physics rate (`time`, `errors` `(n, 6)` in `[φ, θ, ψ, x, y, z]`, `wrench`,
-/// `rotor_speeds`), `metrics`, the stop reason, and with `record_every` full `samples`.
+/// Flies one job (a dict in `FlightJob`'s JSON form, as `flight_job` builds it) in Rust with the
+/// GIL released and returns the flight: signals at the physics rate (`time`, `errors` `(n, 6)`
+/// in `[φ, θ, ψ, x, y, z]`, `wrench`, `rotor_speeds`), `metrics` (`"full"`, `"cheap"` or
+/// `"none"`), the stop reason, and with `record_every` full `samples`.
 #[pyfunction]
-#[pyo3(signature = (
-    scenario = None,
-    controller = "msmc",
-    *,
-    gains = None,
-    backend = "rapier",
-    physics_hz = 1000.0,
-    control_hz = None,
-    actuator = "wrench",
-    omega_max = None,
-    motor_time_constant = None,
-    duration = None,
-    seed = 0,
-    record_every = None,
-    stop = None,
-    params = None,
-    plant_params = None,
-    noise = None,
-    ground = true,
-    metrics = "full",
-))]
-#[allow(clippy::too_many_arguments)]
-pub fn fly<'py>(
+#[pyo3(signature = (job, *, metrics = "full"))]
+pub fn fly_job<'py>(
     py: Python<'py>,
-    scenario: Option<&Bound<'py, PyAny>>,
-    controller: &str,
-    gains: Option<&Bound<'py, PyAny>>,
-    backend: &str,
-    physics_hz: f64,
-    control_hz: Option<f64>,
-    actuator: &str,
-    omega_max: Option<f64>,
-    motor_time_constant: Option<f64>,
-    duration: Option<f64>,
-    seed: u64,
-    record_every: Option<usize>,
-    stop: Option<&Bound<'py, PyAny>>,
-    params: Option<BTreeMap<String, f64>>,
-    plant_params: Option<BTreeMap<String, f64>>,
-    noise: Option<&Bound<'py, PyAny>>,
-    ground: bool,
+    job: &Bound<'py, PyAny>,
     metrics: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (job, metric_opts) = build_job(
-        scenario,
-        controller,
-        gains,
-        backend,
-        physics_hz,
-        control_hz,
-        actuator,
-        omega_max,
-        motor_time_constant,
-        duration,
-        seed,
-        record_every,
-        stop,
-        params,
-        plant_params,
-        noise,
-        ground,
-        metrics,
-    )?;
+    let job: FlightJob = from_dict(job, "job")?;
+    check_job_size(&job)?;
+    let metric_opts = metric_options(metrics, true)?;
     let flight = py
         .detach(|| catch(|| job.fly()))
         .map_err(|m| panic_error("fly()", &m))?
         .map_err(control_error)?;
     flight_dict(py, &flight, metric_opts.as_ref())
+}
+
+/// `"full"`, `"cheap"` (no chattering figures) or, where allowed, `"none"`.
+fn metric_options(metrics: &str, allow_none: bool) -> PyResult<Option<MetricOptions>> {
+    match metrics {
+        "full" => Ok(Some(MetricOptions::default())),
+        "cheap" => Ok(Some(MetricOptions::cheap())),
+        "none" if allow_none => Ok(None),
+        _ => Err(PyValueError::new_err(format!(
+            "unknown metrics `{metrics}` (expected \"full\", \"cheap\"{})",
+            if allow_none { " or \"none\"" } else { "" }
+        ))),
+    }
+}
+
+/// Refuses flights whose time series would not fit in memory (an allocation failure aborts).
+fn check_job_size(job: &FlightJob) -> PyResult<()> {
+    let seconds = job.options.duration.unwrap_or(job.scenario.duration);
+    let every = match job.options.record {
+        Record::Every(k) => Some(k),
+        Record::Off => None,
+    };
+    check_flight_size(seconds, job.sim.physics_dt, every)
 }
 
 /// The job `fly` would fly with these arguments, as a dict (its JSON form), for `fly_batch`.
@@ -434,22 +395,9 @@ pub fn fly_batch<'py>(
         .map(|(i, j)| from_dict(&j, &format!("jobs[{i}]")))
         .collect::<PyResult<_>>()?;
     for job in &jobs {
-        let seconds = job.options.duration.unwrap_or(job.scenario.duration);
-        let every = match job.options.record {
-            Record::Every(k) => Some(k),
-            Record::Off => None,
-        };
-        check_flight_size(seconds, job.sim.physics_dt, every)?;
+        check_job_size(job)?;
     }
-    let opts = match metrics {
-        "full" => MetricOptions::default(),
-        "cheap" => MetricOptions::cheap(),
-        _ => {
-            return Err(PyValueError::new_err(format!(
-                "unknown metrics `{metrics}` (expected \"full\" or \"cheap\")"
-            )))
-        }
-    };
+    let opts = metric_options(metrics, false)?.expect("\"none\" refused");
     let results = py
         .detach(|| {
             catch(|| {

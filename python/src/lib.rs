@@ -52,7 +52,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vec_env::PyVecEnv>()?;
     m.add_class::<policy::PyController>()?;
     m.add_function(wrap_pyfunction!(env::bench_native, m)?)?;
-    m.add_function(wrap_pyfunction!(fly::fly, m)?)?;
+    m.add_function(wrap_pyfunction!(fly::fly_job, m)?)?;
     m.add_function(wrap_pyfunction!(fly::flight_job, m)?)?;
     m.add_function(wrap_pyfunction!(fly::fly_batch, m)?)?;
     m.add_function(wrap_pyfunction!(tuning::tune, m)?)?;

@@ -16,7 +16,7 @@ use quadsmc_env::{StepInfo, VecEnv, ACT_DIM, OBS_DIM};
 
 use crate::attitude::attitude_loop;
 use crate::config::PyEnvConfig;
-use crate::convert::{current_errors, read_action};
+use crate::convert::read_action;
 use crate::env::{reference_path, seed_from_py, state_dict};
 use crate::errors::{catch, config_error, guard, panic_error, step_error};
 
@@ -107,7 +107,7 @@ impl PyVecEnv {
         let m = all_true(py, n);
         let times: Vec<f64> = envs.iter().map(|e| e.simulator().time()).collect();
         put(&d, "time", PyArray1::from_vec(py, times), &m)?;
-        put(&d, "errors", rows(py, n, |i| current_errors(&envs[i]))?, &m)?;
+        put(&d, "errors", rows(py, n, |i| envs[i].errors())?, &m)?;
         Ok(d)
     }
 
@@ -353,7 +353,7 @@ impl PyVecEnv {
             "errors",
             rows(py, n, |i| {
                 if done[i] {
-                    current_errors(&envs[i])
+                    envs[i].errors()
                 } else {
                     infos[i].errors
                 }
