@@ -104,36 +104,9 @@ impl OutputStage {
             OutputMode::RotorSpeeds {
                 omega_max,
                 allocation: Allocation::Prioritised,
-            } => Command::RotorSpeeds(prioritised(&self.mixer, u, omega_max)),
+            } => Command::RotorSpeeds(self.mixer.prioritised_speeds(u, omega_max)),
         }
     }
-}
-
-/// Roll/pitch > thrust > yaw allocation in squared rotor speeds `s_i ∈ [0, ω_max²]`.
-fn prioritised(mixer: &RotorMixer, u: Wrench, omega_max: f64) -> [f64; 4] {
-    let s_max = omega_max * omega_max;
-    let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
-    // Roll (s4 − s2 = U2/b) and pitch (s3 − s1 = U3/b) move pairs symmetrically about the mean
-    // `base`; they can use at most half the range each.
-    let roll = finite(0.5 * u[1] / mixer.b).clamp(-0.5 * s_max, 0.5 * s_max);
-    let pitch = finite(0.5 * u[2] / mixer.b).clamp(-0.5 * s_max, 0.5 * s_max);
-    let att = roll.abs().max(pitch.abs());
-    // The thrust moves to the nearest value that leaves them room.
-    let base = (0.25 * finite(u[0] / mixer.b)).clamp(att, s_max - att);
-    let mut s = [base - pitch, base - roll, base + pitch, base + roll];
-    // Yaw (U4 = d(s1 − s2 + s3 − s4)) adds y to rotors 1, 3 and removes it from 2, 4.
-    let up = (s_max - s[0])
-        .min(s_max - s[2])
-        .min(s[1])
-        .min(s[3])
-        .max(0.0);
-    let down = s[0].min(s[2]).min(s_max - s[1]).min(s_max - s[3]).max(0.0);
-    let yaw = finite(0.25 * u[3] / mixer.d).clamp(-down, up);
-    s[0] += yaw;
-    s[2] += yaw;
-    s[1] -= yaw;
-    s[3] -= yaw;
-    s.map(|x| x.clamp(0.0, s_max).sqrt())
 }
 
 #[cfg(test)]

@@ -4,7 +4,9 @@
 //!   The rotor speeds behind the rotor gyroscopic torque come from inverting the mixing, a
 //!   negative `ω²` taken as zero (MODEL.md §1, a documented choice).
 //! * [`ActuatorMode::RotorSpeeds`] (realistic): each rotor speed is clamped to `[0, ω_max]` and the
-//!   wrench follows from the mixing of eq 24, so saturation is physical.
+//!   wrench follows from the mixing of eq 24, so saturation is physical. A wrench command is
+//!   turned into rotor speeds by [`RotorMixer::prioritised_speeds`] (roll/pitch, then thrust,
+//!   then yaw) so that a saturated moment does not take the thrust with it.
 //!
 //! Either mode can add a first-order motor lag (time constant `τ`, off by default), on the rotor
 //! speeds in rotor mode and on the four wrench components in ideal mode.
@@ -160,7 +162,9 @@ impl Actuator {
             }
             ActuatorMode::RotorSpeeds => {
                 let target = match command {
-                    Command::Wrench(u) => self.mixer.rotor_speeds(u, self.config.omega_max),
+                    // A wrench beyond the rotors' reach keeps roll/pitch, then thrust, then
+                    // yaw, rather than clamping each rotor on its own.
+                    Command::Wrench(u) => self.mixer.prioritised_speeds(u, self.config.omega_max),
                     Command::RotorSpeeds(w) => w.map(|x| x.clamp(0.0, self.config.omega_max)),
                 };
                 let speeds = lag(self.lagged, target, alpha);
@@ -217,6 +221,23 @@ mod tests {
         let mut a = Actuator::new(cfg, &p);
         let out = a.step(Command::RotorSpeeds([500.0, -3.0, 100.0, 200.0]), 1e-3);
         assert_eq!(out.rotor_speeds, [400.0, 0.0, 100.0, 200.0]);
+    }
+
+    #[test]
+    fn rotor_mode_keeps_attitude_moments_of_an_infeasible_wrench() {
+        let p = QuadParams::default();
+        let cfg = ActuatorConfig {
+            mode: ActuatorMode::RotorSpeeds,
+            ..Default::default()
+        };
+        let mut a = Actuator::new(cfg, &p);
+        // A yaw demand far beyond reach: independent clamping would put two rotors at 0 and two
+        // at ω_max and lose the hover thrust; the prioritised allocation keeps the thrust.
+        let hover = p.m * p.g;
+        let out = a.step(Command::Wrench([hover, 0.0, 0.0, 10.0]), 1e-3);
+        assert!((out.wrench[0] - hover).abs() < 1e-9, "{:?}", out.wrench);
+        assert!(out.wrench[3] > 0.0);
+        assert!(out.rotor_speeds.iter().all(|w| (0.0..=400.0).contains(w)));
     }
 
     #[test]

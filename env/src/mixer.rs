@@ -66,6 +66,44 @@ impl RotorMixer {
             .map(|s| s.max(0.0).sqrt().min(omega_max))
     }
 
+    /// Rotor speeds in `[0, omega_max]` for `u`, exact when `u` is reachable; otherwise the
+    /// priorities of a flight controller: roll and pitch first, then thrust, then yaw (each in
+    /// squared rotor speeds `s_i ∈ [0, ω_max²]`). Independent clamping of each rotor
+    /// ([`RotorMixer::rotor_speeds`]) instead trades thrust for torque when a moment saturates.
+    ///
+    /// ```
+    /// use quadsmc_env::{QuadParams, RotorMixer};
+    /// let m = RotorMixer::new(&QuadParams::default());
+    /// // Full thrust and a roll demand: the roll moment is kept, the thrust gives way.
+    /// let u = m.wrench(m.prioritised_speeds([100.0, 1.0, 0.0, 0.0], 400.0));
+    /// assert!((u[1] - 1.0).abs() < 1e-9);
+    /// ```
+    pub fn prioritised_speeds(&self, u: Wrench, omega_max: f64) -> [f64; 4] {
+        let s_max = omega_max * omega_max;
+        let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
+        // Roll (s4 − s2 = U2/b) and pitch (s3 − s1 = U3/b) move pairs symmetrically about the mean
+        // `base`; they can use at most half the range each.
+        let roll = finite(0.5 * u[1] / self.b).clamp(-0.5 * s_max, 0.5 * s_max);
+        let pitch = finite(0.5 * u[2] / self.b).clamp(-0.5 * s_max, 0.5 * s_max);
+        let att = roll.abs().max(pitch.abs());
+        // The thrust moves to the nearest value that leaves them room.
+        let base = (0.25 * finite(u[0] / self.b)).clamp(att, s_max - att);
+        let mut s = [base - pitch, base - roll, base + pitch, base + roll];
+        // Yaw (U4 = d(s1 − s2 + s3 − s4)) adds y to rotors 1, 3 and removes it from 2, 4.
+        let up = (s_max - s[0])
+            .min(s_max - s[2])
+            .min(s[1])
+            .min(s[3])
+            .max(0.0);
+        let down = s[0].min(s[2]).min(s_max - s[1]).min(s_max - s[3]).max(0.0);
+        let yaw = finite(0.25 * u[3] / self.d).clamp(-down, up);
+        s[0] += yaw;
+        s[2] += yaw;
+        s[1] -= yaw;
+        s[3] -= yaw;
+        s.map(|x| x.clamp(0.0, s_max).sqrt())
+    }
+
     /// Net rotor speed `Ω_r = ω1 − ω2 + ω3 − ω4` behind the rotor gyroscopic torque.
     #[inline]
     pub fn net_rotor_speed(w: [f64; 4]) -> f64 {

@@ -8,9 +8,11 @@ use quadsmc_env::{ActionMode, AttitudeLoop, EnvConfig};
 
 /// Fraction of the wrench-mode torque ranges (`b ω_max²` for roll and pitch, `2 d ω_max²` for
 /// yaw) the attitude loop may ask for. The paper's gains ask for far more than the rotors give
-/// on a 0.1 rad error; unclamped, the env's per-rotor clamp would then trade thrust for torque.
-/// 0.25 was chosen by flying the SE(3) controller through the attitude mode on `hover` and
-/// `circle` at 100 Hz (0.1: tilts over; 0.25 and 0.5: flies both; 1.0: tilts over on `circle`).
+/// on a 0.1 rad error, and a loop that lives in saturation overshoots. 0.25 was chosen by flying
+/// the SE(3) controller through the attitude mode on `hover` and `circle` at 100 Hz (0.1: tilts
+/// over; 0.25 and 0.5: flies both; 1.0: tilts over on `circle`), when the env still clamped each
+/// rotor on its own; it now allocates a wrench with priorities (`RotorMixer::prioritised_speeds`),
+/// so the cap may be revisited.
 pub const TORQUE_LIMIT_FRACTION: f64 = 0.25;
 
 /// The inner loop an env of `config` needs (`None` unless the mode is `attitude`): MSMC's
