@@ -48,36 +48,22 @@ impl ControlError {
     }
 }
 
+impl ControlError {
+    /// A field check of the env crate, as this crate's own `Invalid` error.
+    fn from_check(result: Result<(), ConfigError>) -> Result<(), ControlError> {
+        result.map_err(|e| match e {
+            ConfigError::Invalid { field, reason } => ControlError::Invalid { field, reason },
+            other => ControlError::Env(other),
+        })
+    }
+}
+
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive(field: &str, value: f64) -> Result<(), ControlError> {
-    if !value.is_finite() {
-        return Err(ControlError::invalid(
-            field,
-            format!("must be finite, got {value}"),
-        ));
-    }
-    if value <= 0.0 {
-        return Err(ControlError::invalid(
-            field,
-            format!("must be > 0, got {value}"),
-        ));
-    }
-    Ok(())
+    ControlError::from_check(quadsmc_env::error::positive(field, value))
 }
 
 /// Checks that `value` is finite and not negative.
 pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ControlError> {
-    if !value.is_finite() {
-        return Err(ControlError::invalid(
-            field,
-            format!("must be finite, got {value}"),
-        ));
-    }
-    if value < 0.0 {
-        return Err(ControlError::invalid(
-            field,
-            format!("must be >= 0, got {value}"),
-        ));
-    }
-    Ok(())
+    ControlError::from_check(quadsmc_env::error::non_negative(field, value))
 }

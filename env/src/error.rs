@@ -51,7 +51,7 @@ pub enum StepError {
 }
 
 /// Checks that `value` is finite and strictly positive.
-pub(crate) fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
+pub fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
         return Err(ConfigError::invalid(
             field,
@@ -68,7 +68,7 @@ pub(crate) fn positive(field: &str, value: f64) -> Result<(), ConfigError> {
 }
 
 /// Checks that `value` is finite and not negative.
-pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
+pub fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
         return Err(ConfigError::invalid(
             field,
@@ -85,7 +85,7 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), ConfigError> {
 }
 
 /// Checks that `value` is finite.
-pub(crate) fn finite(field: &str, value: f64) -> Result<(), ConfigError> {
+pub fn finite(field: &str, value: f64) -> Result<(), ConfigError> {
     if !value.is_finite() {
         return Err(ConfigError::invalid(
             field,

@@ -195,77 +195,6 @@ fn stop_conditions(stop: Option<&Bound<'_, PyAny>>) -> PyResult<StopConditions> 
     from_dict(s, "stop")
 }
 
-/// A flight as a job (scenario, simulator, controller, options) and its metric settings.
-#[allow(clippy::too_many_arguments)]
-fn build_job<'py>(
-    scenario: Option<&Bound<'py, PyAny>>,
-    controller: &str,
-    gains: Option<&Bound<'py, PyAny>>,
-    backend: &str,
-    physics_hz: f64,
-    control_hz: Option<f64>,
-    actuator: &str,
-    omega_max: Option<f64>,
-    motor_time_constant: Option<f64>,
-    duration: Option<f64>,
-    seed: u64,
-    record_every: Option<usize>,
-    stop: Option<&Bound<'py, PyAny>>,
-    params: Option<BTreeMap<String, f64>>,
-    plant_params: Option<BTreeMap<String, f64>>,
-    noise: Option<&Bound<'py, PyAny>>,
-    ground: bool,
-    metrics: &str,
-) -> PyResult<(FlightJob, Option<MetricOptions>)> {
-    let scenario = scenario_with(scenario, noise, plant_params)?;
-    let sim = sim_config(
-        backend,
-        physics_hz,
-        actuator,
-        omega_max,
-        motor_time_constant,
-        params,
-        ground,
-    )?;
-    let control_every = match control_hz {
-        None => 1,
-        Some(hz) => {
-            let ratio = physics_hz / hz;
-            if !(hz.is_finite() && hz > 0.0)
-                || ratio < 1.0 - 1e-9
-                || (ratio - ratio.round()).abs() > 1e-6
-            {
-                return Err(invalid(
-                    "control_hz",
-                    format!(
-                        "physics_hz ({physics_hz}) must be a whole multiple of control_hz ({hz})"
-                    ),
-                ));
-            }
-            ratio.round() as usize
-        }
-    };
-    let metric_opts = metric_options(metrics, true)?;
-    let seconds = duration.unwrap_or(scenario.duration);
-    check_flight_size(seconds, sim.physics_dt, record_every)?;
-    let spec = controller_spec(controller, gains, &sim.nominal)?;
-    let job = FlightJob {
-        sim,
-        scenario,
-        controller: spec,
-        options: FlightOptions {
-            control_every,
-            record: record_every.map_or(Record::Off, Record::Every),
-            stop: stop_conditions(stop)?,
-            seed,
-            duration,
-            output: None,
-        },
-    };
-    job.options.validate().map_err(control_error)?;
-    Ok((job, metric_opts))
-}
-
 /// Flies one job (a dict in `FlightJob`'s JSON form, as `flight_job` builds it) in Rust with the
 /// GIL released and returns the flight: signals at the physics rate (`time`, `errors` `(n, 6)`
 /// in `[φ, θ, ψ, x, y, z]`, `wrench`, `rotor_speeds`), `metrics` (`"full"`, `"cheap"` or
@@ -355,26 +284,53 @@ pub fn flight_job<'py>(
     ground: bool,
     metrics: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let (job, _) = build_job(
-        scenario,
-        controller,
-        gains,
+    let scenario = scenario_with(scenario, noise, plant_params)?;
+    let sim = sim_config(
         backend,
         physics_hz,
-        control_hz,
         actuator,
         omega_max,
         motor_time_constant,
-        duration,
-        seed,
-        record_every,
-        stop,
         params,
-        plant_params,
-        noise,
         ground,
-        metrics,
     )?;
+    let control_every = match control_hz {
+        None => 1,
+        Some(hz) => {
+            let ratio = physics_hz / hz;
+            if !(hz.is_finite() && hz > 0.0)
+                || ratio < 1.0 - 1e-9
+                || (ratio - ratio.round()).abs() > 1e-6
+            {
+                return Err(invalid(
+                    "control_hz",
+                    format!(
+                        "physics_hz ({physics_hz}) must be a whole multiple of control_hz ({hz})"
+                    ),
+                ));
+            }
+            ratio.round() as usize
+        }
+    };
+    // Validated here so a bad name fails when the job is built, not when it flies.
+    metric_options(metrics, true)?;
+    let seconds = duration.unwrap_or(scenario.duration);
+    check_flight_size(seconds, sim.physics_dt, record_every)?;
+    let spec = controller_spec(controller, gains, &sim.nominal)?;
+    let job = FlightJob {
+        sim,
+        scenario,
+        controller: spec,
+        options: FlightOptions {
+            control_every,
+            record: record_every.map_or(Record::Off, Record::Every),
+            stop: stop_conditions(stop)?,
+            seed,
+            duration,
+            output: None,
+        },
+    };
+    job.options.validate().map_err(control_error)?;
     to_py(py, &job)
 }
 
