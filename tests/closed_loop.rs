@@ -101,7 +101,7 @@ fn circle_scenarios_stay_bounded() {
 /// of Table 3 on rapier. (On the analytic backend SSF-SMC is +3 % from theory and +6 % from the
 /// paper: the exact ZOH discretisation at λψ dt = 0.19 adds ~1 % and the aerodynamic friction
 /// of the 100 rad/s yaw spin ~2 %; rapier's semi-implicit Euler takes ~3 % off. MSMC's Table 3
-/// value is five times below what its λ allows; MODEL.md, Sanity checks.)
+/// value is five times below what its λ allows; docs/PAPER.md, Sanity checks.)
 #[test]
 fn yaw_ise_matches_linear_theory_and_table3() {
     for backend in [BackendKind::Rapier, BackendKind::Analytic] {

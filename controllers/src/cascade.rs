@@ -1,4 +1,4 @@
-//! The cascade between the position loops and the attitude loops (eqs 26–27, MODEL.md §2).
+//! The cascade between the position loops and the attitude loops (eqs 26–27, docs/PAPER.md §2).
 //!
 //! The x, y, z loops produce force components `Ux, Uy, Uz`; eq 27 turns them into roll and
 //! pitch set-points for the attitude loops and `Uz` into the thrust `U1`.
@@ -12,7 +12,7 @@ use crate::error::{positive, ControlError};
 #[serde(rename_all = "snake_case")]
 pub enum ThrustMode {
     /// `U1 = Uz`, as the paper writes (eq 26); may go negative in ideal actuation.
-    /// **Choice** (MODEL.md §2): not the force magnitude `|U|`, which stays positive when the z
+    /// **Choice** (docs/PAPER.md §2): not the force magnitude `|U|`, which stays positive when the z
     /// loop asks to descend and made S-SMC and MSMC run away upwards in an independent check.
     #[default]
     Vertical,
@@ -74,7 +74,7 @@ impl CascadeOptions {
 
     /// For rotor-speed actuation: tilt-compensated thrust and roll/pitch set-points clamped to
     /// 0.6 rad (34°, where a thrust-to-weight of 3 still holds altitude with margin,
-    /// `3 cos 0.6 ≈ 2.5`) — MODEL.md §2's options — and eq 27 with the measured yaw.
+    /// `3 cos 0.6 ≈ 2.5`) — docs/PAPER.md §2's options — and eq 27 with the measured yaw.
     pub fn rotor() -> Self {
         Self {
             thrust: ThrustMode::TiltCompensated,

@@ -1,5 +1,5 @@
 //! Performance metrics of a flight. Every definition is next to its code; units are SI with
-//! angles in radians (MODEL.md §4).
+//! angles in radians (docs/PAPER.md §4).
 //!
 //! Errors are sampled at the physics instants `t_k = k·dt`, `k = 0..N−1` (the instant before
 //! each step), from the true state: attitude against the commanded `φd, θd`, yaw and position
@@ -47,7 +47,7 @@ pub struct StepMetrics {
     /// `e0`.
     pub initial_error: f64,
     /// `Mp = max(0, max_t ρ − 1)`: the largest error of the opposite sign to `e0`, as a
-    /// fraction of the step (MODEL.md §4's reading).
+    /// fraction of the step (docs/PAPER.md §4's reading).
     pub overshoot: f64,
     /// 2 % settling time, s: the (interpolated) time after which `|e| ≤ band·|e0|` for the rest
     /// of the flight; the flight's length if it ends outside the band.
@@ -132,7 +132,7 @@ impl ChannelMetrics {
 }
 
 /// `CF1 = 10 ISE_φ + 10 ISE_θ + ISE_ψ + Σ_{x,y,z} (ISE + 0.5 Mp + 0.3 ts)` (eq 52), with `Mp` a
-/// fraction and `ts` the 2 % settling time in s (MODEL.md §4).
+/// fraction and `ts` the 2 % settling time in s (docs/PAPER.md §4).
 pub fn cf1(ch: &[ChannelMetrics; 6]) -> f64 {
     let att = 10.0 * ch[0].ise + 10.0 * ch[1].ise + ch[2].ise;
     let pos: f64 = ch[3..]

@@ -1,8 +1,7 @@
 //! The paper's simplified Euler-angle model as a second, independent plant.
 //!
-//! MODEL.md's independent check flew the controllers on this model (eqs 12–17 with the
-//! body rates taken as the Euler rates, semi-implicit Euler at 1 ms, no ground, ideal
-//! actuation). Flying our controllers on it separates what the *controllers* do from what the
+//! This is the paper's own plant (eqs 12–17 with the body rates taken as the Euler rates),
+//! integrated by semi-implicit Euler at 1 ms, no ground, ideal actuation. Flying our controllers on it separates what the *controllers* do from what the
 //! full Newton–Euler plant (rapier or the exact integrator) adds: large tilts, the Euler-rate
 //! kinematics, the rigid-body gyroscopic coupling. It is a reference for the reproduction, not a
 //! backend of the simulator.

@@ -21,8 +21,8 @@ use crate::model::CHANNELS;
 use crate::reaching::{Boundary, Law, LawKind};
 use crate::surface::SlidingSurface;
 
-/// Default S-SMC boundary layer μ. **Choice** (MODEL.md §3): the paper gives no value; 0.1 is
-/// what MODEL.md's independent check used, and it is small next to the surfaces' initial values
+/// Default S-SMC boundary layer μ. **Choice** (docs/PAPER.md §3): the paper gives no value; 0.1 is
+/// small next to the surfaces' initial values
 /// (|S| = λ|e| ≈ 2–1000 in the hover steps), so the law is a saturation, not a linear gain, in
 /// the reaching phase.
 pub const DEFAULT_MU: f64 = 0.1;

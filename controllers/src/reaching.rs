@@ -74,7 +74,7 @@ impl ReachingLaw for SmoothSignLaw {
 /// The modified exponential reaching law (eqs 45, 51): the smooth signum weighted by the
 /// Gaussian kernel `e^(−R S²)`, `σ = k e^(−R S²) S / sqrt(S² + δ²)`.
 ///
-/// **Choice** (MODEL.md §3): the printed eqs 47 and 51 show `S²` in the numerator where the
+/// **Choice** (docs/PAPER.md §3): the printed eqs 47 and 51 show `S²` in the numerator where the
 /// reaching law (eq 45) and the stability argument need the odd `S`; the odd form is used (the
 /// even one leaves a standing offset in x and y). The kernel's amplitude `A` is absorbed into `k`
 /// and its `1/2` into the tuned `R` (eq 51).
@@ -94,7 +94,7 @@ impl ReachingLaw for ModifiedExponentialLaw {
     }
 }
 
-/// How the smooth signum's `δ²` follows from the paper's ε (MODEL.md §3, a **choice**).
+/// How the smooth signum's `δ²` follows from the paper's ε (docs/PAPER.md §3, a **choice**).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Boundary {

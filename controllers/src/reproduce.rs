@@ -71,7 +71,7 @@ pub const MODEL_CHECK_HOVER: [([f64; 6], f64); 4] = [
     ([0.0039, 0.048, 0.155, 0.385, 0.993, 0.804], 3.96),
 ];
 
-/// The linear-theory yaw ISE of a 5 rad step: `5E²/(4λ)` (MODEL.md, Sanity checks).
+/// The linear-theory yaw ISE of a 5 rad step: `5E²/(4λ)` (docs/PAPER.md, Sanity checks).
 pub fn yaw_ise_theory(lambda: f64) -> f64 {
     5.0 * 25.0 / (4.0 * lambda)
 }

@@ -2,7 +2,7 @@
 //!
 //! * [`ActuatorMode::Wrench`] (ideal): `U1..U4` are applied exactly as commanded, as in the paper.
 //!   The rotor speeds behind the rotor gyroscopic torque come from inverting the mixing, a
-//!   negative `ω²` taken as zero (MODEL.md §1, a documented choice).
+//!   negative `ω²` taken as zero (docs/PAPER.md §1, a documented choice).
 //! * [`ActuatorMode::RotorSpeeds`] (realistic): each rotor speed is clamped to `[0, ω_max]` and the
 //!   wrench follows from the mixing of eq 24, so saturation is physical. A wrench command is
 //!   turned into rotor speeds by [`RotorMixer::prioritised_speeds`] (roll/pitch, then thrust,

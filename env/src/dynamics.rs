@@ -1,4 +1,4 @@
-//! The paper's force model (MODEL.md §1), shared by both plant backends.
+//! The paper's force model (docs/PAPER.md §1), shared by both plant backends.
 //!
 //! Everything here is evaluated from the state at the start of a physics step and held over it.
 //! Gravity and the rigid-body gyroscopic term `−Ω × JΩ` are not included: rapier applies them
@@ -40,7 +40,7 @@ pub fn loads(params: &QuadParams, state: &QuadState, input: &PlantInput) -> Load
 
     let w = state.body_rates;
     let moments = DVec3::new(params.l * u[1], params.l * u[2], u[3]);
-    // Sign-correct aerodynamic friction Kfa Ω|Ω| (MODEL.md §1, choice).
+    // Sign-correct aerodynamic friction Kfa Ω|Ω| (docs/PAPER.md §1, choice).
     let aero = params.aero_friction() * w * w.abs();
     let omega_r = RotorMixer::net_rotor_speed(input.actuator.rotor_speeds);
     let rotor_gyro = params.jr * omega_r * DVec3::new(w.y, -w.x, 0.0);

@@ -94,7 +94,7 @@ mod tests {
 
     #[test]
     fn matrix_matches_model_md() {
-        // R[0][2] = cφ sθ cψ + sφ sψ (MODEL.md §1)
+        // R[0][2] = cφ sθ cψ + sφ sψ (docs/PAPER.md §1)
         let (p, t, y) = (0.3f64, -0.4f64, 1.1f64);
         let r = DMat3::from_quat(quat_from_euler_zyx(p, t, y));
         let r13 = p.cos() * t.sin() * y.cos() + p.sin() * y.sin();

@@ -142,7 +142,7 @@ impl QuadParams {
     }
 
     /// Every vehicle parameter multiplied by `factor` (gravity unchanged): the paper's "±200 %"
-    /// parameter variation, read as ×2 and ×0.5 (MODEL.md §5, a documented choice).
+    /// parameter variation, read as ×2 and ×0.5 (docs/PAPER.md §5, a documented choice).
     pub fn scaled(&self, factor: f64) -> Self {
         let mut p = *self;
         for name in Self::NAMES.iter().filter(|n| **n != "g") {

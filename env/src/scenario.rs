@@ -117,7 +117,7 @@ fn ellipse(ax: f64, ay: f64, period: f64, height: f64, yaw: f64) -> Reference {
 }
 
 impl Scenario {
-    /// Names of the built-in scenarios (MODEL.md §5).
+    /// Names of the built-in scenarios (docs/PAPER.md §5).
     pub const PRESETS: [&'static str; 8] = [
         "hover",
         "circle",
@@ -143,7 +143,7 @@ impl Scenario {
         }
     }
 
-    /// A built-in scenario by name. ψd is in radians (MODEL.md, Units).
+    /// A built-in scenario by name. ψd is in radians (docs/PAPER.md, Units).
     // The paper writes the period as 6.28 s, not 2π: kept as written.
     #[allow(clippy::approx_constant)]
     pub fn preset(name: &str) -> Result<Self, ConfigError> {

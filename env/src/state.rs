@@ -44,7 +44,7 @@ impl QuadState {
     }
 }
 
-/// Carries a continuous yaw across the (−π, π] cut of the ZYX extraction (MODEL.md §1): each
+/// Carries a continuous yaw across the (−π, π] cut of the ZYX extraction (docs/PAPER.md §1): each
 /// update adds the wrapped increment, so ψ can run to 5 or 10 rad like the paper's set-points.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct YawUnwrapper {

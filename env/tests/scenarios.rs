@@ -1,4 +1,4 @@
-//! Scenario references, disturbance and noise against their definitions (MODEL.md §5).
+//! Scenario references, disturbance and noise against their definitions (docs/PAPER.md §5).
 
 // The paper writes the period as 6.28 s, not 2π.
 #![allow(clippy::approx_constant)]
