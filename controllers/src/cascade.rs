@@ -127,7 +127,18 @@ impl CascadeOptions {
 ///
 /// `φd = asin((Ux sψd − Uy cψd)/|U|)`, `θd = atan((Ux cψd + Uy sψd)/Uz)`.
 ///
-/// The asin argument is clamped to [−1, 1] and `U = 0` gives a level set-point.
+/// Edge cases, each a **choice** so that every finite `U` gives finite set-points:
+/// * the asin argument is clamped to [−1, 1]: `|Ux sψ − Uy cψ| ≤ |U|` holds exactly, and a
+///   rounding excess must not give NaN;
+/// * `U = 0` gives a level set-point;
+/// * `Uz = 0` gives `θd = ±π/2` by the sign of the numerator (`atan(±∞)`), not NaN. The paper's
+///   `atan` is kept rather than `atan2`: with `U1 = Uz` ([`ThrustMode::Vertical`]) a negative
+///   `Uz` is a negative thrust, and `atan` tilts the body so that this negative thrust still
+///   points the horizontal force where the x/y loops ask (`atan2` would fly upside down with a
+///   positive thrust, a different cascade);
+/// * if `|U|²` overflows (`|U| > 1.3e154`, or an infinite component) `U` is first divided by its
+///   largest component (both set-points depend only on the direction of `U`); below that the
+///   literal formulas run, bit for bit.
 ///
 /// ```
 /// use quadsmc_controllers::attitude_setpoints;
@@ -137,9 +148,19 @@ impl CascadeOptions {
 /// ```
 #[inline]
 pub fn attitude_setpoints(u: [f64; 3], psi_d: f64) -> [f64; 2] {
-    let [ux, uy, uz] = u;
+    let [mut ux, mut uy, mut uz] = u;
     let (s, c) = psi_d.sin_cos();
-    let norm = (ux * ux + uy * uy + uz * uz).sqrt();
+    let mut norm = (ux * ux + uy * uy + uz * uz).sqrt();
+    if !norm.is_finite() {
+        let scale = ux.abs().max(uy.abs()).max(uz.abs());
+        if scale.is_finite() {
+            [ux, uy, uz] = [ux / scale, uy / scale, uz / scale];
+        } else {
+            // An infinite component: its direction, the others count as 0.
+            [ux, uy, uz] = [ux, uy, uz].map(|v| if v.is_infinite() { v.signum() } else { 0.0 });
+        }
+        norm = (ux * ux + uy * uy + uz * uz).sqrt();
+    }
     let phi = if norm > 0.0 {
         ((ux * s - uy * c) / norm).clamp(-1.0, 1.0).asin()
     } else {
@@ -177,5 +198,45 @@ impl SetpointFilter {
         let p_next = p + dt * v_next;
         self.state = Some((p_next, v_next));
         (v, a)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Eq 27 gives finite set-points for every finite (and infinite) force demand; before the
+    /// overflow guard a demand of 1e200 N gave a level roll set-point (|U| = ∞) and an infinite
+    /// component gave NaN.
+    #[test]
+    fn eq27_is_finite_at_the_edges() {
+        let big = 1e200;
+        let cases: [([f64; 3], f64); 10] = [
+            ([0.0, 0.0, 0.0], 0.3),
+            ([1.0, 0.0, 0.0], 0.0),  // Uz = 0: pitch ±π/2
+            ([-1.0, 0.0, 0.0], 0.0), // and the other way
+            ([0.0, 1.0, 0.0], 0.0),  // Uz = 0, roll only
+            ([1.0, 2.0, -3.0], 10.0),
+            ([big, 0.0, big], 0.0),
+            ([0.0, -big, big], 0.0),
+            ([f64::MAX, f64::MAX, f64::MAX], 5.0),
+            ([f64::INFINITY, 0.0, 1.0], 0.0),
+            ([0.0, f64::NEG_INFINITY, f64::INFINITY], 0.0),
+        ];
+        for (u, psi) in cases {
+            let sp = attitude_setpoints(u, psi);
+            assert!(sp.iter().all(|a| a.is_finite()), "{u:?} ψ {psi}: {sp:?}");
+            assert!(sp[0].abs() <= std::f64::consts::FRAC_PI_2, "{u:?}: {sp:?}");
+            assert!(sp[1].abs() <= std::f64::consts::FRAC_PI_2, "{u:?}: {sp:?}");
+        }
+        // Only the direction counts: a huge demand gives the set-points of its unit direction.
+        let a = attitude_setpoints([big, 0.0, big], 0.0);
+        assert!((a[1] - std::f64::consts::FRAC_PI_4).abs() < 1e-12, "{a:?}");
+        let b = attitude_setpoints([0.0, -big, big], 0.0);
+        let c = attitude_setpoints([0.0, -1.0, 1.0], 0.0);
+        assert!((b[0] - c[0]).abs() < 1e-12 && b[0] > 0.7, "{b:?} vs {c:?}");
+        // Pure +x along yaw 0 at Uz = 0: pitch +π/2, no roll.
+        let d = attitude_setpoints([1.0, 0.0, 0.0], 0.0);
+        assert!(d[0].abs() < 1e-12 && (d[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
     }
 }

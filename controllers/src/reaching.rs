@@ -67,7 +67,45 @@ pub struct SmoothSignLaw {
 impl ReachingLaw for SmoothSignLaw {
     #[inline]
     fn switching(&self, s: f64) -> f64 {
-        self.k * s / (s * s + self.delta_sq).sqrt()
+        // The literal `k S / sqrt(S² + δ²)`, in this order of operations (bit for bit what the
+        // flights were), unless `S²` overflows: see [`smooth_sign`].
+        let s2 = s * s;
+        if s2.is_finite() {
+            self.k * s / (s2 + self.delta_sq).sqrt()
+        } else {
+            self.k * s.signum()
+        }
+    }
+}
+
+/// The smooth signum `S / sqrt(S² + δ²)` (dimensionless, in (−1, 1)), finite for every finite or
+/// infinite `S`.
+///
+/// **Choice**: written literally, `S²` overflows for `|S| > 1.3e154`, so the quotient becomes
+/// `S/∞ = 0` (the law switches *off* far from the surface) and `S = ±∞` gives `∞/∞ = NaN`. Where
+/// `S²` is not finite the exact value is `sign(S)` to the last bit (`δ²/S²` is below 1e-308), so
+/// that is returned; everywhere else the literal formula is kept, so that flights are bit for
+/// bit what they were. A NaN `S` stays NaN: a non-finite input must not be hidden.
+#[inline]
+pub fn smooth_sign(s: f64, delta_sq: f64) -> f64 {
+    let s2 = s * s;
+    if s2.is_finite() {
+        s / (s2 + delta_sq).sqrt()
+    } else {
+        s.signum()
+    }
+}
+
+/// The Gaussian kernel `e^(−R S²)` of the modified law (dimensionless, in [0, 1]).
+///
+/// **Choice**: `R = 0` is the kernel switched off (exactly 1, also for `S = ±∞`, where the literal
+/// `e^(−0·∞)` is NaN); for `R > 0` and `S² = ∞` the kernel is 0, which `exp(−∞)` gives already.
+#[inline]
+pub fn gaussian_kernel(s: f64, r: f64) -> f64 {
+    if r == 0.0 {
+        1.0
+    } else {
+        (-r * (s * s)).exp()
     }
 }
 
@@ -89,8 +127,15 @@ pub struct ModifiedExponentialLaw {
 impl ReachingLaw for ModifiedExponentialLaw {
     #[inline]
     fn switching(&self, s: f64) -> f64 {
+        // As the smooth signum: the literal order of operations, `sign(S)` once `S²` overflows
+        // ([`smooth_sign`], [`gaussian_kernel`]).
         let s2 = s * s;
-        self.k * (-self.r * s2).exp() * s / (s2 + self.delta_sq).sqrt()
+        let kernel = gaussian_kernel(s, self.r);
+        if s2.is_finite() {
+            self.k * kernel * s / (s2 + self.delta_sq).sqrt()
+        } else {
+            self.k * kernel * s.signum()
+        }
     }
 }
 
@@ -329,6 +374,40 @@ mod tests {
         assert!(e.contains("sigmoid") && e.contains("msmc"), "{e}");
         let e = "exp".parse::<Boundary>().unwrap_err().to_string();
         assert!(e.contains("exp_inv_eps"), "{e}");
+    }
+
+    /// Far from the surface every law is its `k sign(S)` limit (the kernel's 0 for MSMC), for
+    /// finite `S` whose square overflows and for `S = ±∞`; before the fix the smooth signum gave
+    /// 0 at `|S| = 1e300` and NaN at `±∞`.
+    #[test]
+    fn laws_are_finite_and_right_for_huge_and_infinite_s() {
+        let k = 2.0;
+        let cases = [
+            (Law::sign(k).unwrap(), k),
+            (Law::saturation(k, 0.1).unwrap(), k),
+            (Law::smooth_sign(k, 0.1).unwrap(), k),
+            (Law::smooth_sign(k, (-10.0f64).exp()).unwrap(), k),
+            (Law::modified_exponential(k, 0.5, 0.1).unwrap(), 0.0),
+            // R = 0: no kernel, the smooth signum's limit.
+            (Law::modified_exponential(k, 0.0, 0.1).unwrap(), k),
+        ];
+        for (law, limit) in cases {
+            for s in [1e160, 1e300, f64::MAX, f64::INFINITY] {
+                let (p, n) = (law.switching(s), law.switching(-s));
+                assert!(p.is_finite() && n.is_finite(), "{law:?} at {s}: {p}, {n}");
+                assert_eq!(p, limit, "{law:?} at {s}");
+                assert_eq!(n, -limit, "{law:?} at -{s}");
+            }
+        }
+        // Just below the overflow the literal formula is still used and already at its limit.
+        let l = Law::smooth_sign(k, 0.1).unwrap();
+        assert_eq!(l.switching(1e150), k);
+        assert!(
+            smooth_sign(f64::NAN, 0.1).is_nan(),
+            "a NaN input is not hidden"
+        );
+        assert_eq!(gaussian_kernel(f64::INFINITY, 0.0), 1.0);
+        assert_eq!(gaussian_kernel(f64::INFINITY, 1.0), 0.0);
     }
 
     #[test]
