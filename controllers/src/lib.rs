@@ -15,11 +15,13 @@
 //! * [`MsmcAttitudeLoop`]: the environment's attitude action mode.
 //! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
 //! * [`reproduce`]: the paper's Table 3, flown.
+//! * [`convergence`]: the same flights at several physics rates on both backends.
 
 pub mod allocation;
 pub mod attitude_loop;
 pub mod cascade;
 pub mod controller;
+pub mod convergence;
 pub mod error;
 pub mod metrics;
 pub mod model;
