@@ -381,9 +381,9 @@ fn paper_model_row(
             e.push(x[i] - target[i]);
         }
         let w = mixer.rotor_speeds(o.wrench, f64::INFINITY);
-        for i in 0..4 {
+        for (i, speed) in w.into_iter().enumerate() {
             s.wrench[i].push(o.wrench[i]);
-            s.rotor_speeds[i].push(w[i]);
+            s.rotor_speeds[i].push(speed);
         }
         let d = scenario.disturbance.map_or([0.0; 6], |d| d.at(t));
         plant.step(o.wrench, d, dt);
