@@ -11,18 +11,20 @@
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use quadsmc_controllers::tuning::{tune, Boundary, Cost, Observer, Progress, TuningProblem};
-use quadsmc_controllers::{LawKind, SmcGains};
-use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
+use quadsmc_controllers::tuning::{Observer, Progress, TuneOptions};
+use quadsmc_controllers::LawKind;
+use quadsmc_env::Scenario;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 
+/// The defaults are `TuneOptions::default()` (the paper's settings): one set for this example
+/// and for Python's `quadsmc.tuning.tune` / `quadsmc tune`.
 #[derive(Parser, Debug)]
 #[command(about = "Tune a sliding-mode controller's gains with PSO (the paper's Section 5)")]
 struct Args {
-    /// smc, s-smc, ssf-smc or msmc.
-    #[arg(long, default_value = "msmc")]
-    controller: String,
+    /// smc, s-smc, ssf-smc or msmc (default msmc).
+    #[arg(long)]
+    controller: Option<String>,
     /// A scenario preset (hover, circle_disturbed, ...) or a .json/.toml scenario file.
     #[arg(long, default_value = "hover")]
     scenario: String,
@@ -30,18 +32,21 @@ struct Args {
     /// scenario: CF2 with a disturbance, CF1 without).
     #[arg(long)]
     cost: Option<String>,
-    #[arg(long, default_value_t = 200)]
-    particles: usize,
-    #[arg(long, default_value_t = 50)]
-    iterations: usize,
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// rapier or analytic.
-    #[arg(long, default_value = "rapier")]
-    backend: String,
-    /// wrench (ideal U1..U4, the paper's) or rotor_speeds (clamped rotor speeds).
-    #[arg(long, default_value = "wrench")]
-    actuator: String,
+    /// Swarm size (default 200).
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Swarm evaluations (default 50).
+    #[arg(long)]
+    iterations: Option<usize>,
+    /// Seed of the swarm (default 0).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// analytic or rapier (default analytic).
+    #[arg(long)]
+    backend: Option<String>,
+    /// wrench (ideal U1..U4, the paper's; default) or rotor_speeds (clamped rotor speeds).
+    #[arg(long)]
+    actuator: Option<String>,
     /// Fly with the ground collider (off by default, as in the reproduction: the paper's model
     /// has no ground).
     #[arg(long)]
@@ -49,33 +54,33 @@ struct Args {
     /// Where to write the best gains (default tuned/<controller>_<scenario>_<backend>_s<seed>.json).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads (0: one per core).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Lower bound of every dimension.
-    #[arg(long, default_value_t = 0.0)]
-    lower: f64,
-    /// Upper bound of every dimension.
-    #[arg(long, default_value_t = 500.0)]
-    upper: f64,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Lower bound of every dimension (default 0).
+    #[arg(long)]
+    lower: Option<f64>,
+    /// Upper bound of every dimension (default 500).
+    #[arg(long)]
+    upper: Option<f64>,
     /// Bounds of one gain or group (lambda, k, r): NAME=LO:HI, repeatable, after --lower/--upper.
     #[arg(long = "bound", value_name = "NAME=LO:HI")]
     bound: Vec<String>,
-    /// Inertia weight w.
-    #[arg(long, default_value_t = 0.8)]
-    inertia: f64,
-    /// Cognitive coefficient c1.
-    #[arg(long, default_value_t = 0.8)]
-    cognitive: f64,
-    /// Social coefficient c2.
-    #[arg(long, default_value_t = 1.2)]
-    social: f64,
+    /// Inertia weight w (default 0.8).
+    #[arg(long)]
+    inertia: Option<f64>,
+    /// Cognitive coefficient c1 (default 0.8).
+    #[arg(long)]
+    cognitive: Option<f64>,
+    /// Social coefficient c2 (default 1.2).
+    #[arg(long)]
+    social: Option<f64>,
     /// Velocity clamp as a fraction of each dimension's range (default: none, as the paper).
     #[arg(long)]
     velocity_clamp: Option<f64>,
-    /// absorb, clamp or reflect.
-    #[arg(long, default_value = "absorb")]
-    boundary: String,
+    /// absorb (default), clamp or reflect.
+    #[arg(long)]
+    boundary: Option<String>,
     /// Fix a gain (or a group: lambda, k, r) instead of searching it: NAME=VALUE, repeatable.
     #[arg(long = "fix", value_name = "NAME=VALUE")]
     fix: Vec<String>,
@@ -88,6 +93,60 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+}
+
+impl Args {
+    /// The run's options: the flags given over `TuneOptions::default()`.
+    fn options(&self) -> Result<TuneOptions, Box<dyn std::error::Error>> {
+        let mut o = TuneOptions::default();
+        if let Some(c) = &self.controller {
+            o.controller = c.parse()?;
+        }
+        if let Some(b) = &self.backend {
+            o.backend = b.parse()?;
+        }
+        if let Some(a) = &self.actuator {
+            o.actuator = a.parse()?;
+        }
+        o.ground = self.ground;
+        if let Some(c) = &self.cost {
+            o.cost = Some(c.parse()?);
+        }
+        o.particles = self.particles.unwrap_or(o.particles);
+        o.iterations = self.iterations.unwrap_or(o.iterations);
+        o.seed = self.seed.unwrap_or(o.seed);
+        o.duration = self.duration;
+        o.lower = self.lower.unwrap_or(o.lower);
+        o.upper = self.upper.unwrap_or(o.upper);
+        for b in &self.bound {
+            let bad = || format!("--bound expects NAME=LO:HI, got `{b}`");
+            let (name, range) = b.split_once('=').ok_or_else(bad)?;
+            let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
+            let lo: f64 = lo.trim().parse().map_err(|_| bad())?;
+            let hi: f64 = hi.trim().parse().map_err(|_| bad())?;
+            o.bounds.push((name.trim().to_string(), [lo, hi]));
+        }
+        o.inertia = self.inertia.unwrap_or(o.inertia);
+        o.cognitive = self.cognitive.unwrap_or(o.cognitive);
+        o.social = self.social.unwrap_or(o.social);
+        o.velocity_clamp = self.velocity_clamp;
+        if let Some(b) = &self.boundary {
+            o.boundary = b.parse()?;
+        }
+        for f in &self.fix {
+            let (name, value) = f
+                .split_once('=')
+                .ok_or_else(|| format!("--fix expects NAME=VALUE, got `{f}`"))?;
+            let value: f64 = value
+                .trim()
+                .parse()
+                .map_err(|_| format!("--fix {name}: `{value}` is not a number"))?;
+            o.fix.push((name.trim().to_string(), value));
+        }
+        o.warm_start = self.warm_start;
+        o.threads = self.threads;
+        Ok(o)
+    }
 }
 
 struct Bar {
@@ -119,57 +178,9 @@ fn main() {
 }
 
 fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
-    let law: LawKind = args.controller.parse()?;
-    let backend: BackendKind = args.backend.parse()?;
-    let scenario = Scenario::load(&args.scenario)?;
-    let mut problem = TuningProblem::paper(law, scenario, backend);
-    problem.sim.actuator.mode = args.actuator.parse::<ActuatorMode>()?;
-    problem.sim.plant.ground = args.ground;
-    if let Some(c) = &args.cost {
-        problem.cost = c.parse::<Cost>()?;
-    }
-    problem.flight.duration = args.duration;
-    for f in &args.fix {
-        let (name, value) = f
-            .split_once('=')
-            .ok_or_else(|| format!("--fix expects NAME=VALUE, got `{f}`"))?;
-        let value: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| format!("--fix {name}: `{value}` is not a number"))?;
-        problem.space = problem.space.clone().fix(name.trim(), value)?;
-    }
-
-    let mut pso = problem.pso_config(args.seed);
-    pso.particles = args.particles;
-    pso.iterations = args.iterations;
-    pso.bounds = vec![[args.lower, args.upper]; problem.dims()];
-    for b in &args.bound {
-        let bad = || format!("--bound expects NAME=LO:HI, got `{b}`");
-        let (name, range) = b.split_once('=').ok_or_else(bad)?;
-        let (lo, hi) = range.split_once(':').ok_or_else(bad)?;
-        let (lo, hi): (f64, f64) = (
-            lo.trim().parse().map_err(|_| bad())?,
-            hi.trim().parse().map_err(|_| bad())?,
-        );
-        for d in problem.space.dimensions(name.trim())? {
-            pso.bounds[d] = [lo, hi];
-        }
-    }
-    pso.inertia = args.inertia;
-    pso.cognitive = args.cognitive;
-    pso.social = args.social;
-    pso.velocity_clamp = args.velocity_clamp;
-    pso.boundary = args.boundary.parse::<Boundary>()?;
-    if args.warm_start {
-        pso.initial = vec![problem.space.position(&SmcGains::paper(law))?];
-    }
-    problem.validate()?;
-    pso.validate()?;
-
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads)
-        .build()?;
+    let opts = args.options()?;
+    let (problem, pso) = opts.build(Scenario::load(&args.scenario)?)?;
+    let law = opts.controller;
     let total = (pso.particles * pso.iterations) as u64;
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -186,20 +197,20 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         "tuning {} on {} ({} backend, cost {}): {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
         law.controller_name(),
         problem.scenario.name,
-        backend.name(),
+        opts.backend.name(),
         problem.cost,
         problem.dims(),
         problem.space.names().join(" "),
         pso.particles,
         pso.iterations,
         pso.seed,
-        pool.current_num_threads()
+        opts.threads.unwrap_or_else(rayon::current_num_threads)
     );
     let mut observer = Bar {
         bar,
         particles: pso.particles,
     };
-    let result = pool.install(|| tune(&problem, &pso, &mut observer))?;
+    let result = opts.run(&problem, &pso, &mut observer)?;
     observer.bar.finish_and_clear();
 
     let out = args.out.unwrap_or_else(|| {
@@ -207,8 +218,8 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
             "tuned/{}_{}_{}_s{}.json",
             law.controller_name().to_ascii_lowercase(),
             problem.scenario.name,
-            backend.name(),
-            args.seed
+            opts.backend.name(),
+            opts.seed
         ))
     });
     result.gains.save(&out)?;

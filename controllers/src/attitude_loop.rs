@@ -1,6 +1,8 @@
-//! The MSMC attitude channels as the environment's inner attitude loop.
+//! The MSMC attitude channels as the environment's inner attitude loop, and the choice of that
+//! loop for an environment ([`env_attitude_loop`], [`attitude_env`]): what
+//! `action_mode = "attitude"` flies in Rust and in Python alike.
 
-use quadsmc_env::{AttitudeLoop, Measurement, QuadParams};
+use quadsmc_env::{ActionMode, AttitudeLoop, EnvConfig, Measurement, QuadEnv, QuadParams, VecEnv};
 
 use crate::error::ControlError;
 use crate::model::ControlModel;
@@ -86,6 +88,68 @@ impl MsmcAttitudeLoop {
         self.limits = Some(limits);
         Ok(self)
     }
+}
+
+/// Fraction of the wrench-mode torque ranges (`b ω_max²` for roll and pitch, `2 d ω_max²` for
+/// yaw) the environment's attitude loop may ask for. The paper's gains ask for far more than the
+/// rotors give on a 0.1 rad error, and a loop that lives in saturation overshoots. 0.25 was chosen
+/// by flying the SE(3) controller through the attitude mode on `hover` and `circle` at 100 Hz
+/// (0.1: tilts over; 0.25 and 0.5: flies both; 1.0: tilts over on `circle`), when the env still
+/// clamped each rotor on its own; it now allocates a wrench with priorities
+/// (`RotorMixer::prioritised_speeds`), so the cap may be revisited.
+pub const TORQUE_LIMIT_FRACTION: f64 = 0.25;
+
+impl MsmcAttitudeLoop {
+    /// The loop behind an environment's attitude mode: MSMC's Table 2 attitude gains for the
+    /// nominal vehicle of `config`, the scenario's ε, torques clamped to
+    /// [`TORQUE_LIMIT_FRACTION`] of the wrench-mode ranges (`b ω_max²`, `b ω_max²`,
+    /// `2 d ω_max²`).
+    pub fn for_env(config: &EnvConfig) -> Result<Self, ControlError> {
+        let p = &config.sim.nominal;
+        let w2 = config.sim.actuator.omega_max.powi(2);
+        let f = TORQUE_LIMIT_FRACTION;
+        let gains = SmcGains::paper(LawKind::ModifiedExponential);
+        Self::new(p, &gains, config.scenario.epsilon)?.with_limits([
+            f * p.b * w2,
+            f * p.b * w2,
+            f * 2.0 * p.d * w2,
+        ])
+    }
+}
+
+/// The inner loop an environment of `config` needs: [`MsmcAttitudeLoop::for_env`] when its
+/// action mode is [`ActionMode::Attitude`], `None` otherwise.
+pub fn env_attitude_loop(
+    config: &EnvConfig,
+) -> Result<Option<Box<dyn AttitudeLoop>>, ControlError> {
+    if config.action_mode != ActionMode::Attitude {
+        return Ok(None);
+    }
+    Ok(Some(Box::new(MsmcAttitudeLoop::for_env(config)?)))
+}
+
+/// An environment of `config` with the attitude loop its action mode needs
+/// ([`env_attitude_loop`]); every action mode works.
+///
+/// ```
+/// use quadsmc_controllers::attitude_env;
+/// use quadsmc_env::{ActionMode, EnvConfig, Scenario};
+/// let mut config = EnvConfig::new(Scenario::preset("hover")?);
+/// config.action_mode = ActionMode::Attitude;
+/// let mut env = attitude_env(config)?;
+/// env.reset(Some(0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn attitude_env(config: EnvConfig) -> Result<QuadEnv, ControlError> {
+    let l = env_attitude_loop(&config)?;
+    Ok(QuadEnv::with_attitude_loop(config, l)?)
+}
+
+/// `n` environments of `config` with the attitude loop its action mode needs
+/// ([`env_attitude_loop`]).
+pub fn attitude_vec_env(config: EnvConfig, n: usize) -> Result<VecEnv, ControlError> {
+    let l = env_attitude_loop(&config)?;
+    Ok(VecEnv::new(config, n, l.as_deref())?)
 }
 
 impl AttitudeLoop for MsmcAttitudeLoop {

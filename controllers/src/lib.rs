@@ -37,7 +37,9 @@ pub mod surface;
 pub mod tuning;
 
 pub use allocation::{Allocation, OutputMode, OutputStage};
-pub use attitude_loop::MsmcAttitudeLoop;
+pub use attitude_loop::{
+    attitude_env, attitude_vec_env, env_attitude_loop, MsmcAttitudeLoop, TORQUE_LIMIT_FRACTION,
+};
 pub use cascade::{attitude_setpoints, CascadeOptions, Eq27Yaw, SetpointRates, ThrustMode};
 pub use controller::{ControlOutput, Controller};
 pub use error::ControlError;
@@ -50,8 +52,8 @@ pub use reaching::{
     SmoothSignLaw,
 };
 pub use runner::{
-    fly, fly_batch, fly_batch_map, Flight, FlightJob, FlightOptions, Record, Signals,
-    StopConditions, StopReason,
+    check_flight_size, fly, fly_batch, fly_batch_map, paper_sim, Flight, FlightJob, FlightOptions,
+    Record, Signals, StopConditions, StopReason,
 };
 pub use se3::{Se3Controller, Se3Gains};
 pub use smc::{SlidingModeController, SmcBuilder, SmcChannel, SmcDiagnostics};

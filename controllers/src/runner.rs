@@ -5,7 +5,9 @@
 //! (zero-order hold) until the next control instant; the errors of `t_k` are taken from the true
 //! state; the simulator steps. Early-stop checks run on the state at `t_k` and after each step.
 
-use quadsmc_env::{ActuatorMode, Measurement, RefPoint, Scenario, SimConfig, Simulator, Wrench};
+use quadsmc_env::{
+    ActuatorMode, BackendKind, Measurement, RefPoint, Scenario, SimConfig, Simulator, Wrench,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -328,6 +330,61 @@ pub fn fly(
     })
 }
 
+/// The simulator of the paper's flights (as the reproduction and the tuner fly them): 1 kHz
+/// physics, ideal wrench actuation, Table 1's vehicle, no ground collider (the paper's model
+/// has no ground reaction), on `backend`.
+pub fn paper_sim(backend: BackendKind) -> SimConfig {
+    let mut sim = SimConfig::default();
+    sim.plant.backend = backend;
+    sim.plant.ground = false;
+    sim
+}
+
+/// Largest number of physics steps one flight records (its signals take 112 bytes a step:
+/// 5.6 GB at the limit, almost 14 h at 1 kHz). Longer flights would exhaust memory, and a failed
+/// allocation aborts the process instead of returning an error.
+pub const MAX_FLIGHT_STEPS: f64 = 5e7;
+/// Largest number of full samples one flight keeps (about 400 bytes each).
+pub const MAX_FLIGHT_SAMPLES: f64 = 5e6;
+
+/// Rejects a flight of `seconds` at physics step `dt` (s), keeping a full sample every
+/// `record_every` steps, that would be too long to record ([`MAX_FLIGHT_STEPS`],
+/// [`MAX_FLIGHT_SAMPLES`]).
+pub fn check_flight_size(
+    seconds: f64,
+    dt: f64,
+    record_every: Option<usize>,
+) -> Result<(), ControlError> {
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(ControlError::invalid(
+            "duration",
+            format!("must be finite and > 0, got {seconds}"),
+        ));
+    }
+    let steps = seconds / dt;
+    if steps > MAX_FLIGHT_STEPS {
+        return Err(ControlError::invalid(
+            "duration",
+            format!(
+                "{seconds} s at {} Hz is {steps:.3e} physics steps, more than the {MAX_FLIGHT_STEPS:.0e} a flight can record",
+                1.0 / dt
+            ),
+        ));
+    }
+    if let Some(every) = record_every.filter(|e| *e > 0) {
+        if steps / every as f64 > MAX_FLIGHT_SAMPLES {
+            return Err(ControlError::invalid(
+                "record_every",
+                format!(
+                    "{:.3e} samples (every {every} of {steps:.3e} steps) is more than the {MAX_FLIGHT_SAMPLES:.0e} a flight keeps",
+                    steps / every as f64
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// One flight to fly: simulator settings, scenario, controller and options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FlightJob {
@@ -361,6 +418,17 @@ impl FlightJob {
             .controller
             .build(sim.nominal_params(), &self.scenario, output)?;
         fly(&mut sim, controller.as_mut(), &self.options)
+    }
+
+    /// [`check_flight_size`] for this job: refuses flights whose signals would not fit in
+    /// memory.
+    pub fn check_size(&self) -> Result<(), ControlError> {
+        let seconds = self.options.duration.unwrap_or(self.scenario.duration);
+        let every = match self.options.record {
+            Record::Every(k) => Some(k),
+            Record::Off => None,
+        };
+        check_flight_size(seconds, self.sim.physics_dt, every)
     }
 }
 

@@ -92,6 +92,48 @@ impl ControllerSpec {
         }
     }
 
+    /// This controller with its gains completed from `patch`, a JSON object of some fields of the
+    /// gains' JSON form (`{"lambda": [...]}`, `{"position_kp": [...]}`, ...): the fields given
+    /// replace those of the current gains (for SE(3) without gains, the defaults scaled to
+    /// `nominal`), the others are kept. The result is validated; an unknown field is an error.
+    pub fn with_gains_patch(
+        self,
+        patch: serde_json::Map<String, serde_json::Value>,
+        nominal: &QuadParams,
+    ) -> Result<Self, ControlError> {
+        fn merged<T: Serialize>(
+            base: &T,
+            patch: serde_json::Map<String, serde_json::Value>,
+        ) -> serde_json::Value {
+            let mut full = serde_json::to_value(base).expect("gains serialise");
+            if let Some(obj) = full.as_object_mut() {
+                obj.extend(patch);
+            }
+            full
+        }
+        let invalid = |e: serde_json::Error| ControlError::invalid("gains", e.to_string());
+        Ok(match self {
+            Self::Smc { gains, cascade } => {
+                let full = merged(&gains, patch);
+                let gains = SmcGains::from_json(&full.to_string())?;
+                Self::Smc { gains, cascade }
+            }
+            Self::Pid { gains } => {
+                let gains: PidGains =
+                    serde_json::from_value(merged(&gains, patch)).map_err(invalid)?;
+                gains.validate()?;
+                Self::Pid { gains }
+            }
+            Self::Se3 { gains } => {
+                let base = gains.unwrap_or_else(|| Se3Gains::for_params(nominal));
+                let gains: Se3Gains =
+                    serde_json::from_value(merged(&base, patch)).map_err(invalid)?;
+                gains.validate()?;
+                Self::Se3 { gains: Some(gains) }
+            }
+        })
+    }
+
     /// Display name of the controller this builds.
     pub fn name(&self) -> String {
         match self {

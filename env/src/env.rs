@@ -309,17 +309,8 @@ impl EnvConfig {
     /// Sets physics and control rates in Hz; the physics rate must be a multiple of the control
     /// rate.
     pub fn with_rates(mut self, physics_hz: f64, control_hz: f64) -> Result<Self, ConfigError> {
-        positive("physics_hz", physics_hz)?;
-        positive("control_hz", control_hz)?;
-        let ratio = physics_hz / control_hz;
-        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {
-            return Err(ConfigError::invalid(
-                "control_hz",
-                format!("physics_hz ({physics_hz}) must be a whole multiple of control_hz ({control_hz})"),
-            ));
-        }
+        self.substeps = crate::sim::control_substeps(physics_hz, control_hz)?;
         self.sim.physics_dt = 1.0 / physics_hz;
-        self.substeps = ratio.round() as usize;
         Ok(self)
     }
 

@@ -37,7 +37,7 @@ pub use noise::{Disturbance, NoiseSpec, NoiseStream};
 pub use reference::{RefPoint, Reference, Signal};
 pub use scenario::{ParamVariation, Scenario};
 pub mod sim;
-pub use sim::{SimConfig, Simulator};
+pub use sim::{control_substeps, SimConfig, SimOptions, Simulator};
 pub mod env;
 pub use env::{
     measurement_from_observation, observation, ActionMode, ActionScale, AttitudeLoop, EndReason,

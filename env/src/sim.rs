@@ -4,15 +4,17 @@
 //! integrates `dt` → the continuous yaw is updated. The measurement adds the scenario's noise to
 //! the outputs `[φ, θ, ψ, x, y, z]`; the truth is never touched by it.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
-use crate::actuator::{Actuator, ActuatorConfig, ActuatorOutput, Command};
+use crate::actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
 use crate::dynamics::PlantInput;
 use crate::error::{positive, ConfigError};
 use crate::math::{quat_from_euler_zyx, yaw_zyx, DVec3};
 use crate::noise::NoiseStream;
 use crate::params::QuadParams;
-use crate::plant::{Plant, PlantConfig};
+use crate::plant::{BackendKind, Plant, PlantConfig};
 use crate::reference::RefPoint;
 use crate::scenario::Scenario;
 use crate::state::{Measurement, QuadState, YawUnwrapper};
@@ -50,6 +52,84 @@ impl SimConfig {
         self.actuator.validate()?;
         self.nominal.validate()
     }
+}
+
+/// The simulator settings a front end sets by name (the Python `EnvConfig` and `fly`, the
+/// command-line tools), built into a [`SimConfig`] in one place. Every field defaults to
+/// [`SimConfig::default`]: rapier over a ground, 1 kHz physics, the ideal wrench actuator,
+/// Table 1's vehicle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimOptions {
+    /// The plant's integrator.
+    pub backend: BackendKind,
+    /// Physics rate, Hz (the step is `1 / physics_hz`).
+    pub physics_hz: f64,
+    /// What the actuator realises: the wrench `[U1..U4]` or clamped rotor speeds.
+    pub actuator: ActuatorMode,
+    /// Upper rotor speed, rad/s (`None`: [`ActuatorConfig`]'s default).
+    pub omega_max: Option<f64>,
+    /// First-order motor lag time constant, s (`None`: instantaneous rotors).
+    pub motor_time_constant: Option<f64>,
+    /// Table 1 overrides of the nominal vehicle by parameter name ([`QuadParams::NAMES`]).
+    pub params: BTreeMap<String, f64>,
+    /// Whether there is a ground at z = 0.
+    pub ground: bool,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        let sim = SimConfig::default();
+        Self {
+            backend: sim.plant.backend,
+            physics_hz: 1.0 / sim.physics_dt,
+            actuator: sim.actuator.mode,
+            omega_max: None,
+            motor_time_constant: None,
+            params: BTreeMap::new(),
+            ground: sim.plant.ground,
+        }
+    }
+}
+
+impl SimOptions {
+    /// The validated simulator configuration; the error names the offending field.
+    pub fn build(&self) -> Result<SimConfig, ConfigError> {
+        positive("physics_hz", self.physics_hz)?;
+        let mut sim = SimConfig {
+            physics_dt: 1.0 / self.physics_hz,
+            ..SimConfig::default()
+        };
+        sim.plant.backend = self.backend;
+        sim.plant.ground = self.ground;
+        sim.actuator.mode = self.actuator;
+        if let Some(w) = self.omega_max {
+            sim.actuator.omega_max = w;
+        }
+        sim.actuator.motor_time_constant = self.motor_time_constant;
+        for (name, value) in &self.params {
+            sim.nominal.set(name, *value)?;
+        }
+        sim.validate()?;
+        Ok(sim)
+    }
+}
+
+/// Physics steps per control step for the two rates: `physics_hz / control_hz`, which must be a
+/// whole number ≥ 1 (the controller acts on physics steps).
+pub fn control_substeps(physics_hz: f64, control_hz: f64) -> Result<usize, ConfigError> {
+    positive("physics_hz", physics_hz)?;
+    positive("control_hz", control_hz)?;
+    let ratio = physics_hz / control_hz;
+    if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {
+        return Err(ConfigError::invalid(
+            "control_hz",
+            format!(
+                "physics_hz ({physics_hz}) must be a whole multiple of control_hz ({control_hz})"
+            ),
+        ));
+    }
+    Ok(ratio.round() as usize)
 }
 
 /// A quadcopter flying one scenario.

@@ -16,13 +16,14 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from quadsmc import _core, controllers
+from quadsmc import _core, controllers, tuning
 from quadsmc._core import (
     ACT_DIM,
     ACTION_MODES,
     BACKENDS,
     CHANNELS,
     CONTROLLERS,
+    ENV_CHANNELS,
     OBS_DIM,
     PARAM_NAMES,
     SCENARIOS,
@@ -44,6 +45,7 @@ __all__ = [
     "BACKENDS",
     "CHANNELS",
     "CONTROLLERS",
+    "ENV_CHANNELS",
     "ENV_ID",
     "OBS_DIM",
     "PARAM_NAMES",

@@ -13,7 +13,8 @@ __all__ = [
     "BACKENDS",
     "CHANNELS",
     "CONTROLLERS",
-    "FLIGHT_CHANNELS",
+    "ENV_CHANNELS",
+    "ENV_KEYWORDS",
     "OBS_DIM",
     "PARAM_NAMES",
     "SCENARIOS",
@@ -40,8 +41,9 @@ ACTION_MODES: list[str]
 BACKENDS: list[str]
 PARAM_NAMES: list[str]
 CHANNELS: list[str]
+ENV_CHANNELS: list[str]
+ENV_KEYWORDS: list[str]
 CONTROLLERS: list[str]
-FLIGHT_CHANNELS: list[str]
 
 _ScenarioLike: TypeAlias = Union[str, PathLike[str], Mapping[str, Any]]
 _ActionLike: TypeAlias = Union[npt.ArrayLike, Sequence[float]]
@@ -201,6 +203,7 @@ def tune(
     *,
     backend: str = "analytic",
     actuator: str = "wrench",
+    ground: bool = False,
     cost: str | None = None,
     particles: int = 200,
     iterations: int = 50,
@@ -208,6 +211,7 @@ def tune(
     duration: float | None = None,
     lower: float = 0.0,
     upper: float = 500.0,
+    bound: Mapping[str, tuple[float, float]] | None = None,
     inertia: float = 0.8,
     cognitive: float = 0.8,
     social: float = 1.2,

@@ -46,7 +46,7 @@ def _table(rows: list[dict[str, Any]], columns: Sequence[str]) -> str:
 
 # --- fly ---------------------------------------------------------------------------------
 def _cmd_fly(args: argparse.Namespace) -> int:
-    from quadsmc.flight import FLIGHT_CHANNELS, fly
+    from quadsmc.flight import CHANNELS, fly
 
     flight = fly(
         args.scenario,
@@ -69,7 +69,7 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         rows = [
             {"channel": name, "ise": ch["ise"], "mse": ch["mse"], "iae": ch["iae"],
              "max_abs": ch["max_abs"], "final_abs": ch["final_abs"]}
-            for name, ch in zip(FLIGHT_CHANNELS, m["channels"])
+            for name, ch in zip(CHANNELS, m["channels"])
         ]
         print(_table(rows, ["channel", "ise", "mse", "iae", "max_abs", "final_abs"]))
         print(f"CF1 {m['cf1']:.6g}  CF2 {m['cf2']:.6g}  chattering index "
@@ -85,7 +85,7 @@ def _plot_flight(flight: Any, path: str) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from quadsmc.flight import FLIGHT_CHANNELS
+    from quadsmc.flight import CHANNELS
 
     fig = Figure(figsize=(10, 6), dpi=100)
     FigureCanvasAgg(fig)
@@ -96,7 +96,7 @@ def _plot_flight(flight: Any, path: str) -> None:
     ax3.set_title(f"{flight.controller} on {flight.scenario}")
     ax3.legend()
     ax = fig.add_subplot(1, 2, 2)
-    for i, name in enumerate(FLIGHT_CHANNELS[2:], start=2):
+    for i, name in enumerate(CHANNELS[2:], start=2):
         ax.plot(flight.time, flight.errors[:, i], label=f"e_{name}")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("error")
@@ -140,20 +140,33 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             fix[name.strip()] = float(value)
         except ValueError:
             raise ValueError(f"--fix {name}: {value!r} is not a number") from None
+    bound = {}
+    for item in args.bound:
+        name, sep, rng = item.partition("=")
+        lo, sep2, hi = rng.partition(":")
+        try:
+            if not (sep and sep2):
+                raise ValueError
+            bound[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise ValueError(f"--bound expects NAME=LO:HI, got {item!r}") from None
     result = tune(
         args.controller,
         args.scenario,
         backend=args.backend,
         actuator=args.actuator,
+        ground=args.ground,
         cost=args.cost,
         particles=args.particles,
         iterations=args.iterations,
         seed=args.seed,
         duration=args.duration,
         fix=fix or None,
+        bound=bound or None,
         warm_start=args.warm_start,
         threads=args.threads,
         progress=not args.quiet,
+        **{k: v for k, v in (("lower", args.lower), ("upper", args.upper)) if v is not None},
     )
     print(
         f"best cost {result['best_cost']:.6g} after {result['evaluations']} flights in "
@@ -238,6 +251,13 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--iterations", type=int, default=50)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--duration", type=float, default=None, help="flight length, s")
+    t.add_argument("--ground", action="store_true",
+                   help="fly with the ground collider (off: the paper's model has no ground)")
+    t.add_argument("--lower", type=float, default=None, help="lower bound of every gain")
+    t.add_argument("--upper", type=float, default=None, help="upper bound of every gain")
+    t.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
+                   help="bounds of one gain or group (lambda, k, r), after --lower/--upper; "
+                        "repeatable")
     t.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="pin a gain (or a group: lambda, k, r); repeatable")
     t.add_argument("--warm-start", action="store_true", help="seed the swarm with Table 2")

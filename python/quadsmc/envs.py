@@ -12,7 +12,7 @@ from gymnasium.utils import EzPickle
 
 from quadsmc import _core
 
-__all__ = ["QuadSMCEnv", "action_space", "make_config", "observation_space"]
+__all__ = ["ENV_KEYWORDS", "QuadSMCEnv", "action_space", "make_config", "observation_space"]
 
 ScenarioLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
@@ -34,65 +34,31 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(_core.ACT_DIM,), dtype=np.float32)
 
 
-def make_config(
-    scenario: ScenarioLike = "hover",
-    action_mode: str = "rotor_speeds",
-    control_hz: float = 100.0,
-    physics_hz: float = 1000.0,
-    episode_seconds: Optional[float] = None,
-    backend: str = "rapier",
-    params: Optional[Mapping[str, float]] = None,
-    noise: Any = None,
-    randomize: float = 0.0,
-    **extra: Any,
-) -> _core.EnvConfig:
-    """A validated :class:`quadsmc._core.EnvConfig` from the arguments of :class:`QuadSMCEnv`.
+ENV_KEYWORDS: tuple[str, ...] = tuple(_core.ENV_KEYWORDS)
+"""The environment's keyword arguments (those of ``EnvConfig``, after ``scenario``): one list,
+kept by the native module; ``make_config``, ``QuadSMCEnv`` and ``QuadSMCVectorEnv`` take
+exactly these, and the stub is tested against it."""
+
+
+def make_config(scenario: ScenarioLike = "hover", **kwargs: Any) -> _core.EnvConfig:
+    """A validated :class:`quadsmc._core.EnvConfig` from the arguments of :class:`QuadSMCEnv`
+    (``scenario`` and the keywords :data:`ENV_KEYWORDS`).
 
     Raises ``ValueError`` naming the offending argument (unknown names, out-of-range values) and
     ``TypeError`` for arguments of the wrong type.
     """
     if isinstance(scenario, os.PathLike):
         scenario = os.fspath(scenario)
-    unknown = set(extra) - _EXTRA_KEYS
+    unknown = set(kwargs) - set(ENV_KEYWORDS)
     if unknown:
         raise TypeError(
             f"unexpected keyword argument(s) {sorted(unknown)}; "
-            f"known: {sorted(_BASE_KEYS | _EXTRA_KEYS)}"
+            f"known: {sorted({'scenario', *ENV_KEYWORDS})}"
         )
-    return _core.EnvConfig(
-        scenario,
-        action_mode=action_mode,
-        control_hz=control_hz,
-        physics_hz=physics_hz,
-        episode_seconds=episode_seconds,
-        backend=backend,
-        params=None if params is None else dict(params),
-        noise=noise,
-        randomize=randomize,
-        **extra,
-    )
-
-
-_BASE_KEYS = {
-    "scenario",
-    "action_mode",
-    "control_hz",
-    "physics_hz",
-    "episode_seconds",
-    "backend",
-    "params",
-    "noise",
-    "randomize",
-}
-_EXTRA_KEYS = {
-    "plant_params",
-    "omega_max",
-    "motor_time_constant",
-    "max_tilt_command",
-    "ground",
-    "reward",
-    "termination",
-}
+    for key in ("params", "plant_params"):
+        if kwargs.get(key) is not None:
+            kwargs[key] = dict(kwargs[key])
+    return _core.EnvConfig(scenario, **kwargs)
 
 
 def check_seed(seed: Any) -> Optional[int]:
@@ -250,48 +216,17 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     def __init__(
         self,
         scenario: ScenarioLike = "hover",
-        action_mode: str = "rotor_speeds",
-        control_hz: float = 100.0,
-        physics_hz: float = 1000.0,
-        episode_seconds: Optional[float] = None,
-        backend: str = "rapier",
-        params: Optional[Mapping[str, float]] = None,
-        noise: Any = None,
-        randomize: float = 0.0,
+        *,
         render_mode: Optional[str] = None,
-        **extra: Any,
+        **kwargs: Any,
     ) -> None:
-        EzPickle.__init__(
-            self,
-            scenario,
-            action_mode,
-            control_hz,
-            physics_hz,
-            episode_seconds,
-            backend,
-            params,
-            noise,
-            randomize,
-            render_mode,
-            **extra,
-        )
+        EzPickle.__init__(self, scenario, render_mode=render_mode, **kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"unknown render_mode {render_mode!r} "
                 f"(expected one of {self.metadata['render_modes']} or None)"
             )
-        self.config = make_config(
-            scenario,
-            action_mode,
-            control_hz,
-            physics_hz,
-            episode_seconds,
-            backend,
-            params,
-            noise,
-            randomize,
-            **extra,
-        )
+        self.config = make_config(scenario, **kwargs)
         self._env = _core.Env(self.config)
         self.observation_space = observation_space()
         self.action_space = action_space()

@@ -11,9 +11,11 @@ import numpy as np
 from quadsmc import _core
 from quadsmc.controllers import ControllerPolicy, _kind_and_gains
 
-__all__ = ["FLIGHT_CHANNELS", "Flight", "fly", "fly_batch"]
+__all__ = ["CHANNELS", "Flight", "fly", "fly_batch"]
 
-FLIGHT_CHANNELS: list[str] = list(_core.FLIGHT_CHANNELS)
+CHANNELS: list[str] = list(_core.CHANNELS)
+"""The paper's output channels ``phi, theta, psi, x, y, z``: the columns of ``errors`` and the
+order of the per-channel metrics."""
 
 
 @dataclass
@@ -21,7 +23,7 @@ class Flight:
     """A flown flight.
 
     ``errors`` is ``(steps, 6)`` in the channel order ``[φ, θ, ψ, x, y, z]``
-    (``FLIGHT_CHANNELS``; φ and θ against the commanded set-points), ``wrench`` and
+    (``CHANNELS``; φ and θ against the commanded set-points), ``wrench`` and
     ``rotor_speeds`` are ``(steps, 4)``, all at the physics rate (``time``, ``dt``). ``metrics``
     is the core's ``FlightMetrics`` (per-channel ISE/MSE/IAE/step figures, CF1, CF2, control
     and chattering figures) as a dict; ``samples`` (with ``record_every``) the full state,
@@ -57,7 +59,7 @@ class Flight:
 
     def error(self, channel: str) -> np.ndarray:
         """The error signal of one channel (``"x"``, ``"psi"``, ...)."""
-        return self.errors[:, FLIGHT_CHANNELS.index(channel)]
+        return self.errors[:, CHANNELS.index(channel)]
 
     def summary(self) -> dict[str, Any]:
         """A flat dict for tables: controller, scenario, completed, CF1, CF2, per-channel MSE."""
@@ -70,7 +72,7 @@ class Flight:
             "cf2": self.cf2,
         }
         if self.metrics:
-            for name, ch in zip(FLIGHT_CHANNELS, self.metrics["channels"]):
+            for name, ch in zip(CHANNELS, self.metrics["channels"]):
                 out[f"mse_{name}"] = ch["mse"]
         return out
 

@@ -25,12 +25,14 @@ def tune(
     *,
     backend: str = "analytic",
     actuator: str = "wrench",
+    ground: bool = False,
     cost: Optional[str] = None,
     particles: Optional[int] = None,
     iterations: Optional[int] = None,
     seed: int = 0,
     duration: Optional[float] = None,
     fix: Optional[dict[str, float]] = None,
+    bound: Optional[dict[str, tuple[float, float]]] = None,
     warm_start: bool = False,
     threads: Optional[int] = None,
     progress: bool = True,
@@ -42,9 +44,13 @@ def tune(
     Returns the tuner's report: ``gains`` (a preset: pass it as ``gains=`` or save it as
     ``.json``), ``best_cost``, ``best_metrics``, ``history``, ``evaluations``,
     ``wall_time_s``, ... ``cost`` is ``"cf1"``, ``"cf2"`` or a weighted sum such as
-    ``"cf1 + 0.001*energy.u1"`` (default: the paper's for the scenario). ``pso`` takes
-    ``lower``, ``upper``, ``inertia``, ``cognitive``, ``social``, ``velocity_clamp``,
-    ``boundary``. Deterministic for a seed, whatever the thread count.
+    ``"cf1 + 0.001*energy.u1"`` (default: the paper's for the scenario). ``fix`` pins gains
+    or groups (``{"lambda": 10.0}``), ``bound`` narrows their ranges (``{"k": (0.0, 50.0)}``),
+    both in the dict's order; ``ground`` flies with the ground collider (off, as the paper's
+    model). ``pso`` takes ``lower``, ``upper``, ``inertia``, ``cognitive``, ``social``,
+    ``velocity_clamp``, ``boundary``. The defaults and errors are those of
+    ``quadsmc_controllers::tuning::TuneOptions`` (also behind ``cargo run --example tune``).
+    Deterministic for a seed, whatever the thread count.
     """
     particles = 200 if particles is None else particles
     iterations = 50 if iterations is None else iterations
@@ -69,12 +75,14 @@ def tune(
             scenario,
             backend=backend,
             actuator=actuator,
+            ground=ground,
             cost=cost,
             particles=particles,
             iterations=iterations,
             seed=seed,
             duration=duration,
             fix=fix,
+            bound=bound,
             warm_start=warm_start,
             threads=threads,
             callback=on_event if (bar is not None or callback is not None) else None,

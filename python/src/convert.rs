@@ -1,17 +1,155 @@
-//! Python ↔ Rust conversions of the hot path: actions in, info dicts out.
+//! Python ↔ Rust conversions shared by the modules: JSON-shaped values (dicts in, dicts out),
+//! scenarios, seeds, and float arrays in (actions, observations).
+
+use std::collections::BTreeMap;
 
 use numpy::{
-    IxDyn, PyArray, PyArray1, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray,
-    PyUntypedArrayMethods,
+    IxDyn, PyArray, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
-use quadsmc_env::{EndReason, EpisodeStats, QuadEnv, StepInfo};
+use pyo3::types::{PyBool, PyDict, PyString};
+use quadsmc_env::{NoiseSpec, QuadParams, Scenario};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
-/// Names of the four tracked channels, the order of `errors` and of the metrics arrays.
-pub const CHANNELS: [&str; 4] = ["x", "y", "z", "yaw"];
+use crate::error::{Error, Result};
+
+/// `TypeError(message)`.
+pub fn type_error(message: impl Into<String>) -> Error {
+    Error::Py(PyTypeError::new_err(message.into()))
+}
+
+/// A dict (or any JSON-serialisable object) as JSON text, through Python's `json` module (its
+/// float repr round-trips exactly).
+pub fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> Result<String> {
+    let py = obj.py();
+    let json = py.import("json")?;
+    let kw = PyDict::new(py);
+    kw.set_item("allow_nan", false)?;
+    json.getattr("dumps")?
+        .call((obj,), Some(&kw))
+        .and_then(|s| s.extract::<String>())
+        .map_err(|e| {
+            if e.is_instance_of::<PyValueError>(py) {
+                Error::invalid(what, "contains a NaN or infinite number")
+            } else {
+                type_error(format!("`{what}` is not JSON-serialisable: {e}"))
+            }
+        })
+}
+
+/// A serde value from a Python dict; the error names `what` and the offending field.
+pub fn from_dict<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> Result<T> {
+    if !obj.is_instance_of::<PyDict>() {
+        return Err(type_error(format!(
+            "`{what}` must be a dict, got {}",
+            obj.get_type().name()?
+        )));
+    }
+    let text = to_json(obj, what)?;
+    serde_json::from_str(&text).map_err(|e| Error::invalid(what, e))
+}
+
+/// A serde value as a Python object (through JSON).
+pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> Result<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| Error::invalid("result", e))?;
+    Ok(py.import("json")?.call_method1("loads", (text,))?)
+}
+
+/// A scenario from a preset name, a `.json`/`.toml` path, or a dict in the file format.
+pub fn scenario_from_py(obj: &Bound<'_, PyAny>) -> Result<Scenario> {
+    if obj.is_instance_of::<PyDict>() {
+        let text = to_json(obj, "scenario")?;
+        return Ok(Scenario::from_str_format(&text, false)?);
+    }
+    let os = obj.py().import("os")?;
+    let path: String = if obj.is_instance_of::<PyString>() {
+        obj.extract()?
+    } else {
+        os.call_method1("fspath", (obj,))
+            .and_then(|p| p.extract())
+            .map_err(|_| {
+                type_error(format!(
+                    "`scenario` must be a preset name, a path or a dict, got {}",
+                    obj.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
+            })?
+    };
+    Ok(Scenario::load(&path)?)
+}
+
+/// The measurement-noise override: `None` keeps the scenario's, `False` removes it, `True` or
+/// `"paper"` is the paper's scenario-5 noise, a dict is `{"power", "sample_time", "seed"}`.
+fn noise_from_py(obj: &Bound<'_, PyAny>) -> Result<Option<NoiseSpec>> {
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(obj.extract::<bool>()?.then(NoiseSpec::paper));
+    }
+    if obj.is_instance_of::<PyString>() {
+        let s: String = obj.extract()?;
+        return match s.as_str() {
+            "paper" => Ok(Some(NoiseSpec::paper())),
+            "off" | "none" => Ok(None),
+            _ => Err(Error::value(format!(
+                "unknown noise `{s}` (expected \"paper\", \"off\", a bool or a dict with power, sample_time, seed)"
+            ))),
+        };
+    }
+    let spec: NoiseSpec = from_dict(obj, "noise")?;
+    spec.validate()?;
+    Ok(Some(spec))
+}
+
+/// The scenario (`None`: hover) with the `noise` and `plant_params` overrides applied.
+pub fn scenario_with(
+    scenario: Option<&Bound<'_, PyAny>>,
+    noise: Option<&Bound<'_, PyAny>>,
+    plant_params: Option<BTreeMap<String, f64>>,
+) -> Result<Scenario> {
+    let mut scenario = match scenario {
+        Some(s) => scenario_from_py(s)?,
+        None => Scenario::preset("hover")?,
+    };
+    if let Some(n) = noise {
+        scenario.noise = noise_from_py(n)?;
+    }
+    if let Some(overrides) = plant_params {
+        for (name, value) in overrides {
+            QuadParams::default()
+                .get(&name)
+                .map_err(|e| Error::value(format!("in `plant_params`: {e}")))?;
+            scenario.params.overrides.insert(name, value);
+        }
+    }
+    scenario.validate()?;
+    Ok(scenario)
+}
+
+/// Table 1's parameters of `p` by name.
+pub fn params_dict(p: &QuadParams) -> BTreeMap<&'static str, f64> {
+    QuadParams::NAMES
+        .iter()
+        .map(|n| (*n, p.get(n).expect("known name")))
+        .collect()
+}
+
+/// A seed from Python: `None` or an integer in `[0, 2**64)`.
+pub fn seed_from_py(seed: Option<&Bound<'_, PyAny>>) -> Result<Option<u64>> {
+    match seed {
+        None => Ok(None),
+        Some(s) if s.is_none() => Ok(None),
+        Some(s) => s.extract::<u64>().map(Some).map_err(|_| {
+            Error::value(format!(
+                "seed must be None or an integer in [0, 2**64), got {}",
+                s.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        }),
+    }
+}
 
 fn shape_str(shape: &[usize]) -> String {
     match shape {
@@ -51,7 +189,7 @@ pub fn read_action<T: ActionElem>(
     obj: &Bound<'_, PyAny>,
     shape: &[usize],
     out: &mut [T],
-) -> PyResult<()> {
+) -> Result<()> {
     debug_assert_eq!(out.len(), shape.iter().product::<usize>());
     // Fast paths: float32 / float64 arrays of the right shape.
     if let Ok(a) = obj.cast::<PyArray<f32, IxDyn>>() {
@@ -62,7 +200,7 @@ pub fn read_action<T: ActionElem>(
             let s = unsafe { a.as_slice() }.expect("contiguous");
             return copy_checked(s.iter().map(|v| *v as f64), shape, out);
         }
-        let r = a.try_readonly()?;
+        let r = a.try_readonly().map_err(PyErr::from)?;
         return copy_checked(r.as_array().iter().map(|v| *v as f64), shape, out);
     }
     if let Ok(a) = obj.cast::<PyArray<f64, IxDyn>>() {
@@ -72,7 +210,7 @@ pub fn read_action<T: ActionElem>(
             let s = unsafe { a.as_slice() }.expect("contiguous");
             return copy_checked(s.iter().copied(), shape, out);
         }
-        let r = a.try_readonly()?;
+        let r = a.try_readonly().map_err(PyErr::from)?;
         return copy_checked(r.as_array().iter().copied(), shape, out);
     }
     let py = obj.py();
@@ -80,7 +218,7 @@ pub fn read_action<T: ActionElem>(
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
         let dtype = a.dtype();
         if dtype.kind() != b'f' {
-            return Err(PyTypeError::new_err(format!(
+            return Err(type_error(format!(
                 "action must be a floating-point array (float32 or float64), got dtype {}",
                 dtype.str()?
             )));
@@ -93,15 +231,15 @@ pub fn read_action<T: ActionElem>(
     let arr = np
         .call_method1(intern!(py, "asarray"), (obj,))
         .map_err(|e| {
-            PyTypeError::new_err(format!(
+            type_error(format!(
                 "action must be an array of real numbers, got {}: {e}",
                 type_name(obj)
             ))
         })?;
-    let a = arr.cast::<PyUntypedArray>()?;
+    let a = arr.cast::<PyUntypedArray>().map_err(PyErr::from)?;
     let kind = a.dtype().kind();
     if !matches!(kind, b'f' | b'i' | b'u') {
-        return Err(PyTypeError::new_err(format!(
+        return Err(type_error(format!(
             "action must be an array of real numbers, got {} of dtype {}",
             type_name(obj),
             a.dtype().str()?
@@ -119,9 +257,9 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
-fn check_shape(got: &[usize], expected: &[usize]) -> PyResult<()> {
+fn check_shape(got: &[usize], expected: &[usize]) -> Result<()> {
     if got != expected {
-        return Err(PyValueError::new_err(format!(
+        return Err(Error::value(format!(
             "action has shape {}, expected {}",
             shape_str(got),
             shape_str(expected)
@@ -136,7 +274,7 @@ fn copy_checked<T: ActionElem>(
     values: impl Iterator<Item = f64>,
     shape: &[usize],
     out: &mut [T],
-) -> PyResult<()> {
+) -> Result<()> {
     for (i, (o, v)) in out.iter_mut().zip(values).enumerate() {
         if !v.is_finite() {
             let at = if shape.len() == 2 {
@@ -144,66 +282,9 @@ fn copy_checked<T: ActionElem>(
             } else {
                 format!("[{i}]")
             };
-            return Err(PyValueError::new_err(format!(
-                "action{at} is not finite ({v})"
-            )));
+            return Err(Error::value(format!("action{at} is not finite ({v})")));
         }
         *o = T::from_f64(v.clamp(-f32::MAX as f64, f32::MAX as f64));
     }
-    Ok(())
-}
-
-/// `{"time": t, "errors": array([ex, ey, ez, eψ])}` of a reset.
-pub fn reset_info<'py>(py: Python<'py>, env: &QuadEnv) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item(intern!(py, "time"), env.simulator().time())?;
-    d.set_item(
-        intern!(py, "errors"),
-        PyArray1::from_slice(py, &env.errors()),
-    )?;
-    Ok(d)
-}
-
-/// The metrics of an episode as a dict (channel arrays in [`CHANNELS`] order).
-pub fn metrics_dict<'py>(py: Python<'py>, s: &EpisodeStats) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item(intern!(py, "steps"), s.steps)?;
-    d.set_item(intern!(py, "seconds"), s.seconds)?;
-    d.set_item(intern!(py, "total_reward"), s.total_reward)?;
-    d.set_item(intern!(py, "ise"), PyArray1::from_slice(py, &s.ise))?;
-    d.set_item(intern!(py, "iae"), PyArray1::from_slice(py, &s.iae))?;
-    d.set_item(intern!(py, "max_abs"), PyArray1::from_slice(py, &s.max_abs))?;
-    let mse = s.mse();
-    d.set_item(intern!(py, "mse"), PyArray1::from_slice(py, &mse))?;
-    d.set_item(
-        intern!(py, "rmse"),
-        PyArray1::from_slice(py, &mse.map(f64::sqrt)),
-    )?;
-    Ok(d)
-}
-
-/// The info dict of a step: time and errors; at the episode's end also `end_reason` and
-/// `metrics`.
-pub fn step_info<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item(intern!(py, "time"), info.time)?;
-    d.set_item(
-        intern!(py, "errors"),
-        PyArray1::from_slice(py, &info.errors),
-    )?;
-    if let Some(end) = info.end {
-        add_end(py, &d, end, &info.stats)?;
-    }
-    Ok(d)
-}
-
-fn add_end(
-    py: Python<'_>,
-    d: &Bound<'_, PyDict>,
-    end: EndReason,
-    stats: &EpisodeStats,
-) -> PyResult<()> {
-    d.set_item(intern!(py, "end_reason"), end.name())?;
-    d.set_item(intern!(py, "metrics"), metrics_dict(py, stats)?)?;
     Ok(())
 }

@@ -1,35 +1,49 @@
 //! `quadsmc._core`: the native module of the `quadsmc` Python package.
 //!
-//! A thin layer over `quadsmc-env` (and `quadsmc-controllers`): configuration from keyword
-//! arguments, the single and vector environments with numpy in and out, errors as
-//! `ValueError`/`TypeError`, panics as `RuntimeError`. The Gymnasium classes, rendering and the
-//! CLI are Python (`python/quadsmc/`).
+//! A thin layer over `quadsmc-env` and `quadsmc-controllers`: every domain rule lives there;
+//! here are only Python ↔ Rust conversions, one file per Python module it serves:
+//!
+//! * [`envs`]: `EnvConfig` and `Env` (`quadsmc.envs`);
+//! * [`vector`]: `VecEnv` (`quadsmc.vector`);
+//! * [`controllers`]: `Controller` (`quadsmc.controllers`);
+//! * [`flight`]: `fly_job`, `flight_job`, `fly_batch` (`quadsmc.flight`);
+//! * [`tuning`]: `tune`, `reproduce` (`quadsmc.tuning`);
+//! * [`convert`]: the conversions they share; [`error`]: the one error type (core errors as
+//!   `ValueError`, panics as `RuntimeError`) and the helpers that release the GIL and catch
+//!   panics.
+//!
+//! The Gymnasium classes, rendering and the CLI are Python (`python/quadsmc/`).
 
 use pyo3::prelude::*;
 
-mod attitude;
-mod config;
+mod controllers;
 mod convert;
-mod env;
-mod errors;
-mod fly;
-mod policy;
+mod envs;
+mod error;
+mod flight;
 mod tuning;
-mod vec_env;
+mod vector;
 
 use quadsmc_env::{ActionMode, BackendKind, QuadParams, Scenario, ACT_DIM, OBS_DIM};
 
+/// The error channels of the env's `info["errors"]` and episode metrics, `[e_x, e_y, e_z, e_ψ]`,
+/// named in the one channel vocabulary ([`quadsmc_controllers::CHANNELS`]: φ θ ψ x y z).
+const ENV_CHANNELS: [&str; 4] = {
+    let c = quadsmc_controllers::CHANNELS;
+    [c[3], c[4], c[5], c[2]]
+};
+
 /// A scenario (preset name, `.json`/`.toml` path or dict) as JSON text in the file format.
 #[pyfunction]
-fn scenario_json(scenario: &Bound<'_, PyAny>) -> PyResult<String> {
-    let s = config::scenario_from_py(scenario)?;
-    serde_json::to_string_pretty(&s).map_err(|e| errors::invalid("scenario", e))
+fn scenario_json(scenario: &Bound<'_, PyAny>) -> error::Result<String> {
+    let s = convert::scenario_from_py(scenario)?;
+    serde_json::to_string_pretty(&s).map_err(|e| error::Error::invalid("scenario", e))
 }
 
 /// Table 1: the nominal parameters by name.
 #[pyfunction]
 fn default_params() -> std::collections::BTreeMap<&'static str, f64> {
-    config::params_dict(&QuadParams::default())
+    convert::params_dict(&QuadParams::default())
 }
 
 #[pymodule]
@@ -41,20 +55,21 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ACTION_MODES", ActionMode::NAMES.to_vec())?;
     m.add("BACKENDS", BackendKind::NAMES.to_vec())?;
     m.add("PARAM_NAMES", QuadParams::NAMES.to_vec())?;
-    m.add("CHANNELS", convert::CHANNELS.to_vec())?;
+    m.add("CHANNELS", quadsmc_controllers::CHANNELS.to_vec())?;
+    m.add("ENV_CHANNELS", ENV_CHANNELS.to_vec())?;
+    m.add("ENV_KEYWORDS", envs::ENV_KEYWORDS.to_vec())?;
     m.add(
         "CONTROLLERS",
         quadsmc_controllers::ControllerSpec::NAMES.to_vec(),
     )?;
-    m.add("FLIGHT_CHANNELS", quadsmc_controllers::CHANNELS.to_vec())?;
-    m.add_class::<config::PyEnvConfig>()?;
-    m.add_class::<env::PyEnv>()?;
-    m.add_class::<vec_env::PyVecEnv>()?;
-    m.add_class::<policy::PyController>()?;
-    m.add_function(wrap_pyfunction!(env::bench_native, m)?)?;
-    m.add_function(wrap_pyfunction!(fly::fly_job, m)?)?;
-    m.add_function(wrap_pyfunction!(fly::flight_job, m)?)?;
-    m.add_function(wrap_pyfunction!(fly::fly_batch, m)?)?;
+    m.add_class::<envs::PyEnvConfig>()?;
+    m.add_class::<envs::PyEnv>()?;
+    m.add_class::<vector::PyVecEnv>()?;
+    m.add_class::<controllers::PyController>()?;
+    m.add_function(wrap_pyfunction!(envs::bench_native, m)?)?;
+    m.add_function(wrap_pyfunction!(flight::fly_job, m)?)?;
+    m.add_function(wrap_pyfunction!(flight::flight_job, m)?)?;
+    m.add_function(wrap_pyfunction!(flight::fly_batch, m)?)?;
     m.add_function(wrap_pyfunction!(tuning::tune, m)?)?;
     m.add_function(wrap_pyfunction!(tuning::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;

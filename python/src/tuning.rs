@@ -1,27 +1,18 @@
-//! `tune` and `reproduce`: the controllers crate's PSO tuner and Table 3 reproduction.
+//! `quadsmc.tuning`: the controllers crate's PSO tuner (`tune`, over
+//! `quadsmc_controllers::tuning::TuneOptions`) and Table 3 reproduction (`reproduce`).
 
-use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use quadsmc_controllers::check_flight_size;
 use quadsmc_controllers::reproduce::{run as run_reproduction, ReproduceOptions};
-use quadsmc_controllers::tuning::{
-    tune as run_tuning, Boundary, Cost, Observer, Progress, TuningError, TuningProblem,
-};
-use quadsmc_controllers::{LawKind, SmcGains};
-use quadsmc_env::{ActuatorMode, BackendKind};
+use quadsmc_controllers::tuning::{Cost, Observer, Progress, TuneOptions};
 
-use crate::config::scenario_from_py;
-use crate::errors::{catch, config_error, panic_error};
-use crate::fly::to_py;
-use crate::policy::control_error;
-
-fn tuning_error(e: TuningError) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
+use crate::convert::{scenario_from_py, to_py, type_error};
+use crate::error::{detached, Result};
 
 /// Reports to a Python callback `callback(event, info)`: `"evaluation"` (throttled) with the
 /// evaluations done, `"iteration"` with the iteration's record. An exception in the callback
@@ -97,10 +88,34 @@ impl Observer for PyObserver {
     }
 }
 
-/// PSO-tunes a sliding-mode controller's gains (the paper's Section 5 settings by default) and
-/// returns the tuner's report as a dict (`gains`, `best_cost`, `history`, `evaluations`,
-/// `wall_time_s`, `best_metrics`, ...). Runs in Rust with the GIL released; `callback(event,
-/// info)` sees the progress; `fix` pins gains (`{"lambda": 10.0}`, `{"k3": 0.5}`, ...).
+/// `(name, value)` pairs of a dict of floats (`fix`) or `(lo, hi)` pairs (`bound`), in the
+/// dict's order (later entries refine earlier ones).
+fn named<'py>(
+    d: Option<&Bound<'py, PyAny>>,
+    what: &str,
+) -> Result<Vec<(String, Bound<'py, PyAny>)>> {
+    let Some(d) = d.filter(|d| !d.is_none()) else {
+        return Ok(Vec::new());
+    };
+    let d = d
+        .cast::<PyDict>()
+        .map_err(|_| type_error(format!("`{what}` must be a dict")))?;
+    d.iter()
+        .map(|(k, v)| {
+            let name: String = k
+                .extract()
+                .map_err(|_| type_error(format!("`{what}`: names must be strings")))?;
+            Ok((name, v))
+        })
+        .collect()
+}
+
+/// PSO-tunes a sliding-mode controller's gains (the paper's Section 5 settings by default:
+/// `quadsmc_controllers::tuning::TuneOptions`) and returns the tuner's report as a dict (`gains`,
+/// `best_cost`, `history`, `evaluations`, `wall_time_s`, `best_metrics`, ...). Runs in Rust with
+/// the GIL released; `callback(event, info)` sees the progress; `fix` pins gains
+/// (`{"lambda": 10.0}`, `{"k3": 0.5}`, ...), `bound` narrows their ranges
+/// (`{"lambda": (0.0, 50.0)}`), both applied in the dict's order.
 #[pyfunction]
 #[pyo3(signature = (
     controller = "msmc",
@@ -108,6 +123,7 @@ impl Observer for PyObserver {
     *,
     backend = "analytic",
     actuator = "wrench",
+    ground = false,
     cost = None,
     particles = 200,
     iterations = 50,
@@ -115,6 +131,7 @@ impl Observer for PyObserver {
     duration = None,
     lower = 0.0,
     upper = 500.0,
+    bound = None,
     inertia = 0.8,
     cognitive = 0.8,
     social = 1.2,
@@ -132,6 +149,7 @@ pub fn tune<'py>(
     scenario: Option<&Bound<'py, PyAny>>,
     backend: &str,
     actuator: &str,
+    ground: bool,
     cost: Option<&str>,
     particles: usize,
     iterations: usize,
@@ -139,85 +157,75 @@ pub fn tune<'py>(
     duration: Option<f64>,
     lower: f64,
     upper: f64,
+    bound: Option<&Bound<'py, PyAny>>,
     inertia: f64,
     cognitive: f64,
     social: f64,
     velocity_clamp: Option<f64>,
     boundary: &str,
-    fix: Option<BTreeMap<String, f64>>,
+    fix: Option<&Bound<'py, PyAny>>,
     warm_start: bool,
     threads: Option<usize>,
     callback: Option<Py<PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let law: LawKind = controller.parse().map_err(control_error)?;
+) -> Result<Bound<'py, PyAny>> {
+    let opts = TuneOptions {
+        controller: controller.parse()?,
+        backend: backend.parse()?,
+        actuator: actuator.parse()?,
+        ground,
+        cost: cost.map(str::parse::<Cost>).transpose()?,
+        particles,
+        iterations,
+        seed,
+        duration,
+        lower,
+        upper,
+        bounds: named(bound, "bound")?
+            .into_iter()
+            .map(|(n, v)| match v.extract::<(f64, f64)>() {
+                Ok((lo, hi)) => Ok((n, [lo, hi])),
+                Err(_) => Err(type_error(format!(
+                    "`bound[{n:?}]` must be a pair (lo, hi) of numbers"
+                ))),
+            })
+            .collect::<Result<_>>()?,
+        inertia,
+        cognitive,
+        social,
+        velocity_clamp,
+        boundary: boundary.parse()?,
+        fix: named(fix, "fix")?
+            .into_iter()
+            .map(|(n, v)| match v.extract::<f64>() {
+                Ok(x) => Ok((n, x)),
+                Err(_) => Err(type_error(format!("`fix[{n:?}]` must be a number"))),
+            })
+            .collect::<Result<_>>()?,
+        warm_start,
+        threads,
+    };
     let scenario = match scenario {
         Some(s) => scenario_from_py(s)?,
-        None => quadsmc_env::Scenario::preset("hover").map_err(config_error)?,
+        None => quadsmc_env::Scenario::preset("hover")?,
     };
-    let backend: BackendKind = backend.parse().map_err(config_error)?;
-    let mut problem = TuningProblem::paper(law, scenario, backend);
-    problem.sim.actuator.mode = actuator.parse::<ActuatorMode>().map_err(config_error)?;
-    if let Some(c) = cost {
-        problem.cost = c.parse::<Cost>().map_err(tuning_error)?;
-    }
-    problem.flight.duration = duration;
-    crate::fly::check_flight_size(
+    let (problem, pso) = opts.build(scenario)?;
+    // The fitness flies without recording, but refuse what a front end could not fly back.
+    check_flight_size(
         duration.unwrap_or(problem.scenario.duration),
         problem.sim.physics_dt,
         None,
     )?;
-    for (name, value) in fix.unwrap_or_default() {
-        problem.space = problem
-            .space
-            .clone()
-            .fix(&name, value)
-            .map_err(tuning_error)?;
-    }
-    let mut pso = problem.pso_config(seed);
-    pso.particles = particles;
-    pso.iterations = iterations;
-    pso.bounds = vec![[lower, upper]; problem.dims()];
-    pso.inertia = inertia;
-    pso.cognitive = cognitive;
-    pso.social = social;
-    pso.velocity_clamp = velocity_clamp;
-    pso.boundary = boundary.parse::<Boundary>().map_err(tuning_error)?;
-    if warm_start {
-        pso.initial = vec![problem
-            .space
-            .position(&SmcGains::paper(law))
-            .map_err(tuning_error)?];
-    }
-    problem.validate().map_err(tuning_error)?;
-    pso.validate().map_err(tuning_error)?;
-    let pool = match threads {
-        None => None,
-        Some(0) => return Err(PyValueError::new_err("threads must be >= 1, got 0")),
-        Some(k) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(k)
-                .build()
-                .map_err(|e| PyRuntimeError::new_err(format!("cannot start {k} threads: {e}")))?,
-        ),
-    };
     let mut observer = PyObserver {
         callback,
         done: AtomicUsize::new(0),
         every: (particles / 10).max(1),
         error: Mutex::new(None),
     };
-    let result = py
-        .detach(|| {
-            catch(|| match &pool {
-                Some(p) => p.install(|| run_tuning(&problem, &pso, &mut observer)),
-                None => run_tuning(&problem, &pso, &mut observer),
-            })
-        })
-        .map_err(|m| panic_error("tune()", &m))?;
+    let result = detached(py, "tune()", || Ok(opts.run(&problem, &pso, &mut observer)));
     if let Some(e) = observer.error.lock().expect("not poisoned").take() {
-        return Err(e);
+        return Err(e.into());
     }
-    let result = result.map_err(tuning_error)?;
+    let result = result??;
     to_py(py, &result.report(&problem, &pso))
 }
 
@@ -239,9 +247,9 @@ pub fn reproduce<'py>(
     scenarios: Option<Vec<String>>,
     both_boundaries: bool,
     tilt_limit: Option<f64>,
-) -> PyResult<(String, Bound<'py, PyAny>)> {
+) -> Result<(String, Bound<'py, PyAny>)> {
     let mut opts = ReproduceOptions {
-        backend: backend.parse().map_err(config_error)?,
+        backend: backend.parse()?,
         ground,
         both_boundaries,
         ..Default::default()
@@ -250,9 +258,6 @@ pub fn reproduce<'py>(
     if let Some(s) = scenarios {
         opts.scenarios = s;
     }
-    let report = py
-        .detach(|| catch(|| run_reproduction(&opts)))
-        .map_err(|m| panic_error("reproduce()", &m))?
-        .map_err(control_error)?;
+    let report = detached(py, "reproduce()", || Ok(run_reproduction(&opts)?))?;
     Ok((report.table(), to_py(py, &report)?))
 }

@@ -1,4 +1,4 @@
-"""Shared fixtures: a headless matplotlib, the available action modes."""
+"""Shared fixtures: a headless matplotlib, the action modes."""
 
 from __future__ import annotations
 
@@ -9,27 +9,8 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import numpy as np
 import pytest
 
-import quadsmc
-
-
-def attitude_available() -> bool:
-    try:
-        quadsmc.QuadSMCEnv(action_mode="attitude")
-    except ValueError:
-        return False
-    return True
-
-
-MODES = [
-    "rotor_speeds",
-    "wrench",
-    pytest.param(
-        "attitude",
-        marks=pytest.mark.skipif(
-            not attitude_available(), reason="the MSMC attitude loop is not in this build"
-        ),
-    ),
-]
+# Every action mode, attitude included: an attitude env that cannot be built is a failure.
+MODES = ["rotor_speeds", "wrench", "attitude"]
 
 
 @pytest.fixture

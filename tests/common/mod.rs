@@ -4,15 +4,6 @@
 use quadsmc_controllers::*;
 use quadsmc_env::*;
 
-/// The reproduction configuration (`controllers::reproduce`): 1 kHz physics, ideal wrench
-/// actuation, no ground collider (the paper's model has no ground reaction).
-pub fn paper_sim(backend: BackendKind) -> SimConfig {
-    let mut sim = SimConfig::default();
-    sim.plant.backend = backend;
-    sim.plant.ground = false;
-    sim
-}
-
 /// Flies a paper SMC (Table 2, paper cascade) through a preset.
 pub fn fly_paper(law: LawKind, scenario: &str, backend: BackendKind) -> Flight {
     fly_gains(SmcGains::paper(law), scenario, backend)

@@ -11,10 +11,15 @@ use crate::model::CHANNELS;
 /// A per-channel figure of [`crate::metrics::ChannelMetrics`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ChannelStat {
+    /// Integral of the squared error, ∫e² dt.
     Ise,
+    /// Mean squared error.
     Mse,
+    /// Integral of the absolute error, ∫|e| dt.
     Iae,
+    /// Largest |e|.
     MaxAbs,
+    /// |e| at the end of the flight.
     FinalAbs,
     /// `Mp`, fraction of the step.
     Overshoot,
@@ -27,10 +32,15 @@ pub enum ChannelStat {
 /// A per-control figure of [`crate::metrics::ControlMetrics`], controls `[U1, U2, U3, U4]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControlStat {
+    /// Largest |U|.
     Peak,
+    /// ∫U² dt.
     Energy,
+    /// Total variation of U per second (chattering).
     TotalVariationRate,
+    /// Share of U's power above the chattering band's cut-off.
     HfShare,
+    /// RMS of U's high-frequency part.
     HfRms,
 }
 
@@ -47,10 +57,15 @@ pub enum ControlStat {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(try_from = "String", into = "String")]
 pub enum Metric {
+    /// Eq 52, the hovering cost.
     Cf1,
+    /// Eq 53, the cost under disturbance.
     Cf2,
+    /// The flight's chattering index.
     ChatteringIndex,
+    /// A figure of one output channel (index into `phi theta psi x y z`).
     Channel(ChannelStat, usize),
+    /// A figure of one control (index into `U1..U4`).
     Control(ControlStat, usize),
     /// A JSON pointer into the serialised [`FlightMetrics`].
     Path(String),
@@ -235,7 +250,9 @@ impl From<Metric> for String {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CostTerm {
+    /// The flight metric.
     pub metric: Metric,
+    /// Its weight in the sum.
     pub weight: f64,
 }
 
@@ -258,6 +275,7 @@ pub enum Cost {
     Cf1,
     /// Eq 53, the cost under disturbance.
     Cf2,
+    /// A weighted sum of metrics.
     Weighted(Vec<CostTerm>),
 }
 
@@ -280,10 +298,12 @@ impl Cost {
         }
     }
 
+    /// Whether the cost needs the chattering figures (the full metrics, not the cheap ones).
     pub fn needs_chattering(&self) -> bool {
         matches!(self, Cost::Weighted(t) if t.iter().any(|t| t.metric.needs_chattering()))
     }
 
+    /// Checks that a weighted sum has terms and finite weights.
     pub fn validate(&self) -> Result<(), TuningError> {
         if let Cost::Weighted(terms) = self {
             if terms.is_empty() {

@@ -30,6 +30,8 @@ use crate::spec::ControllerSpec;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Penalty {
+    /// The cost cap of a finished flight; diverged flights cost between `base` and `2 base`,
+    /// infeasible gains `2 base` (default 10⁶).
     pub base: f64,
 }
 
@@ -40,6 +42,7 @@ impl Default for Penalty {
 }
 
 impl Penalty {
+    /// Checks that `base` is finite and > 0.
     pub fn validate(&self) -> Result<(), TuningError> {
         if !self.base.is_finite() || self.base <= 0.0 {
             return Err(TuningError::invalid(
@@ -81,11 +84,22 @@ impl Penalty {
 #[serde(tag = "outcome", rename_all = "snake_case")]
 pub enum Outcome {
     /// Flew its whole length; `raw_cost` before the cap.
-    Finished { raw_cost: f64 },
+    Finished {
+        /// The cost of the flight before the cap.
+        raw_cost: f64,
+    },
     /// Stopped after `time` s.
-    Diverged { time: f64, reason: StopReason },
+    Diverged {
+        /// Time flown, s.
+        time: f64,
+        /// Which stop condition fired.
+        reason: StopReason,
+    },
     /// The controller could not be built.
-    Infeasible { reason: String },
+    Infeasible {
+        /// Why the controller refused the gains.
+        reason: String,
+    },
 }
 
 /// One fitness evaluation.
@@ -93,6 +107,7 @@ pub enum Outcome {
 pub struct Evaluation {
     /// What the swarm sees (penalised, see [`Penalty`]).
     pub cost: f64,
+    /// How the flight ended.
     pub outcome: Outcome,
 }
 
@@ -112,13 +127,16 @@ pub struct TuningProblem {
     /// Simulator: backend, actuators, nominal vehicle.
     #[serde(default)]
     pub sim: SimConfig,
+    /// The flight every evaluation flies.
     pub scenario: Scenario,
     /// What is searched and what is fixed.
     pub space: GainSpace,
     /// The cascade the controller flies with (the paper's by default).
     #[serde(default)]
     pub cascade: CascadeOptions,
+    /// What a finished flight costs.
     pub cost: Cost,
+    /// What a failed flight costs.
     #[serde(default)]
     pub penalty: Penalty,
     /// Flight settings. Recording is always off in the fitness; `stop` is the divergence test
@@ -143,15 +161,12 @@ impl TuningProblem {
     /// and cascade, ideal actuation on `backend`, the scenario's paper cost
     /// ([`Cost::for_scenario`]), divergence bounds, the default penalty.
     pub fn paper(law: LawKind, scenario: Scenario, backend: BackendKind) -> Self {
-        let mut sim = SimConfig::default();
-        sim.plant.backend = backend;
-        // As in the reproduction (`reproduce.rs`): the paper's model has no ground reaction, and
-        // with the collider the paper-style gains' first attitude commands roll the airframe on
-        // its edge, so tuned gains would not be comparable with Table 2. Set
-        // `sim.plant.ground = true` to tune for take-off from the ground.
-        sim.plant.ground = false;
+        // As in the reproduction: the paper's model has no ground reaction, and with the
+        // collider the paper-style gains' first attitude commands roll the airframe on its edge,
+        // so tuned gains would not be comparable with Table 2. Set `sim.plant.ground = true` to
+        // tune for take-off from the ground.
         Self {
-            sim,
+            sim: crate::runner::paper_sim(backend),
             cost: Cost::for_scenario(&scenario),
             scenario,
             space: GainSpace::paper(law),

@@ -7,6 +7,8 @@
 //! * [`Cost`]: CF1, CF2 or a weighted sum of named metrics.
 //! * [`TuningProblem`]: scenario + simulator + controller + cost; one evaluation is one
 //!   closed-loop flight, failed flights are penalised by the documented [`Penalty`] rule.
+//! * [`TuneOptions`]: a run's settings by name with the paper's defaults, what the front ends
+//!   (the `tune` example, Python) build a problem and PSO settings from.
 //! * [`tune`]: the whole run, evaluating each iteration's swarm in parallel on the current
 //!   rayon pool, returning the best gains as an [`SmcGains`] preset plus the history.
 //!
@@ -23,11 +25,13 @@
 
 pub mod cost;
 pub mod fitness;
+pub mod options;
 pub mod pso;
 pub mod space;
 
 pub use cost::{Cost, CostTerm, Metric};
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
+pub use options::TuneOptions;
 pub use pso::{
     minimize, minimize_batch, Boundary, IterationRecord, Observer, OnIteration, Progress,
     PsoConfig, PsoResult,
@@ -47,19 +51,37 @@ use crate::presets::SmcGains;
 pub enum TuningError {
     /// A setting outside its valid range.
     #[error("invalid value for `{field}`: {reason}")]
-    Invalid { field: String, reason: String },
+    Invalid {
+        /// The setting, as the front ends name it.
+        field: String,
+        /// What is wrong with its value.
+        reason: String,
+    },
     /// A batch cost function returned the wrong number of costs.
     #[error("the cost function returned {got} costs, expected {expected} (one per particle)")]
-    CostCount { expected: usize, got: usize },
+    CostCount {
+        /// One cost per particle.
+        expected: usize,
+        /// What the function returned.
+        got: usize,
+    },
     /// Every particle of the run was infeasible: there are no gains to return.
     #[error("no feasible gains found: every evaluation was rejected ({reason})")]
-    NoFeasible { reason: String },
+    NoFeasible {
+        /// Why the last rejected evaluation was rejected.
+        reason: String,
+    },
     /// The controllers or the simulator refused a setting.
     #[error(transparent)]
     Control(#[from] ControlError),
     /// A report that could not be written.
     #[error("cannot write `{path}`: {reason}")]
-    File { path: String, reason: String },
+    File {
+        /// The file.
+        path: String,
+        /// The operating system's or the serialiser's message.
+        reason: String,
+    },
 }
 
 impl From<quadsmc_env::ConfigError> for TuningError {
@@ -69,6 +91,7 @@ impl From<quadsmc_env::ConfigError> for TuningError {
 }
 
 impl TuningError {
+    /// An [`TuningError::Invalid`] for `field`.
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::Invalid {
             field: field.into(),
@@ -127,25 +150,43 @@ impl TuningResult {
 /// A tuning run as written to disk by the example (and read back by front ends).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TuningReport {
+    /// Display name of the tuned controller (`"MSMC"`, ...).
     pub controller: String,
+    /// Name of the scenario flown.
     pub scenario: String,
+    /// Name of the plant's backend.
     pub backend: String,
+    /// The cost, as text (`"cf1"`, `"cf1 + 0.001*energy.u1"`, ...).
     pub cost: String,
+    /// Names of the searched gains, in dimension order.
     pub names: Vec<String>,
+    /// The best gains, as a preset.
     pub gains: SmcGains,
+    /// Their (penalised) cost.
     pub best_cost: f64,
+    /// Their position in the search space.
     pub best_position: Vec<f64>,
+    /// The best gains flown once more after the search.
     pub best: Evaluation,
+    /// Every metric of that flight, if it finished.
     pub best_metrics: Option<FlightMetrics>,
     /// Best cost after each iteration.
     pub best_costs: Vec<f64>,
+    /// One record per iteration.
     pub history: Vec<IterationRecord>,
+    /// Closed-loop flights flown by the search.
     pub evaluations: usize,
+    /// Wall-clock time of the search, s.
     pub wall_time_s: f64,
+    /// Flights per second.
     pub evaluations_per_s: f64,
+    /// Threads of the rayon pool.
     pub threads: usize,
+    /// Whether the observer stopped the run before its last iteration.
     pub stopped_early: bool,
+    /// The PSO settings.
     pub pso: PsoConfig,
+    /// The problem.
     pub problem: TuningProblem,
 }
 

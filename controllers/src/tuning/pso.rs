@@ -62,8 +62,10 @@ pub enum Boundary {
 }
 
 impl Boundary {
+    /// The names [`Boundary::name`] gives and `FromStr` takes.
     pub const NAMES: [&'static str; 3] = ["absorb", "clamp", "reflect"];
 
+    /// The lower-case name (`absorb`, `clamp`, `reflect`).
     pub fn name(&self) -> &'static str {
         match self {
             Self::Absorb => "absorb",
@@ -117,6 +119,7 @@ pub struct PsoConfig {
     /// mostly throw particles against the box in the first move).
     #[serde(default)]
     pub initial_velocity: f64,
+    /// What happens at the box's walls (default [`Boundary::Absorb`]).
     #[serde(default)]
     pub boundary: Boundary,
     /// Seed of the one random generator.
@@ -147,6 +150,7 @@ impl PsoConfig {
         }
     }
 
+    /// The search space's dimensions (one per bound).
     pub fn dims(&self) -> usize {
         self.bounds.len()
     }
@@ -260,10 +264,13 @@ pub struct IterationRecord {
 /// What a run returns.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PsoResult {
+    /// The best position found.
     pub best_position: Vec<f64>,
+    /// Its cost.
     pub best_cost: f64,
     /// One record per iteration run.
     pub history: Vec<IterationRecord>,
+    /// Cost evaluations of the run.
     pub evaluations: usize,
     /// Whether an observer stopped the run before the last iteration.
     pub stopped_early: bool,
@@ -286,7 +293,9 @@ impl PsoResult {
 /// Progress reported to an [`Observer`].
 #[derive(Clone, Copy, Debug)]
 pub struct Progress<'a> {
+    /// The iteration just finished.
     pub record: &'a IterationRecord,
+    /// Iterations of the whole run.
     pub iterations: usize,
     /// Wall time since the start of the run, s.
     pub elapsed_s: f64,

@@ -85,6 +85,7 @@ impl GainSpace {
         Self::all(SmcGains::paper(law))
     }
 
+    /// The reaching law of the gains searched.
     pub fn law(&self) -> LawKind {
         self.base.law
     }

@@ -1,4 +1,5 @@
-//! `Controller`: a `quadsmc-controllers` controller driving the gym env from its observation.
+//! `quadsmc.controllers`: `Controller`, a `quadsmc-controllers` controller driving the gym env
+//! from its observation.
 //!
 //! The observation carries errors, not absolute positions; every controller of the benchmark
 //! depends on the position and velocity only through `x − x_ref`, `x' − x_ref'` and on yaw
@@ -14,21 +15,16 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::{
-    Allocation, ControlOutput, Controller, ControllerSpec, OutputMode, PidGains, Se3Gains, SmcGains,
+    Allocation, ControlOutput, Controller, ControllerSpec, OutputMode, SmcGains,
 };
 use quadsmc_env::{
     measurement_from_observation, ActionMode, ActionScale, EnvConfig, Measurement, RefPoint,
     RotorMixer, ACT_DIM, OBS_DIM,
 };
 
-use crate::config::{from_dict, to_json, PyEnvConfig};
-use crate::convert::read_action;
-use crate::errors::{catch, invalid, panic_error};
-
-/// A controller error as `ValueError`.
-pub fn control_error(e: quadsmc_controllers::ControlError) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
+use crate::convert::{from_dict, read_action, to_json};
+use crate::envs::PyEnvConfig;
+use crate::error::{guard, Error, Result};
 
 /// The controller spec for `name` (`smc`, `s-smc`, `ssf-smc`, `msmc`, `pid`, `se3`, or an SMC
 /// gains `.json` file) with `gains`: `None`/`"paper"`/`"default"`, a `.json` path (SMC) or a dict
@@ -38,8 +34,8 @@ pub fn controller_spec(
     name: &str,
     gains: Option<&Bound<'_, PyAny>>,
     nominal: &quadsmc_env::QuadParams,
-) -> PyResult<ControllerSpec> {
-    let base = ControllerSpec::by_name(name).map_err(control_error)?;
+) -> Result<ControllerSpec> {
+    let base = ControllerSpec::by_name(name)?;
     let Some(g) = gains.filter(|g| !g.is_none()) else {
         return Ok(base);
     };
@@ -48,51 +44,20 @@ pub fn controller_spec(
             "paper" | "default" => Ok(base),
             path if path.ends_with(".json") => match base {
                 ControllerSpec::Smc { cascade, .. } => Ok(ControllerSpec::Smc {
-                    gains: SmcGains::load(path).map_err(control_error)?,
+                    gains: SmcGains::load(path)?,
                     cascade,
                 }),
-                _ => Err(PyValueError::new_err(format!(
+                _ => Err(Error::value(format!(
                     "a gains file is for the sliding-mode controllers, not `{name}`"
                 ))),
             },
-            other => Err(PyValueError::new_err(format!(
+            other => Err(Error::value(format!(
                 "unknown gains `{other}` (expected \"paper\", \"default\", a .json file or a dict)"
             ))),
         };
     }
-    Ok(match base {
-        ControllerSpec::Smc { gains, cascade } => {
-            // Complete a partial dict from the preset it refines.
-            let mut full: serde_json::Value =
-                serde_json::from_str(&gains.to_json()).expect("gains serialise");
-            let patch: serde_json::Value = from_dict(g, "gains")?;
-            if let (Some(obj), serde_json::Value::Object(p)) = (full.as_object_mut(), patch) {
-                for (k, v) in p {
-                    obj.insert(k, v);
-                }
-            }
-            let gains = SmcGains::from_json(&full.to_string()).map_err(control_error)?;
-            ControllerSpec::Smc { gains, cascade }
-        }
-        ControllerSpec::Pid { .. } => {
-            let gains: PidGains = from_dict(g, "gains")?;
-            gains.validate().map_err(control_error)?;
-            ControllerSpec::Pid { gains }
-        }
-        ControllerSpec::Se3 { .. } => {
-            let mut full: serde_json::Value =
-                serde_json::to_value(Se3Gains::for_params(nominal)).expect("gains serialise");
-            let patch: serde_json::Value = from_dict(g, "gains")?;
-            if let (Some(obj), serde_json::Value::Object(p)) = (full.as_object_mut(), patch) {
-                for (k, v) in p {
-                    obj.insert(k, v);
-                }
-            }
-            let gains: Se3Gains = serde_json::from_value(full).map_err(|e| invalid("gains", e))?;
-            gains.validate().map_err(control_error)?;
-            ControllerSpec::Se3 { gains: Some(gains) }
-        }
-    })
+    let patch: serde_json::Map<String, serde_json::Value> = from_dict(g, "gains")?;
+    Ok(base.with_gains_patch(patch, nominal)?)
 }
 
 /// What the controller hands to the actuators for an env of `config`.
@@ -146,11 +111,9 @@ pub struct PyController {
 }
 
 impl PyController {
-    fn build(spec: ControllerSpec, config: PyEnvConfig) -> PyResult<Self> {
+    fn build(spec: ControllerSpec, config: PyEnvConfig) -> Result<Self> {
         let c = &config.inner;
-        let template = spec
-            .build(&c.sim.nominal, &c.scenario, output_mode(c))
-            .map_err(control_error)?;
+        let template = spec.build(&c.sim.nominal, &c.scenario, output_mode(c))?;
         let dt = c.sim.physics_dt * c.substeps as f64;
         Ok(Self {
             spec,
@@ -178,7 +141,7 @@ impl PyController {
     /// ε, its control period and its action mode.
     #[new]
     #[pyo3(signature = (name, config, gains = None))]
-    fn new(name: &str, config: PyEnvConfig, gains: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(name: &str, config: PyEnvConfig, gains: Option<&Bound<'_, PyAny>>) -> Result<Self> {
         let spec = controller_spec(name, gains, &config.inner.sim.nominal)?;
         Self::build(spec, config)
     }
@@ -222,13 +185,13 @@ impl PyController {
         py: Python<'py>,
         obs: &Bound<'py, PyAny>,
         episode_start: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    ) -> Result<Bound<'py, PyAny>> {
         let shape: Vec<usize> = numpy_shape(obs)?;
         let (n, batched) = match shape.as_slice() {
             [d] if *d == OBS_DIM => (1, false),
             [n, d] if *d == OBS_DIM && *n > 0 => (*n, true),
             _ => {
-                return Err(PyValueError::new_err(format!(
+                return Err(Error::value(format!(
                     "observation has shape {shape:?}, expected (24,) or (n, 24)"
                 )))
             }
@@ -254,7 +217,7 @@ impl PyController {
                         .extract()?
                 };
                 if v.len() != n {
-                    return Err(PyValueError::new_err(format!(
+                    return Err(Error::value(format!(
                         "episode_start has {} entries for {n} observations",
                         v.len()
                     )));
@@ -270,7 +233,7 @@ impl PyController {
             state.steps = vec![0; n];
         }
         let State { rows, steps, .. } = &mut *state;
-        let actions = catch(|| {
+        let actions = guard("Controller.act()", || {
             let mut out = vec![0f32; n * ACT_DIM];
             for i in 0..n {
                 if starts[i] {
@@ -286,9 +249,8 @@ impl PyController {
                     out[i * ACT_DIM + k] = a[k] as f32;
                 }
             }
-            out
-        })
-        .map_err(|m| panic_error("Controller.act()", &m))?;
+            Ok(out)
+        })?;
         let arr = PyArray1::from_vec(py, actions);
         Ok(if batched {
             arr.reshape([n, ACT_DIM])?.into_any()
@@ -302,7 +264,7 @@ impl PyController {
         &self,
         py: Python<'py>,
         obs: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> Result<Bound<'py, PyDict>> {
         let mut o = [0f64; OBS_DIM];
         read_action(obs, &[OBS_DIM], &mut o).map_err(|e| rename(py, e))?;
         let (m, r) = reconstruct(&o, 0.0);
@@ -328,12 +290,13 @@ impl PyController {
 
     /// A controller from `spec_json()`'s form (a dict or JSON text).
     #[staticmethod]
-    fn from_spec(config: PyEnvConfig, spec: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn from_spec(config: PyEnvConfig, spec: &Bound<'_, PyAny>) -> Result<Self> {
         let text = match spec.extract::<String>() {
             Ok(s) => s,
             Err(_) => to_json(spec, "spec")?,
         };
-        let spec: ControllerSpec = serde_json::from_str(&text).map_err(|e| invalid("spec", e))?;
+        let spec: ControllerSpec =
+            serde_json::from_str(&text).map_err(|e| Error::invalid("spec", e))?;
         Self::build(spec, config)
     }
 
@@ -354,11 +317,12 @@ fn numpy_shape(obs: &Bound<'_, PyAny>) -> PyResult<Vec<usize>> {
 }
 
 /// `read_action`'s messages say "action"; here it is the observation.
-fn rename(py: Python<'_>, e: PyErr) -> PyErr {
+fn rename(py: Python<'_>, e: Error) -> Error {
+    let e = PyErr::from(e);
     let msg = e.value(py).to_string().replacen("action", "observation", 1);
-    if e.is_instance_of::<PyTypeError>(py) {
+    Error::Py(if e.is_instance_of::<PyTypeError>(py) {
         PyTypeError::new_err(msg)
     } else {
         PyValueError::new_err(msg)
-    }
+    })
 }

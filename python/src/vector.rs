@@ -1,4 +1,4 @@
-//! `VecEnv`: N environments stepped in one call with the GIL released
+//! `quadsmc.vector`: `VecEnv`, N environments stepped in one call with the GIL released
 //! (`quadsmc_env::VecEnv`, same-step autoreset).
 //!
 //! The info dicts follow gymnasium's vector convention exactly as `SyncVectorEnv` in
@@ -8,17 +8,16 @@
 //! top-level `time`/`errors` of that env are those of its new episode.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use quadsmc_controllers::attitude_vec_env;
 use quadsmc_env::{StepInfo, VecEnv, ACT_DIM, OBS_DIM};
 
-use crate::attitude::attitude_loop;
-use crate::config::PyEnvConfig;
-use crate::convert::read_action;
-use crate::env::{reference_path, seed_from_py, state_dict};
-use crate::errors::{catch, config_error, guard, panic_error, step_error};
+use crate::convert::{read_action, seed_from_py};
+use crate::envs::{reference_path, state_dict, PyEnvConfig};
+use crate::error::{detached, guard, Error, Result};
 
 /// Most envs one vector env holds: each is a rapier world; far more would exhaust memory (and a
 /// failed allocation aborts instead of raising).
@@ -59,7 +58,7 @@ fn put<'py>(
     key: &str,
     value: impl IntoPyObject<'py>,
     m: &Bound<'py, PyArray1<bool>>,
-) -> PyResult<()> {
+) -> Result<()> {
     d.set_item(key, value)?;
     d.set_item(format!("_{key}"), m)?;
     Ok(())
@@ -69,17 +68,17 @@ fn rows<'py, const K: usize>(
     py: Python<'py>,
     n: usize,
     f: impl Fn(usize) -> [f64; K],
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
+) -> Result<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = (0..n).flat_map(f).collect();
-    PyArray1::from_vec(py, flat).reshape([n, K])
+    Ok(PyArray1::from_vec(py, flat).reshape([n, K])?)
 }
 
 /// An object array of length `n` with `None` where `value(i)` is `None`.
 fn object_array<'py>(
     py: Python<'py>,
     n: usize,
-    value: impl Fn(usize) -> PyResult<Option<Bound<'py, PyAny>>>,
-) -> PyResult<Bound<'py, PyAny>> {
+    value: impl Fn(usize) -> Result<Option<Bound<'py, PyAny>>>,
+) -> Result<Bound<'py, PyAny>> {
     let np = py.import(intern!(py, "numpy"))?;
     let kw = PyDict::new(py);
     kw.set_item("dtype", py.get_type::<pyo3::types::PyAny>())?;
@@ -100,7 +99,7 @@ impl PyVecEnv {
     }
 
     /// Reset info of every env: time and errors, all present.
-    fn reset_info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    fn reset_info<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
         let n = self.num_envs();
         let envs = self.venv.envs();
         let d = PyDict::new(py);
@@ -117,7 +116,7 @@ impl PyVecEnv {
         py: Python<'py>,
         infos: &[StepInfo],
         done: &[bool],
-    ) -> PyResult<Bound<'py, PyDict>> {
+    ) -> Result<Bound<'py, PyDict>> {
         let n = infos.len();
         let d = PyDict::new(py);
         let m = mask(py, done);
@@ -188,18 +187,18 @@ impl PyVecEnv {
     /// rayon's global pool, one thread per core).
     #[new]
     #[pyo3(signature = (config, num_envs, num_threads = None))]
-    fn new(config: PyEnvConfig, num_envs: usize, num_threads: Option<usize>) -> PyResult<Self> {
+    fn new(config: PyEnvConfig, num_envs: usize, num_threads: Option<usize>) -> Result<Self> {
         if num_envs == 0 {
-            return Err(PyValueError::new_err("num_envs must be >= 1, got 0"));
+            return Err(Error::value("num_envs must be >= 1, got 0"));
         }
         if num_envs > MAX_ENVS {
-            return Err(PyValueError::new_err(format!(
+            return Err(Error::value(format!(
                 "num_envs must be <= {MAX_ENVS} (each env is a physics world), got {num_envs}"
             )));
         }
         let pool = match num_threads {
             None => None,
-            Some(0) => return Err(PyValueError::new_err("num_threads must be >= 1, got 0")),
+            Some(0) => return Err(Error::value("num_threads must be >= 1, got 0")),
             Some(k) => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(k)
@@ -210,10 +209,7 @@ impl PyVecEnv {
             ),
         };
         let inner = config.inner.clone();
-        let venv = guard("VecEnv()", || {
-            let l = attitude_loop(&inner)?;
-            VecEnv::new(inner, num_envs, l.as_deref()).map_err(config_error)
-        })?;
+        let venv = guard("VecEnv()", || Ok(attitude_vec_env(inner, num_envs)?))?;
         Ok(Self {
             venv,
             config,
@@ -247,25 +243,25 @@ impl PyVecEnv {
         py: Python<'py>,
         seed: Option<&Bound<'py, PyAny>>,
         seeds: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
+    ) -> Result<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
         let n = self.num_envs();
         let per_env: Vec<Option<u64>> = match seeds {
             Some(list) if !list.is_none() => {
                 if seed.is_some_and(|s| !s.is_none()) {
-                    return Err(PyValueError::new_err("pass either seed or seeds, not both"));
+                    return Err(Error::value("pass either seed or seeds, not both"));
                 }
                 let list = list.cast::<PyList>().map_err(|_| {
-                    PyValueError::new_err("seeds must be a list of ints or None, one per env")
+                    Error::value("seeds must be a list of ints or None, one per env")
                 })?;
                 if list.len() != n {
-                    return Err(PyValueError::new_err(format!(
+                    return Err(Error::value(format!(
                         "got {} seeds for {n} envs",
                         list.len()
                     )));
                 }
                 list.iter()
                     .map(|s| seed_from_py(Some(&s)))
-                    .collect::<PyResult<_>>()?
+                    .collect::<Result<_>>()?
             }
             _ => {
                 let s = seed_from_py(seed)?;
@@ -276,19 +272,14 @@ impl PyVecEnv {
         };
         let venv = &mut self.venv;
         let pool = &self.pool;
-        let result = py.detach(|| {
-            catch(|| match pool {
+        detached(py, "VecEnv.reset()", || {
+            match pool {
                 Some(p) => p.install(|| venv.reset_with_seeds(&per_env).map(|_| ())),
                 None => venv.reset_with_seeds(&per_env).map(|_| ()),
-            })
-        });
-        match result {
-            Ok(r) => r.map_err(config_error)?,
-            Err(m) => {
-                self.poisoned = true;
-                return Err(panic_error("VecEnv.reset()", &m));
-            }
-        }
+            }?;
+            Ok(())
+        })
+        .inspect_err(|e| self.poisoned |= e.is_panic())?;
         self.poisoned = false;
         let obs = PyArray1::from_slice(py, self.venv.obs()).reshape([n, OBS_DIM])?;
         Ok((obs, self.reset_info(py)?))
@@ -297,34 +288,26 @@ impl PyVecEnv {
     /// Steps every env with its row of `actions` (`(num_envs, 4)`, floats in [-1, 1]; values
     /// outside are clipped by the env). Returns fresh arrays `(obs, rewards, terminated,
     /// truncated, info)`; rewards are float32.
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: &Bound<'py, PyAny>,
-    ) -> PyResult<StepOut<'py>> {
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> Result<StepOut<'py>> {
         let n = self.num_envs();
         read_action(actions, &[n, ACT_DIM], &mut self.actions)?;
         if self.poisoned {
             return Err(PyRuntimeError::new_err(
                 "the vector env was interrupted by an internal error; call reset()",
-            ));
+            )
+            .into());
         }
         let venv = &mut self.venv;
         let pool = &self.pool;
         let acts = &self.actions;
-        let result = py.detach(|| {
-            catch(|| match pool {
+        detached(py, "VecEnv.step()", || {
+            match pool {
                 Some(p) => p.install(|| venv.step(acts)),
                 None => venv.step(acts),
-            })
-        });
-        match result {
-            Ok(r) => r.map_err(step_error)?,
-            Err(m) => {
-                self.poisoned = true;
-                return Err(panic_error("VecEnv.step()", &m));
-            }
-        }
+            }?;
+            Ok(())
+        })
+        .inspect_err(|e| self.poisoned |= e.is_panic())?;
         let v = &self.venv;
         let obs = PyArray1::from_slice(py, v.obs()).reshape([n, OBS_DIM])?;
         let rewards = PyArray1::from_slice(py, v.rewards());
@@ -375,9 +358,9 @@ impl PyVecEnv {
     }
 
     /// The true state of env `index` (see `Env.state`).
-    fn state<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
+    fn state<'py>(&self, py: Python<'py>, index: usize) -> Result<Bound<'py, PyDict>> {
         let env = self.venv.envs().get(index).ok_or_else(|| {
-            PyValueError::new_err(format!(
+            Error::value(format!(
                 "index {index} out of range for {} envs",
                 self.num_envs()
             ))
@@ -387,11 +370,7 @@ impl PyVecEnv {
 
     /// The reference positions over the episode, `(n, 3)` (the same for every env).
     #[pyo3(signature = (n = 200))]
-    fn reference_path<'py>(
-        &self,
-        py: Python<'py>,
-        n: usize,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn reference_path<'py>(&self, py: Python<'py>, n: usize) -> Result<Bound<'py, PyArray2<f64>>> {
         reference_path(py, &self.venv.envs()[0], n)
     }
 
@@ -399,7 +378,7 @@ impl PyVecEnv {
     #[allow(clippy::type_complexity)]
     fn __reduce__(
         slf: &Bound<'_, Self>,
-    ) -> PyResult<(Py<PyAny>, (PyEnvConfig, usize, Option<usize>))> {
+    ) -> Result<(Py<PyAny>, (PyEnvConfig, usize, Option<usize>))> {
         let cls = slf.get_type().into_any().unbind();
         let me = slf.borrow();
         Ok((cls, (me.config.clone(), me.num_envs(), me.num_threads)))

@@ -1,9 +1,6 @@
 //! The public API: gain files, flat vectors, controller descriptions, runner options, and the
 //! errors bad input gets.
 
-mod common;
-
-use common::*;
 use quadsmc_controllers::*;
 use quadsmc_env::*;
 

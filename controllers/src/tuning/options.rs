@@ -1,0 +1,172 @@
+//! [`TuneOptions`]: a tuning run's settings by name, as the front ends take them (the `tune`
+//! example, Python's `quadsmc.tuning.tune` and `quadsmc tune`), built into a
+//! [`TuningProblem`] and a [`PsoConfig`] in one place so that every front end has the same
+//! defaults (the paper's, docs/PAPER.md §4) and the same errors.
+
+use serde::{Deserialize, Serialize};
+
+use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
+
+use super::{tune, Boundary, Cost, Observer, PsoConfig, TuningError, TuningProblem, TuningResult};
+use crate::presets::SmcGains;
+use crate::reaching::LawKind;
+
+/// Everything that defines a tuning run except the scenario. Defaults are the paper's settings
+/// (Section 5): MSMC, 200 particles × 50 iterations, every gain in `[0, 500]`, w = 0.8,
+/// c1 = 0.8, c2 = 1.2, no velocity clamp, absorbing bounds, the scenario's cost (CF2 with a
+/// disturbance, CF1 without), no ground, ideal wrench actuators, seed 0. The backend defaults to
+/// the analytic integrator (the paper's equations of motion; thousands of flights run in
+/// seconds).
+///
+/// ```
+/// use quadsmc_controllers::tuning::TuneOptions;
+/// use quadsmc_env::Scenario;
+/// let opts: TuneOptions = serde_json::from_str(r#"{"particles": 4, "iterations": 2, "duration": 0.5}"#)?;
+/// let (problem, pso) = opts.build(Scenario::preset("hover")?)?;
+/// assert_eq!(pso.particles, 4);
+/// assert_eq!(problem.dims(), pso.dims());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TuneOptions {
+    /// The sliding-mode controller whose gains are searched (its reaching law).
+    pub controller: LawKind,
+    /// The plant's integrator.
+    pub backend: BackendKind,
+    /// Ideal wrench `[U1..U4]` (the paper's) or clamped rotor speeds.
+    pub actuator: ActuatorMode,
+    /// Fly with the ground collider (off, as in the reproduction: the paper's model has no
+    /// ground).
+    pub ground: bool,
+    /// The cost; `None` is the paper's for the scenario ([`Cost::for_scenario`]).
+    pub cost: Option<Cost>,
+    /// Swarm size.
+    pub particles: usize,
+    /// Swarm evaluations, the first being the initial swarm.
+    pub iterations: usize,
+    /// Seed of the swarm's random generator.
+    pub seed: u64,
+    /// Flight length override, s (`None`: the scenario's).
+    pub duration: Option<f64>,
+    /// Lower bound of every searched gain.
+    pub lower: f64,
+    /// Upper bound of every searched gain.
+    pub upper: f64,
+    /// Bounds `(name, [lo, hi])` of single gains or groups (`lambda`, `k`, `r`), applied in
+    /// order after `lower`/`upper`.
+    pub bounds: Vec<(String, [f64; 2])>,
+    /// Inertia weight `w`.
+    pub inertia: f64,
+    /// Cognitive coefficient `c1`.
+    pub cognitive: f64,
+    /// Social coefficient `c2`.
+    pub social: f64,
+    /// Largest velocity component as a fraction of each dimension's range (`None`: unlimited).
+    pub velocity_clamp: Option<f64>,
+    /// What happens to a particle that leaves the box.
+    pub boundary: Boundary,
+    /// Gains (or groups) `(name, value)` held fixed instead of searched, applied in order.
+    pub fix: Vec<(String, f64)>,
+    /// Put the paper's Table 2 gains in the initial swarm (as particle 0).
+    pub warm_start: bool,
+    /// Worker threads of the swarm evaluation (`None`: the current rayon pool, one thread per
+    /// core unless the caller installed another). The result does not depend on it.
+    pub threads: Option<usize>,
+}
+
+impl Default for TuneOptions {
+    fn default() -> Self {
+        let pso = PsoConfig::paper(1);
+        Self {
+            controller: LawKind::ModifiedExponential,
+            backend: BackendKind::Analytic,
+            actuator: ActuatorMode::Wrench,
+            ground: false,
+            cost: None,
+            particles: pso.particles,
+            iterations: pso.iterations,
+            seed: pso.seed,
+            duration: None,
+            lower: pso.bounds[0][0],
+            upper: pso.bounds[0][1],
+            bounds: Vec::new(),
+            inertia: pso.inertia,
+            cognitive: pso.cognitive,
+            social: pso.social,
+            velocity_clamp: pso.velocity_clamp,
+            boundary: pso.boundary,
+            fix: Vec::new(),
+            warm_start: false,
+            threads: None,
+        }
+    }
+}
+
+impl TuneOptions {
+    /// The validated problem and PSO settings for `scenario`; the error names the offending
+    /// option.
+    pub fn build(&self, scenario: Scenario) -> Result<(TuningProblem, PsoConfig), TuningError> {
+        if self.threads == Some(0) {
+            return Err(TuningError::invalid("threads", "must be >= 1, got 0"));
+        }
+        let law = self.controller;
+        let mut problem = TuningProblem::paper(law, scenario, self.backend);
+        problem.sim.actuator.mode = self.actuator;
+        problem.sim.plant.ground = self.ground;
+        if let Some(c) = &self.cost {
+            problem.cost = c.clone();
+        }
+        problem.flight.duration = self.duration;
+        for (name, value) in &self.fix {
+            problem.space = problem.space.clone().fix(name, *value)?;
+        }
+        let mut pso = problem.pso_config(self.seed);
+        pso.particles = self.particles;
+        pso.iterations = self.iterations;
+        pso.bounds = vec![[self.lower, self.upper]; problem.dims()];
+        for (name, range) in &self.bounds {
+            for d in problem.space.dimensions(name)? {
+                pso.bounds[d] = *range;
+            }
+        }
+        pso.inertia = self.inertia;
+        pso.cognitive = self.cognitive;
+        pso.social = self.social;
+        pso.velocity_clamp = self.velocity_clamp;
+        pso.boundary = self.boundary;
+        if self.warm_start {
+            pso.initial = vec![problem.space.position(&SmcGains::paper(law))?];
+        }
+        problem.validate()?;
+        pso.validate()?;
+        Ok((problem, pso))
+    }
+
+    /// The thread pool of the run: `None` for the current one.
+    pub fn pool(&self) -> Result<Option<rayon::ThreadPool>, TuningError> {
+        match self.threads {
+            None => Ok(None),
+            Some(0) => Err(TuningError::invalid("threads", "must be >= 1, got 0")),
+            Some(k) => rayon::ThreadPoolBuilder::new()
+                .num_threads(k)
+                .build()
+                .map(Some)
+                .map_err(|e| TuningError::invalid("threads", format!("cannot start {k}: {e}"))),
+        }
+    }
+
+    /// Tunes `problem` with `pso` (as [`TuneOptions::build`] made them) on
+    /// [`TuneOptions::threads`] threads, `observer` seeing the progress.
+    pub fn run<O: Observer + Send>(
+        &self,
+        problem: &TuningProblem,
+        pso: &PsoConfig,
+        observer: &mut O,
+    ) -> Result<TuningResult, TuningError> {
+        match self.pool()? {
+            Some(pool) => pool.install(|| tune(problem, pso, observer)),
+            None => tune(problem, pso, observer),
+        }
+    }
+}

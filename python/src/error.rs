@@ -1,0 +1,116 @@
+//! The binding's one error type and its one conversion into Python exceptions.
+//!
+//! * Every core error ([`ConfigError`], [`StepError`], [`ControlError`], [`TuningError`])
+//!   becomes a `ValueError`: their messages name the field, the value or the call that was wrong.
+//!   Call sites use `?`.
+//! * A panic inside the core is a bug. [`guard`] (GIL held) and [`detached`] (GIL released)
+//!   catch it and raise a `RuntimeError` naming the call, instead of letting pyo3's
+//!   `PanicException` (a `BaseException`, which ends most programs) escape.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::{PyErr, Python};
+use quadsmc_controllers::tuning::TuningError;
+use quadsmc_controllers::ControlError;
+use quadsmc_env::{ConfigError, StepError};
+
+/// An error on its way to Python: an exception, or a caught panic (a `RuntimeError`).
+#[derive(Debug)]
+pub enum Error {
+    /// A Python exception (raised by Python code, or a core error as `ValueError`).
+    Py(PyErr),
+    /// A panic in the core, with the call it interrupted; the object's state is not trustworthy.
+    Panic {
+        /// The interrupted call (`"step()"`, `"tune()"`, ...).
+        what: String,
+        /// The panic's message.
+        message: String,
+    },
+}
+
+/// The binding's result type.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// `ValueError(message)`.
+    pub fn value(message: impl Into<String>) -> Self {
+        Self::Py(PyValueError::new_err(message.into()))
+    }
+
+    /// `ValueError("invalid value for `field`: reason")`.
+    pub fn invalid(field: &str, reason: impl std::fmt::Display) -> Self {
+        Self::value(format!("invalid value for `{field}`: {reason}"))
+    }
+
+    /// Whether this is a caught panic.
+    pub fn is_panic(&self) -> bool {
+        matches!(self, Self::Panic { .. })
+    }
+}
+
+impl From<PyErr> for Error {
+    fn from(e: PyErr) -> Self {
+        Self::Py(e)
+    }
+}
+
+impl From<std::convert::Infallible> for Error {
+    fn from(e: std::convert::Infallible) -> Self {
+        match e {}
+    }
+}
+
+macro_rules! value_errors {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Error {
+            fn from(e: $t) -> Self {
+                Self::value(e.to_string())
+            }
+        }
+    )*};
+}
+
+value_errors!(ConfigError, StepError, ControlError, TuningError);
+
+impl From<Error> for PyErr {
+    fn from(e: Error) -> Self {
+        match e {
+            Error::Py(e) => e,
+            Error::Panic { what, message } => PyRuntimeError::new_err(format!(
+                "internal error in {what}: {message} (a bug in quadsmc; the environment must be reset)"
+            )),
+        }
+    }
+}
+
+/// The message of a panic payload.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// Runs `f` with the GIL held; a panic becomes [`Error::Panic`] naming `what`.
+pub fn guard<T>(what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        Err(Error::Panic {
+            what: what.to_string(),
+            message: panic_message(&*p),
+        })
+    })
+}
+
+/// Runs `f` with the GIL released (other Python threads run meanwhile); a panic becomes
+/// [`Error::Panic`] naming `what`, core errors convert through `?` inside `f`.
+pub fn detached<T, F>(py: Python<'_>, what: &str, f: F) -> Result<T>
+where
+    T: Send,
+    F: FnOnce() -> Result<T> + Send,
+{
+    py.detach(|| guard(what, f))
+}
