@@ -10,11 +10,15 @@
 //!   [`SmcGains`] (Table 2, JSON, flat vectors for the tuner).
 //! * [`PidController`], [`Se3Controller`]: baselines.
 //! * [`Controller`]: the interface of all six; [`ControllerSpec`] builds any of them by name.
-//! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches.
+//! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches;
+//!   [`paper_sim`] is the paper's simulator set-up.
 //! * [`metrics`]: ISE, MSE, IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy.
-//! * [`MsmcAttitudeLoop`]: the environment's attitude action mode.
+//! * [`MsmcAttitudeLoop`]: the environment's attitude action mode; [`attitude_env`] /
+//!   [`attitude_vec_env`] build an environment of any action mode with the loop it needs.
 //! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
 //! * [`reproduce`]: the paper's Table 3, flown.
+//! * [`tuning`]: PSO gain tuning; [`tuning::TuneOptions`] is a run's settings by name, what
+//!   every front end builds from.
 
 pub mod allocation;
 pub mod attitude_loop;

@@ -114,7 +114,7 @@ fn named<'py>(
 /// `quadsmc_controllers::tuning::TuneOptions`) and returns the tuner's report as a dict (`gains`,
 /// `best_cost`, `history`, `evaluations`, `wall_time_s`, `best_metrics`, ...). Runs in Rust with
 /// the GIL released; `callback(event, info)` sees the progress; `fix` pins gains
-/// (`{"lambda": 10.0}`, `{"k3": 0.5}`, ...), `bound` narrows their ranges
+/// (`{"lambda": 10.0}`, `{"k_psi": 0.5}`, ...), `bound` narrows their ranges
 /// (`{"lambda": (0.0, 50.0)}`), both applied in the dict's order.
 #[pyfunction]
 #[pyo3(signature = (
