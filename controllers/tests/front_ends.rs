@@ -10,7 +10,11 @@ fn tune_options_default_to_the_papers_settings() {
     let o = TuneOptions::default();
     let scenario = Scenario::preset("hover").unwrap();
     let (problem, pso) = o.build(scenario.clone()).unwrap();
-    let paper = TuningProblem::paper(LawKind::ModifiedExponential, scenario, BackendKind::Analytic);
+    let paper = TuningProblem::paper(
+        LawKind::ModifiedExponential,
+        scenario,
+        BackendKind::Analytic,
+    );
     assert_eq!(problem, paper);
     assert_eq!(pso, paper.pso_config(0));
     assert_eq!(pso, PsoConfig::paper(18));
@@ -151,10 +155,17 @@ fn a_partial_gains_patch_keeps_the_other_gains() {
 
 #[test]
 fn attitude_env_builds_every_action_mode() {
-    for mode in [ActionMode::RotorSpeeds, ActionMode::Wrench, ActionMode::Attitude] {
+    for mode in [
+        ActionMode::RotorSpeeds,
+        ActionMode::Wrench,
+        ActionMode::Attitude,
+    ] {
         let mut config = EnvConfig::new(Scenario::preset("hover").unwrap());
         config.action_mode = mode;
-        assert_eq!(env_attitude_loop(&config).unwrap().is_some(), mode == ActionMode::Attitude);
+        assert_eq!(
+            env_attitude_loop(&config).unwrap().is_some(),
+            mode == ActionMode::Attitude
+        );
         let mut env = attitude_env(config.clone()).unwrap();
         env.reset(Some(0));
         let step = env.step(&env.hover_action()).unwrap();
@@ -172,9 +183,13 @@ fn attitude_env_builds_every_action_mode() {
 fn flight_size_guard_names_the_setting() {
     let e = check_flight_size(1e6, 1e-4, None).unwrap_err().to_string();
     assert!(e.contains("`duration`"), "{e}");
-    let e = check_flight_size(f64::NAN, 1e-3, None).unwrap_err().to_string();
+    let e = check_flight_size(f64::NAN, 1e-3, None)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("finite"), "{e}");
-    let e = check_flight_size(1e4, 1e-3, Some(1)).unwrap_err().to_string();
+    let e = check_flight_size(1e4, 1e-3, Some(1))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("`record_every`"), "{e}");
     assert!(check_flight_size(20.0, 1e-3, Some(10)).is_ok());
     let mut job = FlightJob::new(

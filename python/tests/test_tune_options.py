@@ -1,0 +1,43 @@
+"""``tune``'s options are the core's ``TuneOptions``: ``ground`` and ``bound`` from Python and the
+command line, with the core's errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from quadsmc import tuning
+from quadsmc.cli import main
+
+SMALL = {"particles": 4, "iterations": 2, "duration": 0.5, "progress": False}
+
+
+def test_bound_and_ground_reach_the_problem():
+    r = tuning.tune("smc", "hover", bound={"k": (0.0, 5.0)}, ground=True, **SMALL)
+    assert all(0.0 <= v <= 5.0 for v in r["gains"]["k"])
+    assert r["problem"]["sim"]["plant"]["ground"] is True
+    assert all(b == [0.0, 5.0] for b in r["pso"]["bounds"][6:])
+    default = tuning.tune("smc", "hover", **SMALL)
+    assert default["problem"]["sim"]["plant"]["ground"] is False
+    assert all(b == [0.0, 500.0] for b in default["pso"]["bounds"])
+
+
+def test_bad_bounds_are_errors():
+    with pytest.raises(ValueError, match="`q`"):
+        tuning.tune("smc", "hover", bound={"q": (0.0, 1.0)}, **SMALL)
+    with pytest.raises(TypeError, match="bound"):
+        tuning.tune("smc", "hover", bound={"k": 3.0}, **SMALL)
+
+
+def test_cli_takes_bound_and_ground(tmp_path, capsys):
+    report = tmp_path / "r.json"
+    assert main(["tune", "--controller", "smc", "--particles", "4", "--iterations", "2",
+                 "--duration", "0.5", "--bound", "lambda=1:50", "--ground", "--upper", "20",
+                 "--report", str(report), "--quiet"]) == 0
+    r = json.loads(report.read_text())
+    assert r["problem"]["sim"]["plant"]["ground"] is True
+    assert r["pso"]["bounds"][:6] == [[1.0, 50.0]] * 6
+    assert r["pso"]["bounds"][6:] == [[0.0, 20.0]] * 6
+    assert main(["tune", "--bound", "lambda=1", "--quiet"]) != 0
+    assert "--bound expects NAME=LO:HI" in capsys.readouterr().err
