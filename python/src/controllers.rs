@@ -113,7 +113,9 @@ pub struct PyController {
 impl PyController {
     fn build(spec: ControllerSpec, config: PyEnvConfig) -> Result<Self> {
         let c = &config.inner;
-        let template = spec.build(&c.sim.nominal, &c.scenario, output_mode(c))?;
+        let template = guard("Controller()", || {
+            Ok(spec.build(&c.sim.nominal, &c.scenario, output_mode(c))?)
+        })?;
         let dt = c.sim.physics_dt * c.substeps as f64;
         Ok(Self {
             spec,

@@ -103,34 +103,36 @@ impl PyEnvConfig {
         reward: Option<&Bound<'_, PyAny>>,
         termination: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self> {
-        let scenario = scenario_with(scenario, noise, plant_params)?;
-        let sim = SimOptions {
-            backend: backend.parse()?,
-            physics_hz,
-            omega_max,
-            motor_time_constant,
-            params: params.unwrap_or_default(),
-            ground,
-            ..SimOptions::default()
-        }
-        .build()?;
-        let mut config = EnvConfig::new(scenario);
-        config.substeps = control_substeps(physics_hz, control_hz)?;
-        config.sim = sim;
-        config.action_mode = action_mode.parse::<ActionMode>()?;
-        config.episode_seconds = episode_seconds;
-        config.randomize = randomize;
-        if let Some(t) = max_tilt_command {
-            config.max_tilt_command = t;
-        }
-        if let Some(r) = reward {
-            config.reward = from_dict::<RewardWeights>(r, "reward")?;
-        }
-        if let Some(t) = termination {
-            config.termination = from_dict::<Termination>(t, "termination")?;
-        }
-        config.validate()?;
-        Ok(Self { inner: config })
+        guard("EnvConfig()", || {
+            let scenario = scenario_with(scenario, noise, plant_params)?;
+            let sim = SimOptions {
+                backend: backend.parse()?,
+                physics_hz,
+                omega_max,
+                motor_time_constant,
+                params: params.unwrap_or_default(),
+                ground,
+                ..SimOptions::default()
+            }
+            .build()?;
+            let mut config = EnvConfig::new(scenario);
+            config.substeps = control_substeps(physics_hz, control_hz)?;
+            config.sim = sim;
+            config.action_mode = action_mode.parse::<ActionMode>()?;
+            config.episode_seconds = episode_seconds;
+            config.randomize = randomize;
+            if let Some(t) = max_tilt_command {
+                config.max_tilt_command = t;
+            }
+            if let Some(r) = reward {
+                config.reward = from_dict::<RewardWeights>(r, "reward")?;
+            }
+            if let Some(t) = termination {
+                config.termination = from_dict::<Termination>(t, "termination")?;
+            }
+            config.validate()?;
+            Ok(Self { inner: config })
+        })
     }
 
     /// A configuration from its JSON form (`to_json`).
@@ -394,13 +396,15 @@ pub fn reference_path<'py>(
     let c = env.config();
     let seconds = c.episode_seconds.unwrap_or(c.scenario.duration);
     let reference = &c.scenario.reference;
-    let flat: Vec<f64> = (0..n)
-        .flat_map(|k| {
-            reference
-                .sample(seconds * k as f64 / (n - 1) as f64)
-                .position
-        })
-        .collect();
+    let flat: Vec<f64> = guard("reference_path()", || {
+        Ok((0..n)
+            .flat_map(|k| {
+                reference
+                    .sample(seconds * k as f64 / (n - 1) as f64)
+                    .position
+            })
+            .collect())
+    })?;
     Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?)
 }
 

@@ -13,7 +13,7 @@ use quadsmc_env::{control_substeps, ActuatorMode, SimOptions};
 
 use crate::controllers::controller_spec;
 use crate::convert::{from_dict, scenario_with, to_py};
-use crate::error::{detached, Error, Result};
+use crate::error::{detached, guard, Error, Result};
 
 fn columns<'py, const K: usize>(
     py: Python<'py>,
@@ -194,41 +194,43 @@ pub fn flight_job<'py>(
     ground: bool,
     metrics: &str,
 ) -> Result<Bound<'py, PyAny>> {
-    let scenario = scenario_with(scenario, noise, plant_params)?;
-    let sim = SimOptions {
-        backend: backend.parse()?,
-        physics_hz,
-        actuator: actuator.parse::<ActuatorMode>()?,
-        omega_max,
-        motor_time_constant,
-        params: params.unwrap_or_default(),
-        ground,
-    }
-    .build()?;
-    let control_every = match control_hz {
-        None => 1,
-        Some(hz) => control_substeps(physics_hz, hz)?,
-    };
-    // Validated here so a bad name fails when the job is built, not when it flies.
-    metric_options(metrics, true)?;
-    let seconds = duration.unwrap_or(scenario.duration);
-    check_flight_size(seconds, sim.physics_dt, record_every)?;
-    let spec = controller_spec(controller, gains, &sim.nominal)?;
-    let job = FlightJob {
-        sim,
-        scenario,
-        controller: spec,
-        options: FlightOptions {
-            control_every,
-            record: record_every.map_or(Record::Off, Record::Every),
-            stop: stop_conditions(stop)?,
-            seed,
-            duration,
-            output: None,
-        },
-    };
-    job.options.validate()?;
-    to_py(py, &job)
+    guard("flight_job()", || {
+        let scenario = scenario_with(scenario, noise, plant_params)?;
+        let sim = SimOptions {
+            backend: backend.parse()?,
+            physics_hz,
+            actuator: actuator.parse::<ActuatorMode>()?,
+            omega_max,
+            motor_time_constant,
+            params: params.unwrap_or_default(),
+            ground,
+        }
+        .build()?;
+        let control_every = match control_hz {
+            None => 1,
+            Some(hz) => control_substeps(physics_hz, hz)?,
+        };
+        // Validated here so a bad name fails when the job is built, not when it flies.
+        metric_options(metrics, true)?;
+        let seconds = duration.unwrap_or(scenario.duration);
+        check_flight_size(seconds, sim.physics_dt, record_every)?;
+        let spec = controller_spec(controller, gains, &sim.nominal)?;
+        let job = FlightJob {
+            sim,
+            scenario,
+            controller: spec,
+            options: FlightOptions {
+                control_every,
+                record: record_every.map_or(Record::Off, Record::Every),
+                stop: stop_conditions(stop)?,
+                seed,
+                duration,
+                output: None,
+            },
+        };
+        job.options.validate()?;
+        to_py(py, &job)
+    })
 }
 
 /// Flies many jobs (dicts in `FlightJob`'s JSON form) in parallel with the GIL released; the
