@@ -10,12 +10,16 @@
 //!   [`SmcGains`] (Table 2, JSON, flat vectors for the tuner).
 //! * [`PidController`], [`Se3Controller`]: baselines.
 //! * [`Controller`]: the interface of all six; [`ControllerSpec`] builds any of them by name.
-//! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches.
+//! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches;
+//!   [`paper_sim`] is the paper's simulator set-up.
 //! * [`metrics`]: ISE, MSE, IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy.
-//! * [`MsmcAttitudeLoop`]: the environment's attitude action mode.
+//! * [`MsmcAttitudeLoop`]: the environment's attitude action mode; [`attitude_env`] /
+//!   [`attitude_vec_env`] build an environment of any action mode with the loop it needs.
 //! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
 //! * [`reproduce`]: the paper's Table 3, flown.
 //! * [`convergence`]: the same flights at several physics rates on both backends.
+//! * [`tuning`]: PSO gain tuning; [`tuning::TuneOptions`] is a run's settings by name, what
+//!   every front end builds from.
 
 pub mod allocation;
 pub mod attitude_loop;
@@ -39,7 +43,9 @@ pub mod surface;
 pub mod tuning;
 
 pub use allocation::{Allocation, OutputMode, OutputStage};
-pub use attitude_loop::MsmcAttitudeLoop;
+pub use attitude_loop::{
+    attitude_env, attitude_vec_env, env_attitude_loop, MsmcAttitudeLoop, TORQUE_LIMIT_FRACTION,
+};
 pub use cascade::{attitude_setpoints, CascadeOptions, Eq27Yaw, SetpointRates, ThrustMode};
 pub use controller::{ControlOutput, Controller};
 pub use error::ControlError;
@@ -52,8 +58,8 @@ pub use reaching::{
     SmoothSignLaw,
 };
 pub use runner::{
-    fly, fly_batch, fly_batch_map, Flight, FlightJob, FlightOptions, Record, Signals,
-    StopConditions, StopReason,
+    check_flight_size, fly, fly_batch, fly_batch_map, paper_sim, Flight, FlightJob, FlightOptions,
+    Record, Signals, StopConditions, StopReason,
 };
 pub use se3::{Se3Controller, Se3Gains};
 pub use smc::{SlidingModeController, SmcBuilder, SmcChannel, SmcDiagnostics};
