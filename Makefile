@@ -2,14 +2,22 @@
 PY ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
+# Two stamps: the demo's light set (python/requirements-demo.txt: no torch) and the full
+# development set on top of it (python/requirements-dev.txt: RL stack, pytest, linters).
+DEMO_STAMP := $(VENV)/.demo-stamp
 STAMP := $(VENV)/.deps-stamp
 CARGO ?= cargo
+MATURIN = VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
 
-.PHONY: demo test test-rust test-python lint develop venv bench clean
+.PHONY: demo test test-rust test-python lint develop develop-demo venv bench clean
 
-$(STAMP): python/requirements-dev.txt
+$(DEMO_STAMP): python/requirements-demo.txt
 	$(PY) -m venv $(VENV)
 	$(VPY) -m pip install --upgrade pip >/dev/null
+	$(VPY) -m pip install -r python/requirements-demo.txt
+	touch $(DEMO_STAMP)
+
+$(STAMP): $(DEMO_STAMP) python/requirements-dev.txt
 	$(VPY) -m pip install -r python/requirements-dev.txt
 	touch $(STAMP)
 
@@ -17,12 +25,16 @@ venv: $(STAMP)
 
 ## Build the Rust extension into the venv (release: the env is benchmarked through it).
 develop: $(STAMP)
-	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
+	$(MATURIN)
 
-## The main job: the paper's Table 3 flown (4 controllers x 8 scenarios), beside the paper's
-## values and MODEL.md's independent check; every metric to out/metrics.json.
-demo:
-	$(CARGO) run --release --example reproduce -- --json out/metrics.json
+## The extension in the demo's light venv only.
+develop-demo: $(DEMO_STAMP)
+	$(MATURIN)
+
+## The main job: the paper's comparison (4 SMCs + PID + SE(3), 8 scenarios, the rigid body and
+## the simplified model) as out/results.json, out/report.md and out/fig/*.png (docs/PAPER.md).
+demo: develop-demo
+	$(VPY) -m quadsmc reproduce --out out
 
 test: test-rust test-python
 

@@ -1,34 +1,42 @@
-//! Flies the four sliding-mode controllers with the paper's Table 2 gains through every
-//! scenario and prints Table 3 beside the paper's values and MODEL.md's independent check.
+//! Flies the paper's comparison (the four sliding-mode controllers with Table 2's gains, the PID
+//! and SE(3) baselines, every scenario; docs/PAPER.md §5) and prints Table 3 beside the paper's
+//! values. The figures and the Markdown report are the Python CLI's (`quadsmc reproduce`).
 //!
 //! ```text
-//! cargo run --release --example reproduce -- --json out/metrics.json
+//! cargo run --release --example reproduce -- --json out/results.json
 //! ```
 
 use clap::Parser;
 use quadsmc_controllers::reproduce::{run, ReproduceOptions};
 use quadsmc_env::BackendKind;
-use std::time::Instant;
 
 #[derive(Parser)]
-#[command(about = "Reproduce Table 3 of Mahmood, García, Al-Kaff (Drones 2025)")]
+#[command(about = "Reproduce the comparison of Mahmood, García, Al-Kaff (Drones 2025)")]
 struct Args {
     /// Plant backend: rapier or analytic.
     #[arg(long, default_value = "rapier")]
     backend: String,
+    /// ideal (the wrench as commanded, the paper's) or rotors (rotor speeds clamped).
+    #[arg(long, default_value = "ideal")]
+    actuation: String,
     /// Fly with the ground collider (off by default: the paper's model has no ground).
     #[arg(long)]
     ground: bool,
-    /// Only the paper's δ² = ε reading for SSF-SMC and MSMC (skip the δ² = e^(−1/ε) variants).
-    #[arg(long)]
-    paper_boundary_only: bool,
     /// Scenario presets to fly (default: all eight).
     #[arg(long, value_delimiter = ',')]
     scenarios: Option<Vec<String>>,
-    /// Clamp the roll/pitch set-points to this many radians (off by default, as the paper).
+    /// Controllers to fly (default: smc, s-smc, ssf-smc, msmc, pid, se3).
+    #[arg(long, value_delimiter = ',')]
+    controllers: Option<Vec<String>>,
+    /// Roll/pitch set-point clamp of the tilt-limited candidates, rad.
+    #[arg(long, default_value_t = 0.6)]
+    tilt_limit: f64,
+    /// Only the main section (skip the simplified-model and boundary variants).
     #[arg(long)]
-    tilt_limit: Option<f64>,
-    /// Write every metric of every flight as JSON to this path.
+    no_variants: bool,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write results.json here.
     #[arg(long)]
     json: Option<std::path::PathBuf>,
 }
@@ -37,29 +45,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
     let mut opts = ReproduceOptions {
         backend: args.backend.parse::<BackendKind>()?,
+        actuation: args.actuation.parse()?,
         ground: args.ground,
-        both_boundaries: !args.paper_boundary_only,
+        tilt_limit: args.tilt_limit,
+        variants: !args.no_variants,
+        seed: args.seed,
+        series: false,
         ..Default::default()
     };
-    opts.cascade.tilt_limit = args.tilt_limit;
     if let Some(s) = args.scenarios {
         opts.scenarios = s;
     }
-    let start = Instant::now();
-    let report = run(&opts)?;
-    let wall = start.elapsed().as_secs_f64();
-    print!("{}", report.table());
-    println!(
-        "\n{} flights of 20 s in {wall:.2} s wall time ({} threads)",
-        report.flights.len(),
-        rayon::current_num_threads()
-    );
+    if let Some(c) = args.controllers {
+        opts.controllers = c;
+    }
+    let rep = run(&opts)?;
+    print!("{}", rep.results.summary());
     if let Some(path) = args.json {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        std::fs::write(&path, report.to_json())?;
-        println!("metrics written to {}", path.display());
+        std::fs::write(&path, rep.to_json())?;
+        println!("results written to {}", path.display());
     }
     Ok(())
 }

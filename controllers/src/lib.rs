@@ -14,7 +14,7 @@
 //! * [`metrics`]: ISE, MSE, IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy.
 //! * [`MsmcAttitudeLoop`]: the environment's attitude action mode.
 //! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
-//! * [`reproduce`]: the paper's Table 3, flown.
+//! * [`reproduce`]: the paper's comparison flown (Table 3, every scenario, the baselines) as `results.json`.
 
 pub mod allocation;
 pub mod attitude_loop;

@@ -7,9 +7,9 @@
 //! backend of the simulator.
 
 use quadsmc_env::math::body_rates_from_euler;
-use quadsmc_env::{Measurement, NoiseStream, QuadParams, RotorMixer, Scenario, Wrench};
+use quadsmc_env::{Measurement, NoiseStream, QuadParams, RefPoint, RotorMixer, Scenario, Wrench};
 
-use crate::controller::Controller;
+use crate::controller::{ControlOutput, Controller};
 use crate::error::ControlError;
 use crate::runner::Signals;
 
@@ -104,6 +104,29 @@ pub fn fly_paper_model(
     nominal: &QuadParams,
     dt: f64,
 ) -> Result<Signals, ControlError> {
+    fly_paper_model_observed(controller, scenario, nominal, dt, &mut |_| {})
+}
+
+/// One instant of a flight on the simplified model, handed to the observer of
+/// [`fly_paper_model_observed`] before the step.
+#[derive(Clone, Copy, Debug)]
+pub struct PaperInstant<'a> {
+    pub time: f64,
+    /// True `X = [φ, θ, ψ, x, y, z]`.
+    pub outputs: &'a [f64; 6],
+    pub reference: &'a RefPoint,
+    pub output: &'a ControlOutput,
+}
+
+/// [`fly_paper_model`] that also shows every instant to `observe` (e.g. to record the
+/// attitude or the tilt `acos(cos φ cos θ)` the flight reaches).
+pub fn fly_paper_model_observed(
+    controller: &mut dyn Controller,
+    scenario: &Scenario,
+    nominal: &QuadParams,
+    dt: f64,
+    observe: &mut dyn FnMut(PaperInstant<'_>),
+) -> Result<Signals, ControlError> {
     crate::error::positive("dt", dt)?;
     let params = scenario.params.apply(nominal)?;
     let mut plant = PaperModel::new(&params);
@@ -141,6 +164,12 @@ pub fn fly_paper_model(
         if !x.iter().chain(&o.wrench).all(|v| v.is_finite()) {
             break;
         }
+        observe(PaperInstant {
+            time: t,
+            outputs: &x,
+            reference: &r,
+            output: &o,
+        });
         for (i, e) in s.errors.iter_mut().enumerate() {
             e.push(x[i] - target[i]);
         }

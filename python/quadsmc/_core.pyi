@@ -221,11 +221,16 @@ def tune(
 def reproduce(
     *,
     backend: str = "rapier",
+    actuation: str = "ideal",
     ground: bool = False,
     scenarios: list[str] | None = None,
-    both_boundaries: bool = True,
-    tilt_limit: float | None = None,
-) -> tuple[str, dict[str, Any]]: ...
+    controllers: list[str] | None = None,
+    seed: int = 0,
+    gains: Mapping[str, str] | None = None,
+    tilt_limit: float = 0.6,
+    variants: bool = True,
+    series: bool = True,
+) -> tuple[dict[str, Any], list[dict[str, Any]], str]: ...
 def bench_native(config: EnvConfig, steps: int) -> float: ...
 def scenario_json(scenario: _ScenarioLike) -> str: ...
 def default_params() -> dict[str, float]: ...

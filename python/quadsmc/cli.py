@@ -111,19 +111,39 @@ PAPER_CONTROLLERS = ["smc", "s-smc", "ssf-smc", "msmc"]
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from quadsmc.tuning import reproduce
+    from quadsmc.report import reproduce
 
-    table, report = reproduce(
+    scenarios = None if args.scenarios == "all" else args.scenarios.split(",")
+    controllers = None if args.controllers == "all" else args.controllers.split(",")
+    gains = None
+    if args.tune:
+        from quadsmc.tuning import tune
+
+        gains = {}
+        for c in controllers or PAPER_CONTROLLERS:
+            if c not in PAPER_CONTROLLERS:
+                continue  # PID and SE(3) have no PSO problem
+            result = tune(c, "hover", backend=args.backend,
+                          actuator="rotor_speeds" if args.actuation == "rotors" else "wrench",
+                          particles=args.particles, iterations=args.iterations, seed=args.seed,
+                          progress=not args.quiet)
+            gains[c] = result["gains"]
+    rep = reproduce(
+        args.out,
+        scenarios=scenarios,
+        controllers=controllers,
         backend=args.backend,
+        actuation=args.actuation,
         ground=args.ground,
-        scenarios=None if args.scenarios == "all" else args.scenarios.split(","),
-        both_boundaries=not args.paper_boundary_only,
+        seed=args.seed,
+        gains=gains,
         tilt_limit=args.tilt_limit,
+        variants=not args.no_variants,
         progress=not args.quiet,
     )
-    print(table, end="")
-    if args.json:
-        _write_json(args.json, report)
+    print(rep.summary, end="")
+    print(f"\nwrote {rep.results_path}, {rep.out / 'series.npz'}, {rep.report_path} and "
+          f"{len(rep.figures)} figures in {rep.out / 'fig'} ({rep.wall_time_s:.1f} s)")
     return 0
 
 
@@ -214,16 +234,26 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--plot", default=None, help="write a PNG of the path and errors here")
     f.set_defaults(func=_cmd_fly)
 
-    r = sub.add_parser("reproduce", help="fly the paper's Table 3 (the four SMCs, Table 2 gains)")
+    r = sub.add_parser("reproduce", help="fly the paper's comparison; write results.json, "
+                       "figures and report.md")
+    r.add_argument("--out", default="out", help="output directory (default: out)")
+    r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
+    r.add_argument("--controllers", default="all",
+                   help="'all' or a comma-separated list of smc, s-smc, ssf-smc, msmc, pid, se3")
     r.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS)
+    r.add_argument("--actuation", default="ideal", choices=["ideal", "rotors"],
+                   help="ideal: the wrench as commanded (the paper's); rotors: clamped speeds")
     r.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
-    r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
-    r.add_argument("--paper-boundary-only", action="store_true",
-                   help="skip the δ² = exp(-1/ε) variants of SSF-SMC and MSMC")
-    r.add_argument("--tilt-limit", type=float, default=None,
-                   help="clamp the roll/pitch set-points (rad; off as in the paper)")
-    r.add_argument("--json", default=None, help="write every metric of every flight here")
+    r.add_argument("--tilt-limit", type=float, default=0.6,
+                   help="set-point clamp of the tilt-limited candidates, rad")
+    r.add_argument("--no-variants", action="store_true",
+                   help="only the main section (no simplified model, no boundary variant)")
+    r.add_argument("--tune", action="store_true",
+                   help="PSO-tune each sliding-mode controller on hover first (CF1)")
+    r.add_argument("--particles", type=int, default=200, help="with --tune")
+    r.add_argument("--iterations", type=int, default=50, help="with --tune")
+    r.add_argument("--seed", type=int, default=0)
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(func=_cmd_reproduce)
 

@@ -1,9 +1,9 @@
-"""PSO gain tuning and the paper's Table 3 reproduction, run by the Rust core.
+"""PSO gain tuning, run by the Rust core.
 
 ``tune`` wraps ``quadsmc_controllers::tuning::tune`` (the paper's Section 5 PSO: 200 particles,
 50 iterations, ``[0, 500]`` per gain by default; each evaluation is one closed-loop flight,
-the swarm evaluated in parallel). ``reproduce`` wraps ``quadsmc_controllers::reproduce::run``.
-Both release the GIL; ``progress=True`` shows a tqdm bar.
+the swarm evaluated in parallel). It releases the GIL; ``progress=True`` shows a tqdm bar. (The
+paper comparison is :mod:`quadsmc.report`.)
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any, Callable, Optional, TypeVar
 
 from quadsmc import _core
 
-__all__ = ["reproduce", "tune"]
+__all__ = ["tune"]
 
 T = TypeVar("T")
 
@@ -107,27 +107,3 @@ def _with_spinner(fn: Callable[[], T], desc: str) -> T:
     if "error" in out:
         raise out["error"]
     return out["value"]
-
-
-def reproduce(
-    *,
-    backend: str = "rapier",
-    ground: bool = False,
-    scenarios: Optional[list[str]] = None,
-    both_boundaries: bool = True,
-    tilt_limit: Optional[float] = None,
-    progress: bool = True,
-) -> tuple[str, dict[str, Any]]:
-    """Flies the paper's Table 3 (the four SMCs with Table 2 gains through the scenarios) and
-    returns ``(table, report)``: the printed comparison with the paper and its data."""
-
-    def run() -> tuple[str, dict[str, Any]]:
-        return _core.reproduce(
-            backend=backend,
-            ground=ground,
-            scenarios=scenarios,
-            both_boundaries=both_boundaries,
-            tilt_limit=tilt_limit,
-        )
-
-    return _with_spinner(run, "reproduce") if progress else run()

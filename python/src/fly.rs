@@ -22,7 +22,7 @@ pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> PyResult<Bound<'p
     py.import("json")?.call_method1("loads", (text,))
 }
 
-fn columns<'py, const K: usize>(
+pub(crate) fn columns<'py, const K: usize>(
     py: Python<'py>,
     cols: &[Vec<f64>; K],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {

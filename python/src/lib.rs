@@ -14,6 +14,7 @@ mod env;
 mod errors;
 mod fly;
 mod policy;
+mod reproduce;
 mod tuning;
 mod vec_env;
 
@@ -56,7 +57,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fly::flight_job, m)?)?;
     m.add_function(wrap_pyfunction!(fly::fly_batch, m)?)?;
     m.add_function(wrap_pyfunction!(tuning::tune, m)?)?;
-    m.add_function(wrap_pyfunction!(tuning::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     Ok(())

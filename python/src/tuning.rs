@@ -1,4 +1,4 @@
-//! `tune` and `reproduce`: the controllers crate's PSO tuner and Table 3 reproduction.
+//! `tune`: the controllers crate's PSO tuner.
 
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
@@ -7,7 +7,6 @@ use std::sync::Mutex;
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use quadsmc_controllers::reproduce::{run as run_reproduction, ReproduceOptions};
 use quadsmc_controllers::tuning::{
     tune as run_tuning, Boundary, Cost, Observer, Progress, TuningError, TuningProblem,
 };
@@ -219,40 +218,4 @@ pub fn tune<'py>(
     }
     let result = result.map_err(tuning_error)?;
     to_py(py, &result.report(&problem, &pso))
-}
-
-/// Flies the paper's Table 3 reproduction (`quadsmc_controllers::reproduce`) with the GIL
-/// released; returns `(table, report)`: the printed report and its data as a dict.
-#[pyfunction]
-#[pyo3(signature = (
-    *,
-    backend = "rapier",
-    ground = false,
-    scenarios = None,
-    both_boundaries = true,
-    tilt_limit = None,
-))]
-pub fn reproduce<'py>(
-    py: Python<'py>,
-    backend: &str,
-    ground: bool,
-    scenarios: Option<Vec<String>>,
-    both_boundaries: bool,
-    tilt_limit: Option<f64>,
-) -> PyResult<(String, Bound<'py, PyAny>)> {
-    let mut opts = ReproduceOptions {
-        backend: backend.parse().map_err(config_error)?,
-        ground,
-        both_boundaries,
-        ..Default::default()
-    };
-    opts.cascade.tilt_limit = tilt_limit;
-    if let Some(s) = scenarios {
-        opts.scenarios = s;
-    }
-    let report = py
-        .detach(|| catch(|| run_reproduction(&opts)))
-        .map_err(|m| panic_error("reproduce()", &m))?
-        .map_err(control_error)?;
-    Ok((report.table(), to_py(py, &report)?))
 }

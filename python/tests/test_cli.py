@@ -21,16 +21,6 @@ def test_fly(tmp_path, capsys):
     assert png.stat().st_size > 10_000
 
 
-def test_reproduce_subset(tmp_path, capsys):
-    out = tmp_path / "r.json"
-    assert main(["reproduce", "--scenarios", "hover,circle_disturbed", "--paper-boundary-only",
-                 "--backend", "analytic", "--json", str(out), "--quiet"]) == 0
-    text = capsys.readouterr().out
-    assert "Hover (scenario 1)" in text and "MSMC" in text and "CF1" in text
-    report = json.loads(out.read_text())
-    assert len(report["rows"]) == 4 and len(report["flights"]) == 8
-
-
 def test_tune_tiny(tmp_path, capsys):
     gains = tmp_path / "g.json"
     assert main(["tune", "--controller", "msmc", "--particles", "6", "--iterations", "2",

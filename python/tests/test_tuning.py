@@ -57,15 +57,3 @@ def test_tune_bad_input(kwargs, match):
     controller = args.pop("controller", "msmc")
     with pytest.raises(ValueError, match=match):
         tuning.tune(controller, **args)
-
-
-def test_reproduce():
-    table, report = tuning.reproduce(
-        backend="analytic", scenarios=["hover", "circle_disturbed"], both_boundaries=False,
-        progress=False,
-    )
-    assert "Disturbed circle" in table
-    names = [r["controller"] for r in report["rows"]]
-    assert names == ["SMC", "S-SMC", "SSF-SMC", "MSMC"]
-    with pytest.raises(ValueError, match="unknown scenario"):
-        tuning.reproduce(scenarios=["nope"], progress=False)

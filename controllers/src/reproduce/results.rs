@@ -1,0 +1,296 @@
+//! What the reproduction writes: `results.json` (schema in [`Results`]) and the per-flight
+//! time series behind the figures ([`Series`]).
+
+use serde::de::{MapAccess, Visitor};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+
+use crate::metrics::FlightMetrics;
+use crate::runner::StopReason;
+
+use super::paper::PaperRow;
+
+/// One number per channel `φ, θ, ψ, x, y, z` (rad or m based, as the metric).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Channels {
+    pub phi: f64,
+    pub theta: f64,
+    pub psi: f64,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+impl From<[f64; 6]> for Channels {
+    fn from(v: [f64; 6]) -> Self {
+        let [phi, theta, psi, x, y, z] = v;
+        Self {
+            phi,
+            theta,
+            psi,
+            x,
+            y,
+            z,
+        }
+    }
+}
+
+impl Channels {
+    pub fn to_array(&self) -> [f64; 6] {
+        [self.phi, self.theta, self.psi, self.x, self.y, self.z]
+    }
+}
+
+/// `∫ U_i² dt` of the four applied controls (N²·s, N²·s, N²·s, N²·m²·s).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Controls {
+    pub u1: f64,
+    pub u2: f64,
+    pub u3: f64,
+    pub u4: f64,
+}
+
+/// A JSON object whose keys keep the order they were inserted in (scenarios in the paper's
+/// order, controllers as `smc, s-smc, ssf-smc, msmc, pid, se3`), unlike a `BTreeMap`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrderedMap<T>(pub Vec<(String, T)>);
+
+impl<T> Default for OrderedMap<T> {
+    fn default() -> Self {
+        Self(Vec::new())
+    }
+}
+
+impl<T> OrderedMap<T> {
+    pub fn get(&self, key: &str) -> Option<&T> {
+        self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v)
+    }
+
+    /// The entry of `key`, inserted (with `T::default()`) at the end if missing.
+    pub fn entry(&mut self, key: &str) -> &mut T
+    where
+        T: Default,
+    {
+        let i = match self.0.iter().position(|(k, _)| k == key) {
+            Some(i) => i,
+            None => {
+                self.0.push((key.to_string(), T::default()));
+                self.0.len() - 1
+            }
+        };
+        &mut self.0[i].1
+    }
+
+    pub fn keys(&self) -> impl Iterator<Item = &str> {
+        self.0.iter().map(|(k, _)| k.as_str())
+    }
+
+    pub fn values(&self) -> impl Iterator<Item = &T> {
+        self.0.iter().map(|(_, v)| v)
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl<T: Serialize> Serialize for OrderedMap<T> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl<'de, T: Deserialize<'de>> Deserialize<'de> for OrderedMap<T> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de>> Visitor<'de> for V<T> {
+            type Value = OrderedMap<T>;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a JSON object")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<Self::Value, A::Error> {
+                let mut v = Vec::new();
+                while let Some(entry) = a.next_entry()? {
+                    v.push(entry);
+                }
+                Ok(OrderedMap(v))
+            }
+        }
+        d.deserialize_map(V(std::marker::PhantomData))
+    }
+}
+
+/// The results of one flight (`results.json` → `scenarios.SCENARIO.CONTROLLER`). Metrics cover
+/// the flown part (all of it when `completed`); errors as in [`crate::metrics`] (attitude
+/// against the commanded set-points, yaw and position against the reference), SI units, rad.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FlightResult {
+    /// `∫ e² dt` per channel, rad²·s or m²·s.
+    pub ise: Channels,
+    /// `mean(e²)`, rad² or m².
+    pub mse: Channels,
+    /// `∫ |e| dt`, rad·s or m·s.
+    pub iae: Channels,
+    /// Overshoot `Mp` as a fraction of the initial error (the step).
+    pub overshoot: Channels,
+    /// 2 % settling time, s (the flight's length if never settled).
+    pub settling_time: Channels,
+    /// Eq 52.
+    pub cf1: f64,
+    /// Eq 53.
+    pub cf2: f64,
+    /// Chattering index: mean RMS of the rotor speeds above 50 Hz after 2 s, rad/s.
+    pub chattering: f64,
+    /// `∫ U² dt` of `U1..U4`.
+    pub control_energy: Controls,
+    /// Flown to the scenario's end (20 s).
+    pub completed: bool,
+    /// Why it stopped early (`null` when completed): `{"reason": "tilt", "tilt": ...}`,
+    /// `{"reason": "non_finite"}`, `{"reason": "error_bound", "channel", "value"}`, ...
+    pub stop: Option<StopReason>,
+    /// Seconds flown.
+    pub time_flown: f64,
+    /// Largest tilt of the body z axis from vertical reached, rad (sampled at 100 Hz; on the
+    /// simplified model `acos(cos φ cos θ)` at every step).
+    pub max_tilt: f64,
+    /// Largest rotor speed behind the applied wrench, rad/s.
+    pub peak_rotor_speed: f64,
+}
+
+impl FlightResult {
+    pub fn new(
+        m: &FlightMetrics,
+        stop: Option<StopReason>,
+        time_flown: f64,
+        completed: bool,
+        max_tilt: f64,
+    ) -> Self {
+        let ch = |f: &dyn Fn(usize) -> f64| -> Channels { std::array::from_fn(f).into() };
+        let e = m.control.energy;
+        Self {
+            ise: m.ise().into(),
+            mse: m.mse().into(),
+            iae: ch(&|i| m.channels[i].iae),
+            overshoot: ch(&|i| m.channels[i].step.overshoot),
+            settling_time: ch(&|i| m.channels[i].step.settling_time),
+            cf1: m.cf1,
+            cf2: m.cf2,
+            chattering: m.chattering_index,
+            control_energy: Controls {
+                u1: e[0],
+                u2: e[1],
+                u3: e[2],
+                u4: e[3],
+            },
+            completed,
+            stop,
+            time_flown,
+            max_tilt,
+            peak_rotor_speed: m.rotor_peak,
+        }
+    }
+}
+
+/// Flights of one plant/cascade set-up: `scenarios.SCENARIO.CONTROLLER`.
+pub type ScenarioTable = OrderedMap<OrderedMap<FlightResult>>;
+
+/// A named variant (`results.json` → `variants.NAME`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VariantSection {
+    /// What differs from the paper's literal set-up, in a sentence.
+    pub description: String,
+    pub scenarios: ScenarioTable,
+}
+
+/// How the flights were run (`results.json` → `meta`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Meta {
+    /// The name of the set-up of the main section (`scenarios`).
+    pub main: String,
+    pub main_description: String,
+    /// Why that variant is the main one.
+    pub main_reason: String,
+    pub backend: String,
+    /// Ground collider on.
+    pub ground: bool,
+    /// `ideal` (the wrench as commanded) or `rotors` (rotor speeds clamped to `[0, ω_max]`).
+    pub actuation: String,
+    pub physics_hz: f64,
+    pub control_hz: f64,
+    /// `table2` or `tuned`, per controller key.
+    pub gains_source: OrderedMap<String>,
+    pub seed: u64,
+    pub version: String,
+    /// Wall time of the flights, s.
+    pub wall_time_s: f64,
+    /// Flights flown in all sections.
+    pub flights: usize,
+}
+
+/// Everything `results.json` holds.
+///
+/// ```json
+/// {"meta": {...},
+///  "scenarios": {"hover": {"smc": {"ise": {"phi":..,"theta":..,"psi":..,"x":..,"y":..,"z":..},
+///                                  "mse": {...}, "iae": {...}, "overshoot": {...},
+///                                  "settling_time": {...}, "cf1":.., "cf2":.., "chattering":..,
+///                                  "control_energy": {"u1":..,..}, "completed": true,
+///                                  "stop": null, "time_flown": 20.0, "max_tilt":..,
+///                                  "peak_rotor_speed":..}, "s-smc": {...}, ...}, ...},
+///  "variants": {"literal": {"description": "...", "scenarios": {...}}, ...},
+///  "paper": {"smc": {"hover_ise": {...}, "cf1":.., "circle_mse": {...}, "cf2":..}, ...},
+///  "gains": {"smc": {...SmcGains...}, ...},
+///  "convergence": {...}}   // optional, filled by the convergence study
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Results {
+    pub meta: Meta,
+    /// The main section: every flight of the variant named by `meta.main`.
+    pub scenarios: ScenarioTable,
+    pub variants: OrderedMap<VariantSection>,
+    /// Table 3 as published.
+    pub paper: OrderedMap<PaperRow>,
+    /// The sliding-mode gains flown, per controller key.
+    pub gains: OrderedMap<crate::presets::SmcGains>,
+    /// Table 2's gains of the controllers flown with other (tuned) gains; absent otherwise.
+    #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
+    pub table2: OrderedMap<crate::presets::SmcGains>,
+    /// Optional: `{"scenario", "control_hz", "rows": [{"controller", "backend", "physics_hz",
+    /// "cf1", "ise": {...}, "completed"}]}` (a backend × physics-rate study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<serde_json::Value>,
+}
+
+/// The time series of one flight of the main section, for the figures.
+///
+/// `t`, `outputs`, `targets`, `wrench`, `rotor_speeds` are sampled every `dt` (10 ms, 100 Hz);
+/// `zoom_*` are the applied wrench at the physics rate over a short window (`zoom_t`) where
+/// chattering, if any, shows.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Series {
+    pub scenario: String,
+    /// Controller key (`smc`, ..., `se3`).
+    pub controller: String,
+    pub dt: f64,
+    pub t: Vec<f64>,
+    /// True `[φ, θ, ψ, x, y, z]` (continuous yaw).
+    pub outputs: [Vec<f64>; 6],
+    /// `[φd, θd, ψd, xd, yd, zd]`: commanded attitude set-points and the reference.
+    pub targets: [Vec<f64>; 6],
+    /// Applied `[U1, U2, U3, U4]`, N and N·m.
+    pub wrench: [Vec<f64>; 4],
+    /// Rotor speeds behind it, rad/s.
+    pub rotor_speeds: [Vec<f64>; 4],
+    pub zoom_t: Vec<f64>,
+    pub zoom_wrench: [Vec<f64>; 4],
+}

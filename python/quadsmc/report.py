@@ -1,0 +1,667 @@
+"""The paper's comparison as files: ``results.json``, ``series.npz``, PNG figures, ``report.md``.
+
+The numbers come from the Rust core (``quadsmc_controllers::reproduce``, through
+``_core.reproduce``); this module only writes and draws them. ``quadsmc reproduce --out DIR``
+(what ``make demo`` runs) calls :func:`reproduce`.
+
+Files in ``DIR``:
+
+``results.json``
+    ``meta``: how it was flown (``main`` set-up and why, ``backend``, ``actuation``,
+    ``physics_hz``, ``control_hz``, ``gains_source`` per controller, ``seed``, ``version``,
+    ``wall_time_s``, ``flights``).
+    ``scenarios``: the main section, ``{SCENARIO: {CONTROLLER: FLIGHT}}`` with the scenarios
+    ``hover``, ``circle``, ``circle_disturbed``, ``input_variation``, ``half_input``, ``noise``,
+    ``param_plus``, ``param_minus`` and the controllers ``smc``, ``s-smc``, ``ssf-smc``,
+    ``msmc``, ``pid``, ``se3``. A FLIGHT is ``ise``, ``mse``, ``iae``, ``overshoot`` (fraction of
+    the step), ``settling_time`` (s), each ``{phi, theta, psi, x, y, z}``; ``cf1`` (eq 52),
+    ``cf2`` (eq 53), ``chattering`` (mean RMS of the rotor speeds above 50 Hz after 2 s, rad/s),
+    ``control_energy`` ``{u1..u4}`` (∫U² dt), ``completed``, ``stop`` (``null`` or
+    ``{"reason": ...}``), ``time_flown`` (s), ``max_tilt`` (rad), ``peak_rotor_speed`` (rad/s).
+    ``variants``: ``{NAME: {"description", "scenarios": {...same shape...}}}``: the candidates
+    that did not complete every flight (``literal``: the cascade as printed), ``literal_no_stop``,
+    ``simplified`` (the paper's simplified model), ``exp_inv_eps`` (the printed smooth-signum
+    boundary).
+    ``paper``: Table 3, ``{CONTROLLER: {"hover_ise": {...}, "cf1", "circle_mse": {...}, "cf2"}}``.
+    ``gains``: the sliding-mode gains flown. ``table2`` (only with tuned gains): Table 2's.
+    ``convergence`` (optional): ``{"scenario", "control_hz", "rows": [{"controller", "backend",
+    "physics_hz", "cf1", "ise": {...}, "completed"}]}``.
+``series.npz``
+    The main section's time series, keys ``SCENARIO/CONTROLLER/FIELD``: ``t`` (n,), ``outputs``
+    and ``targets`` (n, 6: φ θ ψ x y z; targets are the commanded φd, θd and the reference),
+    ``wrench`` (n, 4: U1..U4), ``rotor_speeds`` (n, 4) at 100 Hz; ``zoom_t`` (m,) and
+    ``zoom_wrench`` (m, 4) at the physics rate over 10–10.25 s.
+``report.md`` and ``fig/*.png``
+    The report (Table 3 rebuilt, rankings, chattering, every scenario, the variants, the notes)
+    with the figures it embeds.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
+
+import numpy as np
+
+from quadsmc import _core
+
+__all__ = [
+    "CHANNELS",
+    "CONTROLLERS",
+    "LABELS",
+    "Reproduction",
+    "fmt",
+    "render_convergence",
+    "reproduce",
+    "write_figures",
+    "write_report",
+]
+
+CHANNELS = ["phi", "theta", "psi", "x", "y", "z"]
+CONTROLLERS = ["smc", "s-smc", "ssf-smc", "msmc", "pid", "se3"]
+SMC = CONTROLLERS[:4]
+LABELS = {"smc": "SMC", "s-smc": "S-SMC", "ssf-smc": "SSF-SMC", "msmc": "MSMC", "pid": "PID",
+          "se3": "SE(3)"}
+COLORS = {"smc": "tab:blue", "s-smc": "tab:orange", "ssf-smc": "tab:green", "msmc": "tab:red",
+          "pid": "tab:purple", "se3": "tab:brown"}
+SYMBOLS = {"phi": "φ", "theta": "θ", "psi": "ψ", "x": "x", "y": "y", "z": "z"}
+UNITS = {"phi": "rad", "theta": "rad", "psi": "rad", "x": "m", "y": "m", "z": "m"}
+TITLES = {
+    "hover": "Scenario 1: hover (steps to ψ = 5 rad, x = 1, y = 2, z = 2 m)",
+    "circle": "Scenario 2: circle",
+    "circle_disturbed": "Scenario 2: circle with d(t) = sin 0.5t",
+    "input_variation": "Scenario 3: input variation (double amplitude), disturbed",
+    "half_input": "Scenario 4: half input, disturbed",
+    "noise": "Scenario 5: measurement noise, disturbed",
+    "param_plus": "Scenario 6: every parameter ×2, disturbed",
+    "param_minus": "Scenario 6: every parameter ×0.5, disturbed",
+}
+
+
+def fmt(x: Any) -> str:
+    """A number as the report prints it (4 significant digits; the tests parse it back)."""
+    if x is None:
+        return "–"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    v = float(x)
+    if not math.isfinite(v):
+        return str(v)
+    return f"{v:.4g}"
+
+
+@dataclass
+class Reproduction:
+    """What :func:`reproduce` wrote."""
+
+    out: Path
+    results: dict[str, Any]
+    series: list[dict[str, Any]]
+    summary: str
+    figures: list[Path] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def results_path(self) -> Path:
+        return self.out / "results.json"
+
+    @property
+    def report_path(self) -> Path:
+        return self.out / "report.md"
+
+
+def reproduce(
+    out: str | Path,
+    *,
+    scenarios: Optional[Sequence[str]] = None,
+    controllers: Optional[Sequence[str]] = None,
+    backend: str = "rapier",
+    actuation: str = "ideal",
+    ground: bool = False,
+    seed: int = 0,
+    gains: Optional[Mapping[str, Mapping[str, Any]]] = None,
+    tilt_limit: float = 0.6,
+    variants: bool = True,
+    convergence: Optional[Mapping[str, Any]] = None,
+    progress: bool = True,
+) -> Reproduction:
+    """Flies the comparison and writes ``results.json``, ``series.npz``, ``fig/*.png`` and
+    ``report.md`` into ``out`` (created if missing). ``gains`` replaces Table 2's gains per
+    controller key (e.g. PSO-tuned presets); ``convergence`` (the schema in the module
+    docstring) is stored in ``results.json`` and rendered in the report."""
+    start = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def fly() -> tuple[dict[str, Any], list[dict[str, Any]], str]:
+        return _core.reproduce(
+            backend=backend,
+            actuation=actuation,
+            ground=ground,
+            scenarios=None if scenarios is None else list(scenarios),
+            controllers=None if controllers is None else list(controllers),
+            seed=seed,
+            gains=None if gains is None else {k: json.dumps(v) for k, v in gains.items()},
+            tilt_limit=tilt_limit,
+            variants=variants,
+        )
+
+    if progress:
+        from quadsmc.tuning import _with_spinner
+
+        results, series, summary = _with_spinner(fly, "flying the paper's scenarios")
+    else:
+        results, series, summary = fly()
+    if convergence is not None:
+        results["convergence"] = dict(convergence)
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+    np.savez_compressed(
+        out / "series.npz",
+        **{f"{s['scenario']}/{s['controller']}/{k}": np.asarray(v)
+           for s in series for k, v in s.items() if k not in ("scenario", "controller", "dt")},
+    )
+    figures = write_figures(results, series, out / "fig", progress=progress)
+    write_report(results, out / "report.md", figures)
+    rep = Reproduction(out, results, series, summary, figures)
+    rep.wall_time_s = time.perf_counter() - start
+    return rep
+
+
+# --- figures -------------------------------------------------------------------------------
+def _figure(w: float, h: float) -> Any:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), dpi=90)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _by_scenario(series: Iterable[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
+    out: dict[str, list[dict[str, Any]]] = {}
+    for s in series:
+        out.setdefault(s["scenario"], []).append(s)
+    return out
+
+
+def _tracking(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
+    fig = _figure(12, 7.5)
+    axes = fig.subplots(3, 2, sharex=True).T.ravel()
+    for i, (ax, ch) in enumerate(zip(axes, CHANNELS)):
+        for s in flights:
+            c = s["controller"]
+            ax.plot(s["t"], s["outputs"][:, i], color=COLORS.get(c), lw=1.1, label=LABELS.get(c, c))
+        ref = flights[0]["targets"][:, i]
+        if i >= 2:  # ψ and the position: one reference for all
+            ax.plot(flights[0]["t"], ref, "k--", lw=1.0, label="reference")
+        ax.set_ylabel(f"{SYMBOLS[ch]} [{UNITS[ch]}]")
+        ax.grid(alpha=0.3)
+    axes[2].set_xlabel("t [s]")
+    axes[5].set_xlabel("t [s]")
+    axes[3].legend(fontsize=8, ncol=2)
+    fig.suptitle(f"{TITLES.get(scenario, scenario)}: tracking (φ, θ: attitude flown)")
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def _controls(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
+    fig = _figure(12, 8)
+    axes = fig.subplots(4, 2, gridspec_kw={"width_ratios": [3, 1.3]})
+    names = ["U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"]
+    for j in range(4):
+        full, zoom = axes[j]
+        for s in flights:
+            c = s["controller"]
+            full.plot(s["t"], s["wrench"][:, j], color=COLORS.get(c), lw=0.9,
+                      label=LABELS.get(c, c))
+            if len(s["zoom_t"]):
+                zoom.plot(s["zoom_t"], s["zoom_wrench"][:, j], color=COLORS.get(c), lw=0.8)
+        # The first instants' commands are hundreds of times the steady ones: clip to the
+        # steady range so the flight is visible (the zoom shows the raw physics-rate signal).
+        steady = np.concatenate([s["wrench"][s["t"] >= 1.0, j] for s in flights]) \
+            if flights else np.zeros(1)
+        if steady.size:
+            lo, hi = np.percentile(steady, [0.5, 99.5])
+            pad = 0.2 * (hi - lo) + 1e-6
+            full.set_ylim(lo - pad, hi + pad)
+        full.set_ylabel(names[j])
+        full.grid(alpha=0.3)
+        zoom.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8, ncol=3)
+    axes[0][1].set_title("zoom, 1 kHz", fontsize=9)
+    axes[3][0].set_xlabel("t [s] (100 Hz samples)")
+    axes[3][1].set_xlabel("t [s]")
+    fig.suptitle(f"{TITLES.get(scenario, scenario)}: control signals")
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def _path3d(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
+    fig = _figure(7.5, 6.5)
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    ref = flights[0]["targets"]
+    ax.plot(ref[:, 3], ref[:, 4], ref[:, 5], "k--", lw=1.2, label="reference")
+    for s in flights:
+        c = s["controller"]
+        o = s["outputs"]
+        ax.plot(o[:, 3], o[:, 4], o[:, 5], color=COLORS.get(c), lw=1.0, label=LABELS.get(c, c))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{TITLES.get(scenario, scenario)}: 3D path", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+
+
+def _cf_bars(results: dict[str, Any], path: Path) -> bool:
+    main = results["scenarios"]
+    paper = results.get("paper", {})
+    panels = [("hover", "cf1", "CF1, hover"), ("circle_disturbed", "cf2", "CF2, disturbed circle")]
+    panels = [p for p in panels if p[0] in main]
+    if not panels:
+        return False
+    fig = _figure(11, 4.2)
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (scen, cf, title) in zip(axes, panels):
+        keys = list(main[scen])
+        xs = np.arange(len(keys))
+        ours = [main[scen][k][cf] for k in keys]
+        theirs = [paper.get(k, {}).get(cf, np.nan) for k in keys]
+        ax.bar(xs - 0.2, ours, 0.4, label="ours", color=[COLORS.get(k) for k in keys])
+        ax.bar(xs + 0.2, theirs, 0.4, label="paper (Table 3)", color="lightgray",
+               edgecolor="k", hatch="//")
+        ax.set_xticks(xs, [LABELS.get(k, k) for k in keys])
+        ax.set_yscale("log")
+        ax.set_title(title)
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    return True
+
+
+def _cf2_all(results: dict[str, Any], path: Path) -> bool:
+    main = results["scenarios"]
+    scen = [s for s in main if s != "hover"]
+    if not scen:
+        return False
+    keys = list(next(iter(main.values())))
+    fig = _figure(12, 4.2)
+    ax = fig.subplots()
+    w = 0.8 / max(len(keys), 1)
+    for i, k in enumerate(keys):
+        ax.bar(np.arange(len(scen)) + (i - (len(keys) - 1) / 2) * w,
+               [main[s][k]["cf2"] if k in main[s] else np.nan for s in scen], w,
+               label=LABELS.get(k, k), color=COLORS.get(k))
+    ax.set_xticks(np.arange(len(scen)), scen)
+    ax.set_yscale("log")
+    ax.set_ylabel("CF2 = Σ MSE")
+    ax.set_title(f"CF2 in every trajectory scenario (main section: {results['meta']['main']})")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8, ncol=6)
+    fig.tight_layout()
+    fig.savefig(path)
+    return True
+
+
+def write_figures(
+    results: dict[str, Any], series: list[dict[str, Any]], directory: Path, *, progress: bool = False
+) -> list[Path]:
+    """Draws the figures into ``directory``: per scenario ``tracking_S.png``, ``controls_S.png``,
+    ``path3d_S.png``; ``cf_table3.png`` and ``cf2_scenarios.png``. Returns their paths."""
+    directory.mkdir(parents=True, exist_ok=True)
+    jobs: list[tuple[Path, Callable[[], object]]] = []
+    for scen, flights in _by_scenario(series).items():
+        for name, draw in (("tracking", _tracking), ("controls", _controls), ("path3d", _path3d)):
+            p = directory / f"{name}_{scen}.png"
+            jobs.append((p, lambda d=draw, s=scen, f=flights, p=p: d(s, f, p)))
+    jobs.append((directory / "cf_table3.png",
+                 lambda: _cf_bars(results, directory / "cf_table3.png")))
+    jobs.append((directory / "cf2_scenarios.png",
+                 lambda: _cf2_all(results, directory / "cf2_scenarios.png")))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc="figures", unit="png")
+    done = []
+    for p, draw in jobs:
+        if draw() is not False:
+            done.append(p)
+        if bar is not None:
+            bar.update()
+    if bar is not None:
+        bar.close()
+    return done
+
+
+# --- report --------------------------------------------------------------------------------
+def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(c if isinstance(c, str) else fmt(c) for c in r) + " |"
+              for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _ratio(a: Optional[float], b: Optional[float]) -> Optional[float]:
+    if a is None or b is None or b == 0:
+        return None
+    return a / b
+
+
+def _pi(a: float, b: float) -> float:
+    """Eq 58: improvement of ``a`` over ``b``, %."""
+    return (1.0 - a / b) * 100.0
+
+
+def _stop_text(r: dict[str, Any]) -> str:
+    if r["completed"]:
+        return "20 s"
+    s = r.get("stop") or {}
+    why = s.get("reason", "?")
+    if why == "tilt":
+        why = f"tilt {math.degrees(s['tilt']):.0f}°"
+    elif why == "error_bound":
+        why = f"|e_{s['channel']}| {fmt(abs(s['value']))}"
+    return f"stop {fmt(r['time_flown'])} s: {why}"
+
+
+def _completion(table: Mapping[str, Mapping[str, Any]]) -> tuple[int, int, float]:
+    flights = [r for c in table.values() for r in c.values()]
+    done = sum(1 for r in flights if r["completed"])
+    tilt = max((r["max_tilt"] for r in flights), default=0.0)
+    return done, len(flights), tilt
+
+
+def _table3(results: dict[str, Any]) -> str:
+    main, paper = results["scenarios"], results.get("paper", {})
+    lit = results.get("variants", {}).get("literal", {}).get("scenarios", {})
+    out = []
+    for scen, metric, cf, title in (
+        ("hover", "ise", "cf1", "Hover (scenario 1): ISE per channel and CF1 (eq 52)"),
+        ("circle_disturbed", "mse", "cf2",
+         "Disturbed circle (scenario 2, d = sin 0.5t): MSE per channel and CF2 (eq 53)"),
+    ):
+        if scen not in main:
+            continue
+        rows = []
+        for k in SMC:
+            if k not in main[scen] or k not in paper:
+                continue
+            ours = main[scen][k]
+            p = paper[k]["hover_ise" if scen == "hover" else "circle_mse"]
+            rows.append([LABELS[k], "ours", *[ours[metric][c] for c in CHANNELS], ours[cf]])
+            rows.append(["", "paper", *[p[c] for c in CHANNELS], paper[k][cf]])
+            rows.append(["", "ratio", *[_ratio(ours[metric][c], p[c]) for c in CHANNELS],
+                         _ratio(ours[cf], paper[k][cf])])
+            li = lit.get(scen, {}).get(k)
+            if li is not None and li["completed"]:
+                rows.append(["", "literal", *[li[metric][c] for c in CHANNELS], li[cf]])
+        for k in ("pid", "se3"):
+            if k in main[scen]:
+                ours = main[scen][k]
+                rows.append([LABELS[k], "ours", *[ours[metric][c] for c in CHANNELS], ours[cf]])
+        if rows:
+            out.append(f"**{title}**\n\n" + _md_table(
+                ["controller", "", *[SYMBOLS[c] for c in CHANNELS], cf.upper()], rows))
+    return "\n".join(out)
+
+
+def _rankings(results: dict[str, Any]) -> str:
+    main, paper = results["scenarios"], results.get("paper", {})
+    out = []
+    for scen, cf in (("hover", "cf1"), ("circle_disturbed", "cf2")):
+        if scen not in main:
+            continue
+        keys = [k for k in SMC if k in main[scen] and k in paper]
+        if not keys:
+            continue
+        ours = sorted(keys, key=lambda k: main[scen][k][cf])
+        theirs = sorted(keys, key=lambda k: paper[k][cf])
+        out.append(f"- {cf.upper()} ({scen}), best first: ours "
+                   f"{' < '.join(LABELS[k] for k in ours)}; paper "
+                   f"{' < '.join(LABELS[k] for k in theirs)}"
+                   + (" (same order)." if ours == theirs else " (the order differs)."))
+        base = [k for k in ours if k in main[scen]]
+        everyone = [k for k in main[scen]]
+        if "msmc" in keys:
+            rows = []
+            for k in everyone:
+                if k == "msmc":
+                    continue
+                rows.append([f"MSMC vs {LABELS.get(k, k)}", _pi(main[scen]["msmc"][cf],
+                             main[scen][k][cf]),
+                             _pi(paper["msmc"][cf], paper[k][cf]) if k in paper else None])
+            out.append(f"\nPI = (1 − {cf.upper()}_MSMC / {cf.upper()}_other)·100 % (eq 58), "
+                       f"{scen}:\n\n" + _md_table(["", "PI ours [%]", "PI paper [%]"], rows))
+        del base
+    return "\n".join(out) + "\n"
+
+
+def _chattering(results: dict[str, Any]) -> str:
+    main = results["scenarios"]
+    keys = list(next(iter(main.values())))
+    rows = [[s, *[main[s][k]["chattering"] if k in main[s] else None for k in keys]]
+            for s in main]
+    return _md_table(["scenario", *[LABELS.get(k, k) for k in keys]], rows)
+
+
+def _scenario_table(table: Mapping[str, Mapping[str, Any]]) -> str:
+    rows = []
+    for s, flights in table.items():
+        for k, r in flights.items():
+            rows.append([s, LABELS.get(k, k), r["cf1"], r["cf2"], r["chattering"],
+                         math.degrees(r["max_tilt"]), _stop_text(r)])
+    return _md_table(["scenario", "controller", "CF1", "CF2", "chattering [rad/s]",
+                      "max tilt [°]", "flown"], rows)
+
+
+def _img(figures: Sequence[Path], name: str, base: Path, alt: str) -> str:
+    for p in figures:
+        if p.name == name:
+            return f"![{alt}]({p.relative_to(base).as_posix()})\n"
+    return ""
+
+
+def render_convergence(conv: Mapping[str, Any]) -> str:
+    """The convergence study (``results["convergence"]``) as a Markdown section."""
+    rows = [[r["controller"], r["backend"], r["physics_hz"], r["cf1"],
+             *[r["ise"][c] for c in CHANNELS], r["completed"]] for r in conv.get("rows", [])]
+    text = (f"## Convergence in the time step\n\n{conv.get('scenario', '?')} with the controller "
+            f"at {fmt(conv.get('control_hz'))} Hz, the plant at several physics rates: a number "
+            "that moves with the rate is not a property of the controller.\n\n")
+    return text + _md_table(["controller", "backend", "physics [Hz]", "CF1",
+                             *[f"ISE {SYMBOLS[c]}" for c in CHANNELS], "completed"], rows)
+
+
+def _lin_ise(e0: float, lam: float) -> float:
+    """Linear theory: a step E from rest decays as E(1 + λt)e^(−λt), so ISE = 5E²/(4λ)."""
+    return 5.0 * e0 * e0 / (4.0 * lam)
+
+
+def _notes(results: dict[str, Any]) -> list[str]:
+    """Where we disagree with the paper, each with the measured or computed cause."""
+    main, paper = results["scenarios"], results.get("paper", {})
+    var = results.get("variants", {})
+    simp = var.get("simplified", {}).get("scenarios", {})
+    lit = var.get("literal", {}).get("scenarios", {})
+    gains = results.get("gains", {})
+    notes = []
+    for scen, metric, cf, pkey in (("hover", "ise", "cf1", "hover_ise"),
+                                   ("circle_disturbed", "mse", "cf2", "circle_mse")):
+        for k in SMC:
+            if k not in paper or k not in main.get(scen, {}):
+                continue
+            ours = main[scen][k]
+            ratio = ours[cf] / paper[k][cf]
+            off = [c for c in CHANNELS
+                   if not 0.5 <= ours[metric][c] / max(paper[k][pkey][c], 1e-300) <= 2.0]
+            if 0.8 <= ratio <= 1.25 and not off:
+                continue
+            parts = [f"{cf.upper()} {fmt(ours[cf])} against the paper's {fmt(paper[k][cf])} "
+                     f"(×{fmt(ratio)})"]
+            if off:
+                parts.append("off by more than ×2: " + ", ".join(
+                    f"{SYMBOLS[c]} {fmt(ours[metric][c])} vs {fmt(paper[k][pkey][c])}"
+                    for c in off))
+            s = simp.get(scen, {}).get(k)
+            li = lit.get(scen, {}).get(k)
+            if li is not None and li["completed"]:
+                parts.append(f"the literal cascade (no set-point clamp) gives {fmt(li[cf])}, "
+                             f"the simplified model {fmt(s[cf]) if s else '–'}: the clamp of "
+                             f"the main section accounts for {fmt(ours[cf] - li[cf])}, the plant "
+                             f"(rigid body against simplified model) for "
+                             f"{fmt(li[cf] - s[cf]) if s else '–'}")
+            elif s is not None:
+                parts.append(f"the simplified model gives {fmt(s[cf])}")
+            lam = gains.get(k, {}).get("lambda")
+            if scen == "circle_disturbed" and "x" in off and lam:
+                floor = _lin_ise(1.0, lam[3]) / 20.0
+                parts.append(
+                    f"the circle starts at xd = 1 m with the vehicle at x = 0: with λx = "
+                    f"{fmt(lam[3])} that 1 m error alone gives MSE_x ≥ 5·1²/(4λx)/20 s = "
+                    f"{fmt(floor)}, above the paper's {fmt(paper[k][pkey]['x'])}, so the paper "
+                    "cannot have flown this initial offset (it likely started on the circle or "
+                    "left the transient out)")
+            if scen == "circle_disturbed" and any(c in off for c in ("phi", "theta")) \
+                    and paper[k][pkey]["phi"] > 0.1:
+                parts.append(
+                    f"the paper's attitude MSE (φ {fmt(paper[k][pkey]['phi'])}, θ "
+                    f"{fmt(paper[k][pkey]['theta'])} rad²) means RMS errors of "
+                    f"{fmt(math.sqrt(paper[k][pkey]['phi']))}–"
+                    f"{fmt(math.sqrt(paper[k][pkey]['theta']))} rad, an attitude swinging by "
+                    "radians, which neither of our plants shows (errors against the commanded "
+                    "set-points of eq 27)")
+            if scen == "hover" and any(c in off for c in ("phi", "theta")):
+                parts.append("the attitude ISEs (10⁻³–10⁻¹ rad²·s) are made by the first "
+                             "milliseconds, when eq 27's set-points jump; they depend on how "
+                             "the first set-point is taken, which the paper does not say")
+            if k == "msmc" and scen == "hover" and lam:
+                parts.append(f"MSMC's yaw ISE in Table 3 (0.0347) is five times below what "
+                             f"its λψ = {fmt(lam[2])} allows by the linear theory "
+                             f"5E²/(4λ) = {fmt(_lin_ise(5.0, lam[2]))}; the switching term as "
+                             "decoded cannot explain it (docs/PAPER.md, Sanity checks)")
+            notes.append(f"**{LABELS[k]}, {scen}**: " + "; ".join(parts) + ".")
+    return notes
+
+
+def _why_literal(results: dict[str, Any]) -> str:
+    var = results.get("variants", {})
+    lit = var.get("literal", {}).get("scenarios")
+    if lit is None:
+        lit = results["scenarios"] if results["meta"]["main"] == "literal" else None
+    if lit is None:
+        return ""
+    done, n, _ = _completion(lit)
+    out = [f"## Why the literal cascade stops\n\nThe cascade as printed (`U1 = Uz`, no clamp on "
+           f"φd, θd) completes **{done} of {n}** flights on the rigid body."]
+    stopped = [(s, k, r) for s, c in lit.items() for k, r in c.items() if not r["completed"]]
+    if stopped:
+        out.append(" The stopped ones:\n\n" + _md_table(
+            ["scenario", "controller", "flown", "max tilt [°]"],
+            [[s, LABELS.get(k, k), _stop_text(r), math.degrees(r["max_tilt"])]
+             for s, k, r in stopped]))
+        ns = var.get("literal_no_stop", {}).get("scenarios", {})
+        if ns:
+            rows = [[s, LABELS.get(k, k), _stop_text(r), math.degrees(r["max_tilt"]), r["cf2"]]
+                    for s, c in ns.items() for k, r in c.items()]
+            nd, nn, _ = _completion(ns)
+            out.append(f"\nFlown again without the tilt and error stops (`literal_no_stop`), "
+                       f"{nd} of {nn} reach 20 s:\n\n" + _md_table(
+                           ["scenario", "controller", "flown", "max tilt [°]", "CF2"], rows))
+    simp = var.get("simplified", {}).get("scenarios")
+    if simp:
+        sd, sn, stilt = _completion(simp)
+        rows = []
+        for s, c in simp.items():
+            body = lit.get(s, {})
+            for k, r in c.items():
+                b = body.get(k)
+                rows.append([s, LABELS.get(k, k), _stop_text(r), math.degrees(r["max_tilt"]),
+                             _stop_text(b) if b else "–",
+                             math.degrees(b["max_tilt"]) if b else None])
+        out.append(
+            f"\nThe same cascade on the paper's simplified model (`simplified`) completes "
+            f"**{sd} of {sn}** flights, the largest tilt reached {math.degrees(stilt):.0f}°. "
+            "Both plants side by side:\n\n" + _md_table(
+                ["scenario", "controller", "simplified", "max tilt [°]", "rigid body",
+                 "max tilt [°]"], rows))
+        out.append(
+            "\nThe simplified model's attitude equations (`φ'' = l U2/Ix`, ...) are the same at "
+            "any angle: a tilt past 90° is just a large angle to them, and the position "
+            "equations keep the thrust's direction as the trigonometric products say. On the "
+            "rigid body the body rates are not the Euler rates (eq 4), the gyroscopic coupling "
+            "acts, and once the body z axis points below the horizon `U1 = Uz` pushes the "
+            "vehicle down while the z loop asks for more thrust; the decoupled SMC channels then "
+            "steer the wrong axes. The literal cascade asks for such tilts when a climb ends "
+            "(z reference slope 1.25 m/s stopping at t = 4 s) and the x/y loops' force demand "
+            "is large against `Uz`, since eq 27's `θd = atan((Ux cψ + Uy sψ)/Uz)` has no bound.\n")
+    return "".join(out)
+
+
+def write_report(results: dict[str, Any], path: Path, figures: Sequence[Path] = ()) -> None:
+    """Writes ``report.md`` from ``results`` (and embeds ``figures``, paths under its folder)."""
+    base = path.parent
+    meta = results["meta"]
+    main = results["scenarios"]
+    done, n, tilt = _completion(main)
+    gains_src = ", ".join(f"{LABELS.get(k, k)}: {v}" for k, v in meta["gains_source"].items())
+    o = [f"# The paper, reproduced\n\nMahmood, García, Al-Kaff, *A Novel Design of a Sliding Mode "
+         "Controller Based on Modified ERL for Enhanced Quadcopter Trajectory Tracking*, Drones "
+         "2025: the four sliding-mode controllers and the PID and SE(3) baselines through every "
+         "scenario of the paper (docs/PAPER.md §5), with the paper's definitions of the costs "
+         "(§4). Units: SI, angles in rad.\n\n"
+         f"- Plant: `{meta['backend']}` rigid body, {meta['actuation']} actuation, ground "
+         f"{'on' if meta['ground'] else 'off'}, physics and control at {fmt(meta['physics_hz'])} Hz; "
+         f"gains: {gains_src}; seed {meta['seed']}; quadsmc {meta['version']}; "
+         f"{meta['flights']} flights in {fmt(meta['wall_time_s'])} s.\n"
+         f"- **Main section: `{meta['main']}`**: {meta['main_description']} "
+         f"{done} of {n} flights reach 20 s, largest tilt {math.degrees(tilt):.0f}°.\n"
+         f"- Why this one: {meta['main_reason']}\n"]
+    if meta["actuation"] != "ideal":
+        o.append("- With rotor limits (`rotors`) the controllers cannot apply the paper's "
+                 "unbounded first commands; compare the rankings below with those of an `ideal` "
+                 "run (`quadsmc reproduce --actuation ideal`).\n")
+    o.append("\n## Table 3, rebuilt\n\nRows: *ours* = the main section "
+             f"(`{meta['main']}`); *paper* = Table 3; *ratio* = ours / paper; *literal* = the "
+             "cascade as printed, where that flight completes (the same scenario without the "
+             "main section's change). ISE in rad²·s or m²·s, MSE in rad² or m².\n\n"
+             + _table3(results))
+    o.append(_img(figures, "cf_table3.png", base, "CF1 and CF2, ours and the paper's"))
+    o.append("\n## Rankings\n\n" + _rankings(results))
+    o.append("\n## Chattering\n\nChattering index: mean RMS of the four rotor speeds above 50 Hz "
+             "after the first 2 s, rad/s (0 once a smooth law is on its surface; the sign law "
+             "switches at the 500 Hz Nyquist rate).\n\n" + _chattering(results))
+    o.append("\n## Every scenario\n\n" + _scenario_table(main))
+    o.append(_img(figures, "cf2_scenarios.png", base, "CF2 per scenario"))
+    for scen in main:
+        o.append(f"\n### {TITLES.get(scen, scen)}\n\n")
+        for kind in ("tracking", "controls", "path3d"):
+            o.append(_img(figures, f"{kind}_{scen}.png", base, f"{kind} {scen}"))
+    o.append("\n" + _why_literal(results))
+    notes = _notes(results)
+    if notes:
+        o.append("\n## Where we disagree with the paper\n\n" + "\n".join(f"- {x}" for x in notes)
+                 + "\n")
+    for name, v in results.get("variants", {}).items():
+        vd, vn, vt = _completion(v["scenarios"])
+        o.append(f"\n## Variant `{name}`\n\n{v['description']} {vd} of {vn} flights reach "
+                 f"20 s, largest tilt {math.degrees(vt):.0f}°.\n\n" + _scenario_table(v["scenarios"]))
+    if "table2" in results:
+        rows = []
+        for k, g in results["gains"].items():
+            t2 = results["table2"].get(k)
+            for name in ("lambda", "k", "r"):
+                rows.append([LABELS.get(k, k), f"{name} tuned", *g[name]])
+                if t2:
+                    rows.append(["", f"{name} Table 2", *t2[name]])
+        o.append("\n## Tuned gains beside Table 2\n\n" + _md_table(
+            ["controller", "", *[SYMBOLS[c] for c in CHANNELS]], rows))
+    if results.get("convergence"):
+        o.append("\n" + render_convergence(results["convergence"]))
+    path.write_text("".join(o))
