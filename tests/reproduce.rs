@@ -11,6 +11,22 @@ fn opts(scenarios: &[&str]) -> ReproduceOptions {
     }
 }
 
+/// Same JSON up to a relative 1e-14 on numbers.
+fn close(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    use serde_json::Value::*;
+    match (a, b) {
+        (Number(x), Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= 1e-14 * x.abs().max(y.abs())
+        }
+        (Array(x), Array(y)) => x.len() == y.len() && x.iter().zip(y).all(|(p, q)| close(p, q)),
+        (Object(x), Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, p)| y.get(k).is_some_and(|q| close(p, q)))
+        }
+        _ => a == b,
+    }
+}
+
 fn all_flights(t: &ScenarioTable) -> Vec<&FlightResult> {
     t.values().flat_map(|c| c.values()).collect()
 }
@@ -109,17 +125,28 @@ fn results_json_round_trips() {
     ] {
         assert!(f.get(k).is_some(), "{k}");
     }
-    let keys: Vec<&String> = f["ise"].as_object().unwrap().keys().collect();
-    assert_eq!(keys, ["phi", "theta", "psi", "x", "y", "z"]);
-    // Controllers in the paper's order whatever the order asked.
-    let order: Vec<&String> = v["scenarios"]["hover"]
-        .as_object()
-        .unwrap()
-        .keys()
+    let mut keys: Vec<&String> = f["ise"].as_object().unwrap().keys().collect();
+    keys.sort();
+    assert_eq!(keys, ["phi", "psi", "theta", "x", "y", "z"]);
+    // In the text (serde_json::Value sorts its keys): channels and controllers in the paper's
+    // order, whatever the order asked.
+    let at = |pat: &str| text.find(pat).unwrap();
+    let ise = at("\"ise\"");
+    let pos: Vec<usize> = ["phi", "theta", "psi", "x", "y", "z"]
+        .iter()
+        .map(|c| ise + text[ise..].find(&format!("\"{c}\"")).unwrap())
         .collect();
-    assert_eq!(order, ["smc", "msmc", "pid"]);
+    assert!(pos.windows(2).all(|w| w[0] < w[1]), "{pos:?}");
+    let order: Vec<usize> = ["\"smc\": {", "\"msmc\": {", "\"pid\": {"]
+        .iter()
+        .map(|k| at(k))
+        .collect();
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{order:?}");
+    // Reads back (serde_json's default float parsing may differ in the last bit).
     let back: Results = serde_json::from_str(&text).unwrap();
-    assert_eq!(back, rep.results);
+    assert_eq!(back.meta, rep.results.meta);
+    let again: serde_json::Value = serde_json::from_str(&back.to_json()).unwrap();
+    assert!(close(&again, &v), "results.json does not read back");
     assert!(rep.series.is_empty());
     let (ise, cf1, _, cf2) = rep.results.table3_row("msmc").unwrap();
     let h = rep

@@ -17,20 +17,22 @@ Files in ``DIR``:
     the step), ``settling_time`` (s), each ``{phi, theta, psi, x, y, z}``; ``cf1`` (eq 52),
     ``cf2`` (eq 53), ``chattering`` (mean RMS of the rotor speeds above 50 Hz after 2 s, rad/s),
     ``control_energy`` ``{u1..u4}`` (∫U² dt), ``completed``, ``stop`` (``null`` or
-    ``{"reason": ...}``), ``time_flown`` (s), ``max_tilt`` (rad), ``peak_rotor_speed`` (rad/s).
+    ``{"reason": ...}``), ``time_flown`` (s), ``max_tilt`` (rad), ``peak_rotor_speed`` (rad/s),
+    ``min_thrust`` (smallest U1 after 1 s, N, or ``null``), ``max_setpoint`` (largest commanded
+    ``max(|φd|, |θd|)``, rad).
     ``variants``: ``{NAME: {"description", "scenarios": {...same shape...}}}``: the candidates
     that did not complete every flight (``literal``: the cascade as printed), ``literal_no_stop``,
     ``simplified`` (the paper's simplified model), ``exp_inv_eps`` (the printed smooth-signum
-    boundary).
+    boundary), and with ``--actuation rotors`` ``ideal`` (the main set-up without rotor limits).
     ``paper``: Table 3, ``{CONTROLLER: {"hover_ise": {...}, "cf1", "circle_mse": {...}, "cf2"}}``.
     ``gains``: the sliding-mode gains flown. ``table2`` (only with tuned gains): Table 2's.
     ``convergence`` (optional): ``{"scenario", "control_hz", "rows": [{"controller", "backend",
     "physics_hz", "cf1", "ise": {...}, "completed"}]}``.
 ``series.npz``
     The main section's time series, keys ``SCENARIO/CONTROLLER/FIELD``: ``t`` (n,), ``outputs``
-    and ``targets`` (n, 6: φ θ ψ x y z; targets are the commanded φd, θd and the reference),
-    ``wrench`` (n, 4: U1..U4), ``rotor_speeds`` (n, 4) at 100 Hz; ``zoom_t`` (m,) and
-    ``zoom_wrench`` (m, 4) at the physics rate over 10–10.25 s.
+    and ``targets`` (n, 6: φ θ ψ x y z; targets are the commanded φd, θd and the reference)
+    sampled at 100 Hz, ``wrench`` (n, 4: U1..U4) and ``rotor_speeds`` (n, 4) averaged over each
+    10 ms; ``zoom_t`` (m,) and ``zoom_wrench`` (m, 4) at the physics rate over 10–10.25 s.
 ``report.md`` and ``fig/*.png``
     The report (Table 3 rebuilt, rankings, chattering, every scenario, the variants, the notes)
     with the figures it embeds.
@@ -159,11 +161,10 @@ def reproduce(
     if convergence is not None:
         results["convergence"] = dict(convergence)
     (out / "results.json").write_text(json.dumps(results, indent=1))
-    np.savez_compressed(
-        out / "series.npz",
-        **{f"{s['scenario']}/{s['controller']}/{k}": np.asarray(v)
-           for s in series for k, v in s.items() if k not in ("scenario", "controller", "dt")},
-    )
+    arrays: dict[str, Any] = {
+        f"{s['scenario']}/{s['controller']}/{k}": np.asarray(v)
+        for s in series for k, v in s.items() if k not in ("scenario", "controller", "dt")}
+    np.savez_compressed(out / "series.npz", **arrays)
     figures = write_figures(results, series, out / "fig", progress=progress)
     write_report(results, out / "report.md", figures)
     rep = Reproduction(out, results, series, summary, figures)
@@ -176,7 +177,7 @@ def _figure(w: float, h: float) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(w, h), dpi=90)
+    fig = Figure(figsize=(w, h), dpi=90, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 
@@ -204,7 +205,7 @@ def _tracking(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
     axes[5].set_xlabel("t [s]")
     axes[3].legend(fontsize=8, ncol=2)
     fig.suptitle(f"{TITLES.get(scenario, scenario)}: tracking (φ, θ: attitude flown)")
-    fig.tight_layout()
+
     fig.savefig(path)
 
 
@@ -233,10 +234,10 @@ def _controls(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
         zoom.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8, ncol=3)
     axes[0][1].set_title("zoom, 1 kHz", fontsize=9)
-    axes[3][0].set_xlabel("t [s] (100 Hz samples)")
+    axes[3][0].set_xlabel("t [s] (means over 10 ms)")
     axes[3][1].set_xlabel("t [s]")
     fig.suptitle(f"{TITLES.get(scenario, scenario)}: control signals")
-    fig.tight_layout()
+
     fig.savefig(path)
 
 
@@ -254,7 +255,7 @@ def _path3d(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
     ax.set_zlabel("z [m]")
     ax.legend(fontsize=8)
     ax.set_title(f"{TITLES.get(scenario, scenario)}: 3D path", fontsize=10)
-    fig.tight_layout()
+
     fig.savefig(path)
 
 
@@ -280,7 +281,7 @@ def _cf_bars(results: dict[str, Any], path: Path) -> bool:
         ax.set_title(title)
         ax.grid(alpha=0.3, axis="y")
         ax.legend(fontsize=8)
-    fig.tight_layout()
+
     fig.savefig(path)
     return True
 
@@ -304,37 +305,63 @@ def _cf2_all(results: dict[str, Any], path: Path) -> bool:
     ax.set_title(f"CF2 in every trajectory scenario (main section: {results['meta']['main']})")
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8, ncol=6)
-    fig.tight_layout()
+
     fig.savefig(path)
     return True
 
 
+_DRAW: dict[str, Callable[[str, list[dict[str, Any]], Path], None]] = {
+    "tracking": _tracking, "controls": _controls, "path3d": _path3d}
+
+
+def _draw(task: tuple[str, str, list[dict[str, Any]], Path]) -> Path:
+    kind, scen, flights, path = task
+    _DRAW[kind](scen, flights, path)
+    return path
+
+
 def write_figures(
-    results: dict[str, Any], series: list[dict[str, Any]], directory: Path, *, progress: bool = False
+    results: dict[str, Any],
+    series: list[dict[str, Any]],
+    directory: Path,
+    *,
+    progress: bool = False,
 ) -> list[Path]:
     """Draws the figures into ``directory``: per scenario ``tracking_S.png``, ``controls_S.png``,
-    ``path3d_S.png``; ``cf_table3.png`` and ``cf2_scenarios.png``. Returns their paths."""
+    ``path3d_S.png``; ``cf_table3.png`` and ``cf2_scenarios.png``. Returns their paths.
+
+    The per-scenario figures are drawn by a pool of processes (one per core, at most 4): they
+    are independent and matplotlib is single-threaded."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
     directory.mkdir(parents=True, exist_ok=True)
-    jobs: list[tuple[Path, Callable[[], object]]] = []
-    for scen, flights in _by_scenario(series).items():
-        for name, draw in (("tracking", _tracking), ("controls", _controls), ("path3d", _path3d)):
-            p = directory / f"{name}_{scen}.png"
-            jobs.append((p, lambda d=draw, s=scen, f=flights, p=p: d(s, f, p)))
-    jobs.append((directory / "cf_table3.png",
-                 lambda: _cf_bars(results, directory / "cf_table3.png")))
-    jobs.append((directory / "cf2_scenarios.png",
-                 lambda: _cf2_all(results, directory / "cf2_scenarios.png")))
+    tasks = [(kind, scen, flights, directory / f"{kind}_{scen}.png")
+             for scen, flights in _by_scenario(series).items()
+             for kind in ("tracking", "controls", "path3d")]
+    done = []
+    for name, draw in (("cf_table3.png", _cf_bars), ("cf2_scenarios.png", _cf2_all)):
+        if draw(results, directory / name):
+            done.append(directory / name)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), desc="figures", unit="png")
-    done = []
-    for p, draw in jobs:
-        if draw() is not False:
-            done.append(p)
-        if bar is not None:
-            bar.update()
+        bar = tqdm(total=len(tasks), desc="figures", unit="png")
+    workers = min(4, os.cpu_count() or 1, len(tasks))
+    if workers > 1:
+        # `spawn`: the parent holds the Rust core's thread pool, which a fork would copy half-way.
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            for p in pool.map(_draw, tasks):
+                done.append(p)
+                if bar is not None:
+                    bar.update()
+    else:
+        for t in tasks:
+            done.append(_draw(t))
+            if bar is not None:
+                bar.update()
     if bar is not None:
         bar.close()
     return done
@@ -427,8 +454,15 @@ def _rankings(results: dict[str, Any]) -> str:
                    f"{' < '.join(LABELS[k] for k in ours)}; paper "
                    f"{' < '.join(LABELS[k] for k in theirs)}"
                    + (" (same order)." if ours == theirs else " (the order differs)."))
-        base = [k for k in ours if k in main[scen]]
-        everyone = [k for k in main[scen]]
+        for name in ("literal", "ideal"):
+            t = results.get("variants", {}).get(name, {}).get("scenarios", {}).get(scen, {})
+            if all(k in t and t[k]["completed"] for k in keys):
+                order = sorted(keys, key=lambda k: t[k][cf])
+                what = ("the literal cascade" if name == "literal"
+                        else "ideal actuation (without the rotor limits of this run)")
+                out.append(f"  With {what}: {' < '.join(LABELS[k] for k in order)} "
+                           f"({', '.join(f'{LABELS[k]} {fmt(t[k][cf])}' for k in order)}).")
+        everyone = list(main[scen])
         if "msmc" in keys:
             rows = []
             for k in everyone:
@@ -439,7 +473,6 @@ def _rankings(results: dict[str, Any]) -> str:
                              _pi(paper["msmc"][cf], paper[k][cf]) if k in paper else None])
             out.append(f"\nPI = (1 − {cf.upper()}_MSMC / {cf.upper()}_other)·100 % (eq 58), "
                        f"{scen}:\n\n" + _md_table(["", "PI ours [%]", "PI paper [%]"], rows))
-        del base
     return "\n".join(out) + "\n"
 
 
@@ -464,7 +497,7 @@ def _scenario_table(table: Mapping[str, Mapping[str, Any]]) -> str:
 def _img(figures: Sequence[Path], name: str, base: Path, alt: str) -> str:
     for p in figures:
         if p.name == name:
-            return f"![{alt}]({p.relative_to(base).as_posix()})\n"
+            return f"\n![{alt}]({p.relative_to(base).as_posix()})\n"
     return ""
 
 
@@ -591,16 +624,33 @@ def _why_literal(results: dict[str, Any]) -> str:
             "Both plants side by side:\n\n" + _md_table(
                 ["scenario", "controller", "simplified", "max tilt [°]", "rigid body",
                  "max tilt [°]"], rows))
-        out.append(
-            "\nThe simplified model's attitude equations (`φ'' = l U2/Ix`, ...) are the same at "
-            "any angle: a tilt past 90° is just a large angle to them, and the position "
-            "equations keep the thrust's direction as the trigonometric products say. On the "
-            "rigid body the body rates are not the Euler rates (eq 4), the gyroscopic coupling "
-            "acts, and once the body z axis points below the horizon `U1 = Uz` pushes the "
-            "vehicle down while the z loop asks for more thrust; the decoupled SMC channels then "
-            "steer the wrong axes. The literal cascade asks for such tilts when a climb ends "
-            "(z reference slope 1.25 m/s stopping at t = 4 s) and the x/y loops' force demand "
-            "is large against `Uz`, since eq 27's `θd = atan((Ux cψ + Uy sψ)/Uz)` has no bound.\n")
+        sim_stopped = [simp[s][k] for s, k, _ in stopped if k in simp.get(s, {})]
+        if sim_stopped:
+            tilts = [math.degrees(r["max_tilt"]) for r in sim_stopped]
+            over = sum(1 for t in tilts if t > 90)
+            thrust = [r["min_thrust"] for _, _, r in stopped if r["min_thrust"] is not None]
+            sps = [math.degrees(r["max_setpoint"]) for _, _, r in stopped]
+            out.append(
+                f"\nWhat the numbers say. On the simplified model the same controllers, in the "
+                f"same scenarios, reach tilts of {min(tilts):.0f}–{max(tilts):.0f}° ({over} of "
+                f"{len(tilts)} past 90°) and still finish: the cascade itself asks for these "
+                "attitudes, on either plant. It does so when the climb ends (the z reference's "
+                "slope drops to 0 at t = 4 s in `input_variation`, `noise` and `param_*`): the z "
+                "loop brakes, `U1 = Uz` falls"
+                + (f" to {fmt(min(thrust))} N at its lowest (negative: the paper's unbounded "
+                   "thrust pulling down)" if thrust else "")
+                + ", and eq 27's `θd = atan((Ux cψ + Uy sψ)/Uz)` and `φd = asin(·/|U|)` have "
+                "no bound as `Uz` passes through zero: the stopped flights commanded set-points "
+                f"up to {max(sps):.0f}°. The simplified model's equations (`φ'' = l U2/Ix`, "
+                "...) are the same at every angle and it flies through; the rigid body's "
+                "thrust points below the horizon past 90°, where our stop ends the flight")
+            if ns:
+                nd, nn, _ = _completion(ns)
+                out.append(f"; without that stop {nd} of {nn} of these rigid-body flights roll "
+                           "through and finish, the others end on a non-finite number (a NaN "
+                           "whose origin is traced separately)")
+            out.append(". The main section's clamp keeps every set-point within the limit and "
+                       "every flight finishes.\n")
     return "".join(out)
 
 
@@ -617,7 +667,8 @@ def write_report(results: dict[str, Any], path: Path, figures: Sequence[Path] = 
          "scenario of the paper (docs/PAPER.md §5), with the paper's definitions of the costs "
          "(§4). Units: SI, angles in rad.\n\n"
          f"- Plant: `{meta['backend']}` rigid body, {meta['actuation']} actuation, ground "
-         f"{'on' if meta['ground'] else 'off'}, physics and control at {fmt(meta['physics_hz'])} Hz; "
+         f"{'on' if meta['ground'] else 'off'}, physics and control at "
+         f"{fmt(meta['physics_hz'])} Hz; "
          f"gains: {gains_src}; seed {meta['seed']}; quadsmc {meta['version']}; "
          f"{meta['flights']} flights in {fmt(meta['wall_time_s'])} s.\n"
          f"- **Main section: `{meta['main']}`**: {meta['main_description']} "
@@ -625,8 +676,8 @@ def write_report(results: dict[str, Any], path: Path, figures: Sequence[Path] = 
          f"- Why this one: {meta['main_reason']}\n"]
     if meta["actuation"] != "ideal":
         o.append("- With rotor limits (`rotors`) the controllers cannot apply the paper's "
-                 "unbounded first commands; compare the rankings below with those of an `ideal` "
-                 "run (`quadsmc reproduce --actuation ideal`).\n")
+                 "unbounded first commands; the rankings below show the order with ideal "
+                 "actuation beside it (variant `ideal`).\n")
     o.append("\n## Table 3, rebuilt\n\nRows: *ours* = the main section "
              f"(`{meta['main']}`); *paper* = Table 3; *ratio* = ours / paper; *literal* = the "
              "cascade as printed, where that flight completes (the same scenario without the "
@@ -651,7 +702,8 @@ def write_report(results: dict[str, Any], path: Path, figures: Sequence[Path] = 
     for name, v in results.get("variants", {}).items():
         vd, vn, vt = _completion(v["scenarios"])
         o.append(f"\n## Variant `{name}`\n\n{v['description']} {vd} of {vn} flights reach "
-                 f"20 s, largest tilt {math.degrees(vt):.0f}°.\n\n" + _scenario_table(v["scenarios"]))
+                 f"20 s, largest tilt {math.degrees(vt):.0f}°.\n\n"
+                 + _scenario_table(v["scenarios"]))
     if "table2" in results:
         rows = []
         for k, g in results["gains"].items():

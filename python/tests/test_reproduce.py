@@ -1,4 +1,4 @@
-"""`quadsmc reproduce`: results.json's schema, the figures, the report's numbers against the JSON."""
+"""`quadsmc reproduce`: results.json's schema, the figures, the report's numbers = the JSON's."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from quadsmc.cli import main
 SCENARIOS = ["hover", "circle_disturbed"]
 FLIGHT_KEYS = {"ise", "mse", "iae", "overshoot", "settling_time", "cf1", "cf2", "chattering",
                "control_energy", "completed", "stop", "time_flown", "max_tilt",
-               "peak_rotor_speed"}
+               "peak_rotor_speed", "min_thrust", "max_setpoint"}
 CHANNEL_KEYS = ("ise", "mse", "iae", "overshoot", "settling_time")
 
 
@@ -200,8 +200,9 @@ def test_cli_writes_the_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     text = capsys.readouterr().out
     assert "Table 3" in text and "report.md" in text
     data = json.loads((out / "results.json").read_text())
-    assert list(data["scenarios"]["hover"]) == ["msmc", "pid"] and data["variants"] == {} \
-        or set(data["variants"]) <= {"literal", "tilt_limit"}
+    assert list(data["scenarios"]["hover"]) == ["msmc", "pid"]
+    # Only the candidates tried before the main one, no other variant.
+    assert set(data["variants"]) <= {"literal", "tilt_limit"}
     assert (out / "report.md").is_file() and (out / "fig" / "tracking_hover.png").is_file()
 
 

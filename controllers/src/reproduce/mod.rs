@@ -22,6 +22,8 @@
 //!   controllers, and the measurement of what the rigid body adds.
 //! * `exp_inv_eps`: SSF-SMC and MSMC with the printed smooth-signum boundary `δ² = e^(−1/ε)`
 //!   in the main section's cascade (Table 3's two scenarios).
+//! * `ideal` (only when the main section flies with rotor limits): the main set-up with ideal
+//!   actuation, to show how the ranking changes with the limits.
 //!
 //! **Choice**: the reproduction flies *without* the ground collider. The paper's model
 //! (eqs 12–23) has no ground reaction; with the collider, the attitude loops' first command
@@ -79,6 +81,13 @@ impl Actuation {
 
     pub fn name(&self) -> &'static str {
         Self::NAMES[*self as usize]
+    }
+
+    fn mode(&self) -> ActuatorMode {
+        match self {
+            Actuation::Ideal => ActuatorMode::Wrench,
+            Actuation::Rotors => ActuatorMode::RotorSpeeds,
+        }
     }
 }
 
@@ -173,10 +182,7 @@ impl ReproduceOptions {
         let mut sim = SimConfig::default();
         sim.plant.backend = self.backend;
         sim.plant.ground = self.ground;
-        sim.actuator.mode = match self.actuation {
-            Actuation::Ideal => ActuatorMode::Wrench,
-            Actuation::Rotors => ActuatorMode::RotorSpeeds,
-        };
+        sim.actuator.mode = self.actuation.mode();
         sim
     }
 
@@ -209,6 +215,8 @@ struct Setup {
     cascade: CascadeOptions,
     stop: StopConditions,
     boundary: Option<Boundary>,
+    /// Actuation other than the options' (the `ideal` comparison of a `rotors` run).
+    actuation: Option<Actuation>,
 }
 
 fn divergence_stops() -> StopConditions {
@@ -261,6 +269,7 @@ fn candidate(name: &str, tilt_limit: f64) -> Setup {
         cascade,
         stop: divergence_stops(),
         boundary: None,
+        actuation: None,
     }
 }
 
@@ -322,9 +331,18 @@ fn series_of(job: &Job, f: &Flight) -> Series {
             s.outputs[i].push(x[i]);
             s.targets[i].push(target[i]);
         }
+    }
+    // Block means over each sample's 10 physics steps: a 500 Hz switching sampled every 10th
+    // step would alias into a false constant offset; its mean is what the vehicle feels (the
+    // switching itself is in the zoom window).
+    let sig = &f.signals;
+    for p in &f.samples {
+        let k = (p.time / sig.dt).round() as usize;
+        let b = (k + SERIES_EVERY).min(sig.len());
+        let mean = |v: &[f64]| v[k..b].iter().sum::<f64>() / (b - k).max(1) as f64;
         for i in 0..4 {
-            s.wrench[i].push(p.wrench[i]);
-            s.rotor_speeds[i].push(p.rotor_speeds[i]);
+            s.wrench[i].push(mean(&sig.wrench[i]));
+            s.rotor_speeds[i].push(mean(&sig.rotor_speeds[i]));
         }
     }
     let dt = f.signals.dt;
@@ -355,6 +373,11 @@ fn fly_job(
         }
         None => ControllerSpec::by_name(job.key)?,
     };
+    let mut sim = *sim;
+    if let Some(a) = job.setup.actuation {
+        sim.actuator.mode = a.mode();
+    }
+    let sim = &sim;
     if job.setup.simulator {
         let f = FlightJob {
             sim: *sim,
@@ -378,27 +401,45 @@ fn fly_job(
                 _ => None,
             })
             .fold(0.0, f64::max);
-        let r = FlightResult::new(&m, f.stop.clone(), f.time_flown(), f.completed(), max_tilt);
+        let mut r = FlightResult::new(&m, f.stop.clone(), f.time_flown(), f.completed(), max_tilt);
+        let after = (1.0 / f.signals.dt).round() as usize;
+        r.min_thrust = f.signals.wrench[0]
+            .iter()
+            .skip(after)
+            .copied()
+            .reduce(f64::min);
+        r.max_setpoint = f
+            .samples
+            .iter()
+            .map(|p| p.setpoint[0].abs().max(p.setpoint[1].abs()))
+            .fold(0.0, f64::max);
         let s = job.series.then(|| series_of(job, &f));
         Ok((r, s))
     } else {
         let mut c = spec.build(&sim.nominal, job.scenario, OutputMode::Wrench)?;
-        let mut max_tilt = 0.0f64;
+        let (mut max_tilt, mut min_thrust, mut max_setpoint) = (0.0f64, f64::INFINITY, 0.0f64);
         let s = fly_paper_model_observed(
             c.as_mut(),
             job.scenario,
             &sim.nominal,
             sim.physics_dt,
-            &mut |i: PaperInstant<'_>| max_tilt = max_tilt.max(tilt_of(i.outputs[0], i.outputs[1])),
+            &mut |i: PaperInstant<'_>| {
+                max_tilt = max_tilt.max(tilt_of(i.outputs[0], i.outputs[1]));
+                let sp = i.output.setpoint;
+                max_setpoint = max_setpoint.max(sp[0].abs().max(sp[1].abs()));
+                if i.time >= 1.0 {
+                    min_thrust = min_thrust.min(i.output.wrench[0]);
+                }
+            },
         )?;
         let n = (job.scenario.duration / s.dt).round() as usize;
         let completed = s.len() == n;
         let m = FlightMetrics::compute(&s.errors, &s.wrench, &s.rotor_speeds, s.dt, &opts.metrics);
         let stop = (!completed).then_some(StopReason::NonFinite);
-        Ok((
-            FlightResult::new(&m, stop, s.len() as f64 * s.dt, completed, max_tilt),
-            None,
-        ))
+        let mut r = FlightResult::new(&m, stop, s.len() as f64 * s.dt, completed, max_tilt);
+        r.min_thrust = min_thrust.is_finite().then_some(min_thrust);
+        r.max_setpoint = max_setpoint;
+        Ok((r, None))
     }
 }
 
@@ -550,6 +591,16 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
             boundary: Some(Boundary::ExpInvEps),
             ..main_setup.clone()
         };
+        let ideal = Setup {
+            name: "ideal",
+            description: format!(
+                "The main section's set-up ({}) with ideal actuation (the wrench as commanded, \
+                 as the paper): the rankings without rotor limits.",
+                main_setup.name
+            ),
+            actuation: Some(Actuation::Ideal),
+            ..main_setup.clone()
+        };
         let mut js = jobs(
             &no_stop,
             &scenarios,
@@ -574,10 +625,13 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
             },
             false,
         ));
+        if opts.actuation != Actuation::Ideal {
+            js.extend(jobs(&ideal, &scenarios, &controllers, |_, _| true, false));
+        }
         let flown = fly_all(&js, opts, &sim)?;
         flights += js.len();
         let tables = tables_of(&js, &flown);
-        for setup in [&no_stop, &simplified, &exp] {
+        for setup in [&no_stop, &simplified, &exp, &ideal] {
             if let Some(t) = tables.get(setup.name) {
                 variants.0.push((
                     setup.name.to_string(),

@@ -165,6 +165,11 @@ pub struct FlightResult {
     pub max_tilt: f64,
     /// Largest rotor speed behind the applied wrench, rad/s.
     pub peak_rotor_speed: f64,
+    /// Smallest applied thrust `U1` after the first second, N (negative: the paper's
+    /// `U1 = Uz` asking to pull down); `None` for a flight shorter than that.
+    pub min_thrust: Option<f64>,
+    /// Largest commanded `max(|φd|, |θd|)` (eq 27, after any clamp), rad.
+    pub max_setpoint: f64,
 }
 
 impl FlightResult {
@@ -197,6 +202,8 @@ impl FlightResult {
             time_flown,
             max_tilt,
             peak_rotor_speed: m.rotor_peak,
+            min_thrust: None,
+            max_setpoint: 0.0,
         }
     }
 }
@@ -246,7 +253,8 @@ pub struct Meta {
 ///                                  "settling_time": {...}, "cf1":.., "cf2":.., "chattering":..,
 ///                                  "control_energy": {"u1":..,..}, "completed": true,
 ///                                  "stop": null, "time_flown": 20.0, "max_tilt":..,
-///                                  "peak_rotor_speed":..}, "s-smc": {...}, ...}, ...},
+///                                  "peak_rotor_speed":.., "min_thrust":..,
+///                                  "max_setpoint":..}, "s-smc": {...}, ...}, ...},
 ///  "variants": {"literal": {"description": "...", "scenarios": {...}}, ...},
 ///  "paper": {"smc": {"hover_ise": {...}, "cf1":.., "circle_mse": {...}, "cf2":..}, ...},
 ///  "gains": {"smc": {...SmcGains...}, ...},
@@ -273,7 +281,8 @@ pub struct Results {
 
 /// The time series of one flight of the main section, for the figures.
 ///
-/// `t`, `outputs`, `targets`, `wrench`, `rotor_speeds` are sampled every `dt` (10 ms, 100 Hz);
+/// `t`, `outputs`, `targets` are sampled every `dt` (10 ms, 100 Hz), `wrench` and
+/// `rotor_speeds` averaged over each `dt`;
 /// `zoom_*` are the applied wrench at the physics rate over a short window (`zoom_t`) where
 /// chattering, if any, shows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -287,9 +296,9 @@ pub struct Series {
     pub outputs: [Vec<f64>; 6],
     /// `[φd, θd, ψd, xd, yd, zd]`: commanded attitude set-points and the reference.
     pub targets: [Vec<f64>; 6],
-    /// Applied `[U1, U2, U3, U4]`, N and N·m.
+    /// Applied `[U1, U2, U3, U4]`, N and N·m: the mean over the `dt` that starts at `t`.
     pub wrench: [Vec<f64>; 4],
-    /// Rotor speeds behind it, rad/s.
+    /// Rotor speeds behind it, rad/s (means likewise).
     pub rotor_speeds: [Vec<f64>; 4],
     pub zoom_t: Vec<f64>,
     pub zoom_wrench: [Vec<f64>; 4],
