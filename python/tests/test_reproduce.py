@@ -195,8 +195,8 @@ def test_convergence_is_rendered(tmp_path: Path, rep: report.Reproduction) -> No
 
 def test_cli_writes_the_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "o"
-    assert main(["reproduce", "--out", str(out), "--scenarios", "hover", "--controllers",
-                 "msmc,pid", "--no-variants", "--quiet"]) == 0
+    assert main(["reproduce", "--out", str(out), "--scenarios", "hover,circle_disturbed",
+                 "--controllers", "msmc,pid", "--no-variants", "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "Table 3" in text and "report.md" in text
     data = json.loads((out / "results.json").read_text())
