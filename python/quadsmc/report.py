@@ -583,6 +583,18 @@ def _notes(results: dict[str, Any]) -> list[str]:
     return notes
 
 
+def _stop_times(stopped: list[tuple[str, str, dict[str, Any]]]) -> str:
+    """Where in time the literal flights stopped, noisy ones apart."""
+    out = []
+    for label, noisy in (("", False), ("with measurement noise ", True)):
+        ts = [r["time_flown"] for s, _, r in stopped if (s == "noise") == noisy]
+        if ts:
+            out.append(f"{len(ts)} stop{'s' if len(ts) > 1 else ''} {label}at t = "
+                       f"{fmt(min(ts))}–{fmt(max(ts))} s")
+    return ("The rigid-body stops: " + "; ".join(out) + " (the noise, a held Gaussian of std "
+            "0.18 rad or m every 0.3 s, adds to the demand). ") if out else ""
+
+
 def _why_literal(results: dict[str, Any]) -> str:
     var = results.get("variants", {})
     lit = var.get("literal", {}).get("scenarios")
@@ -634,9 +646,11 @@ def _why_literal(results: dict[str, Any]) -> str:
                 f"\nWhat the numbers say. On the simplified model the same controllers, in the "
                 f"same scenarios, reach tilts of {min(tilts):.0f}–{max(tilts):.0f}° ({over} of "
                 f"{len(tilts)} past 90°) and still finish: the cascade itself asks for these "
-                "attitudes, on either plant. It does so when the climb ends (the z reference's "
-                "slope drops to 0 at t = 4 s in `input_variation`, `noise` and `param_*`): the z "
-                "loop brakes, `U1 = Uz` falls"
+                "attitudes, on either plant. "
+                + _stop_times(stopped)
+                + "When the climb ends (the z reference's slope drops from 1.25 m/s to 0 at "
+                "t = 4 s in `input_variation`, `noise` and `param_*`) the z loop brakes, "
+                "`U1 = Uz` falls"
                 + (f" to {fmt(min(thrust))} N at its lowest (negative: the paper's unbounded "
                    "thrust pulling down)" if thrust else "")
                 + ", and eq 27's `θd = atan((Ux cψ + Uy sψ)/Uz)` and `φd = asin(·/|U|)` have "
