@@ -453,7 +453,10 @@ def _rankings(results: dict[str, Any]) -> str:
         out.append(f"- {cf.upper()} ({scen}), best first: ours "
                    f"{' < '.join(LABELS[k] for k in ours)}; paper "
                    f"{' < '.join(LABELS[k] for k in theirs)}"
-                   + (" (same order)." if ours == theirs else " (the order differs)."))
+                   + (" (same order)." if ours == theirs else " (the order differs).")
+                   + "".join(f" {LABELS[k]} stopped at {fmt(main[scen][k]['time_flown'])} s: "
+                             "its cost covers the flown part only." for k in keys
+                             if not main[scen][k]["completed"]))
         for name in ("literal", "ideal"):
             t = results.get("variants", {}).get(name, {}).get("scenarios", {}).get(scen, {})
             if all(k in t and t[k]["completed"] for k in keys):

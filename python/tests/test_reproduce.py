@@ -227,3 +227,19 @@ def test_same_seed_same_results(tmp_path: Path) -> None:
 def test_bad_input(tmp_path: Path, kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         report.reproduce(tmp_path, progress=False, **kwargs)
+
+
+def test_tune_then_reproduce(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "t"
+    assert main(["reproduce", "--out", str(out), "--scenarios", "hover,circle_disturbed",
+                 "--controllers", "msmc", "--no-variants", "--tune", "--particles", "4",
+                 "--iterations", "1", "--quiet"]) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert data["meta"]["gains_source"] == {"msmc": "tuned"}
+    assert data["table2"]["msmc"]["lambda"][0] == 153.14592
+    assert data["gains"]["msmc"]["lambda"] != data["table2"]["msmc"]["lambda"]
+    text = (out / "report.md").read_text()
+    rows = [r for r in md_rows(text, "## Tuned gains beside Table 2") if r[0] != "controller"]
+    assert rows[0][1] == "lambda tuned"
+    assert rows[0][2:] == [report.fmt(v) for v in data["gains"]["msmc"]["lambda"]]
+    assert rows[1][2:] == [report.fmt(v) for v in data["table2"]["msmc"]["lambda"]]
