@@ -560,17 +560,20 @@ def _notes(results: dict[str, Any]) -> list[str]:
                 floor = _lin_ise(1.0, lam[3]) / 20.0
                 parts.append(
                     f"the circle starts at xd = 1 m with the vehicle at x = 0: with λx = "
-                    f"{fmt(lam[3])} that 1 m error alone gives MSE_x ≥ 5·1²/(4λx)/20 s = "
-                    f"{fmt(floor)}, above the paper's {fmt(paper[k][pkey]['x'])}, so the paper "
-                    "cannot have flown this initial offset (it likely started on the circle or "
-                    "left the transient out)")
+                    f"{fmt(lam[3])} that 1 m error alone gives, by the linear theory, "
+                    f"MSE_x ≈ 5·1²/(4λx)/20 s = {fmt(floor)} (ours {fmt(ours[metric]['x'])}), "
+                    f"×{fmt(floor / paper[k][pkey]['x'])} the paper's "
+                    f"{fmt(paper[k][pkey]['x'])}: the paper is unlikely to have flown this "
+                    "initial offset (it may have started on the circle or left the transient "
+                    "out)")
             if scen == "circle_disturbed" and any(c in off for c in ("phi", "theta")) \
                     and paper[k][pkey]["phi"] > 0.1:
                 parts.append(
                     f"the paper's attitude MSE (φ {fmt(paper[k][pkey]['phi'])}, θ "
                     f"{fmt(paper[k][pkey]['theta'])} rad²) means RMS errors of "
-                    f"{fmt(math.sqrt(paper[k][pkey]['phi']))}–"
-                    f"{fmt(math.sqrt(paper[k][pkey]['theta']))} rad, an attitude swinging by "
+                    f"{fmt(math.sqrt(min(paper[k][pkey]['phi'], paper[k][pkey]['theta'])))}–"
+                    f"{fmt(math.sqrt(max(paper[k][pkey]['phi'], paper[k][pkey]['theta'])))} "
+                    "rad, an attitude swinging by "
                     "radians, which neither of our plants shows (errors against the commanded "
                     "set-points of eq 27)")
             if scen == "hover" and any(c in off for c in ("phi", "theta")):
