@@ -3,28 +3,39 @@
 PY ?= python3
 VENV := .venv
 VPY := $(VENV)/bin/python
+# Two stamps: the demo's light set (python/requirements-demo.txt: no torch) and the full
+# development set on top of it (python/requirements-dev.txt: RL stack, pytest, linters).
+DEMO_STAMP := $(VENV)/.demo-stamp
 STAMP := $(VENV)/.deps-stamp
 CARGO ?= cargo
+MATURIN = VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test test-rust test-python lint doc develop venv bench clean
+.PHONY: help demo test test-rust test-python lint doc develop develop-demo venv bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/^([a-z-]+):.*## (.*)/  make \1\t\2/' | expand -t 24
 
-$(STAMP): python/requirements-dev.txt
+$(DEMO_STAMP): python/requirements-demo.txt
 	$(PY) -m venv $(VENV)
 	$(VPY) -m pip install --upgrade pip >/dev/null
+	$(VPY) -m pip install -r python/requirements-demo.txt
+	touch $(DEMO_STAMP)
+
+$(STAMP): $(DEMO_STAMP) python/requirements-dev.txt
 	$(VPY) -m pip install -r python/requirements-dev.txt
 	touch $(STAMP)
 
 venv: $(STAMP) ## Create .venv with the Python development and test dependencies
 
 develop: $(STAMP) ## Build the Rust extension (release) into .venv with maturin
-	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
+	$(MATURIN)
 
-demo: ## The main job: the paper's Table 3 flown (4 controllers x 8 scenarios), metrics to out/metrics.json
-	$(CARGO) run --release --example reproduce -- --json out/metrics.json
+develop-demo: $(DEMO_STAMP) ## The extension in the demo's light venv only (no torch)
+	$(MATURIN)
+
+demo: develop-demo ## The main job: the paper's comparison as out/report.md, out/results.json, out/fig/*.png
+	$(VPY) -m quadsmc reproduce --out out
 
 test: test-rust test-python ## Every Rust and Python test (what CI runs)
 

@@ -16,7 +16,7 @@
 //! * [`MsmcAttitudeLoop`]: the environment's attitude action mode; [`attitude_env`] /
 //!   [`attitude_vec_env`] build an environment of any action mode with the loop it needs.
 //! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
-//! * [`reproduce`]: the paper's Table 3, flown.
+//! * [`reproduce`]: the paper's comparison flown (Table 3, every scenario, the baselines) as `results.json`.
 //! * [`convergence`]: the same flights at several physics rates on both backends.
 //! * [`tuning`]: PSO gain tuning; [`tuning::TuneOptions`] is a run's settings by name, what
 //!   every front end builds from.

@@ -15,7 +15,7 @@ use crate::controllers::controller_spec;
 use crate::convert::{from_dict, scenario_with, to_py};
 use crate::error::{detached, guard, Error, Result};
 
-fn columns<'py, const K: usize>(
+pub(crate) fn columns<'py, const K: usize>(
     py: Python<'py>,
     cols: &[Vec<f64>; K],
 ) -> Result<Bound<'py, PyArray2<f64>>> {

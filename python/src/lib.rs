@@ -21,6 +21,7 @@ mod convert;
 mod envs;
 mod error;
 mod flight;
+mod reproduce;
 mod tuning;
 mod vector;
 
@@ -71,7 +72,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight::flight_job, m)?)?;
     m.add_function(wrap_pyfunction!(flight::fly_batch, m)?)?;
     m.add_function(wrap_pyfunction!(tuning::tune, m)?)?;
-    m.add_function(wrap_pyfunction!(tuning::reproduce, m)?)?;
+    m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     Ok(())

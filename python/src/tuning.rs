@@ -1,5 +1,5 @@
 //! `quadsmc.tuning`: the controllers crate's PSO tuner (`tune`, over
-//! `quadsmc_controllers::tuning::TuneOptions`) and Table 3 reproduction (`reproduce`).
+//! `quadsmc_controllers::tuning::TuneOptions`).
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -8,7 +8,6 @@ use std::sync::Mutex;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::check_flight_size;
-use quadsmc_controllers::reproduce::{run as run_reproduction, ReproduceOptions};
 use quadsmc_controllers::tuning::{Cost, Observer, Progress, TuneOptions};
 
 use crate::convert::{scenario_from_py, to_py, type_error};
@@ -227,37 +226,4 @@ pub fn tune<'py>(
     }
     let result = result??;
     to_py(py, &result.report(&problem, &pso))
-}
-
-/// Flies the paper's Table 3 reproduction (`quadsmc_controllers::reproduce`) with the GIL
-/// released; returns `(table, report)`: the printed report and its data as a dict.
-#[pyfunction]
-#[pyo3(signature = (
-    *,
-    backend = "rapier",
-    ground = false,
-    scenarios = None,
-    both_boundaries = true,
-    tilt_limit = None,
-))]
-pub fn reproduce<'py>(
-    py: Python<'py>,
-    backend: &str,
-    ground: bool,
-    scenarios: Option<Vec<String>>,
-    both_boundaries: bool,
-    tilt_limit: Option<f64>,
-) -> Result<(String, Bound<'py, PyAny>)> {
-    let mut opts = ReproduceOptions {
-        backend: backend.parse()?,
-        ground,
-        both_boundaries,
-        ..Default::default()
-    };
-    opts.cascade.tilt_limit = tilt_limit;
-    if let Some(s) = scenarios {
-        opts.scenarios = s;
-    }
-    let report = detached(py, "reproduce()", || Ok(run_reproduction(&opts)?))?;
-    Ok((report.table(), to_py(py, &report)?))
 }
