@@ -11,7 +11,7 @@
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use quadsmc_controllers::tuning::{tune, Boundary, Cost, Observer, Progress, TuningProblem};
+use quadsmc_controllers::tuning::{tune, BoundaryHandling, Cost, Observer, Progress, TuningProblem};
 use quadsmc_controllers::{LawKind, SmcGains};
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
 use std::ops::ControlFlow;
@@ -160,7 +160,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     pso.cognitive = args.cognitive;
     pso.social = args.social;
     pso.velocity_clamp = args.velocity_clamp;
-    pso.boundary = args.boundary.parse::<Boundary>()?;
+    pso.boundary = args.boundary.parse::<BoundaryHandling>()?;
     if args.warm_start {
         pso.initial = vec![problem.space.position(&SmcGains::paper(law))?];
     }

@@ -323,7 +323,7 @@ fn flights_are_deterministic() {
 #[test]
 fn divergence_stops_the_flight_with_a_reason() {
     let mut g = SmcGains::paper(LawKind::ModifiedExponential);
-    g.boundary = Boundary::ExpInvEps;
+    g.boundary = SmoothSignBoundary::ExpInvEps;
     let mut job = FlightJob::new(
         paper_sim(BackendKind::Rapier),
         Scenario::preset("hover").unwrap(),

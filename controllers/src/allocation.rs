@@ -50,6 +50,7 @@ impl OutputMode {
         }
     }
 
+    /// Checks `omega_max` (field `output.omega_max`).
     pub fn validate(&self) -> Result<(), ControlError> {
         if let OutputMode::RotorSpeeds { omega_max, .. } = self {
             positive("output.omega_max", *omega_max)?;
@@ -77,6 +78,7 @@ pub struct OutputStage {
 }
 
 impl OutputStage {
+    /// The stage for a vehicle with nominal parameters `params`.
     pub fn new(params: &QuadParams, mode: OutputMode) -> Self {
         Self {
             mixer: RotorMixer::new(params),
@@ -84,10 +86,12 @@ impl OutputStage {
         }
     }
 
+    /// The output mode.
     pub fn mode(&self) -> OutputMode {
         self.mode
     }
 
+    /// The nominal mixer.
     pub fn mixer(&self) -> &RotorMixer {
         &self.mixer
     }

@@ -58,10 +58,13 @@ pub enum Eq27Yaw {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct CascadeOptions {
+    /// How `U1` follows from `Uz`.
     pub thrust: ThrustMode,
     /// Largest |φd|, |θd|, rad. **Choice**: `None` (no clamp) for reproduction, as the paper.
     pub tilt_limit: Option<f64>,
+    /// Where the attitude loops get the set-point rates.
     pub setpoint_rates: SetpointRates,
+    /// Which yaw eq 27 uses.
     pub eq27_yaw: Eq27Yaw,
 }
 
@@ -93,6 +96,7 @@ impl CascadeOptions {
         }
     }
 
+    /// Checks the tilt limit and the filter bandwidth (fields named `cascade.*`).
     pub fn validate(&self) -> Result<(), ControlError> {
         if let Some(t) = self.tilt_limit {
             positive("cascade.tilt_limit", t)?;
@@ -161,6 +165,7 @@ pub struct SetpointFilter {
 }
 
 impl SetpointFilter {
+    /// Forgets the filter state (the next sample starts at rest).
     pub fn reset(&mut self) {
         self.state = None;
     }

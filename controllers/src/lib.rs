@@ -16,7 +16,10 @@
 //! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
 //! * [`reproduce`]: the paper's Table 3, flown.
 
+#![warn(missing_docs)]
+
 pub mod allocation;
+#[allow(missing_docs)] // documented by the owner of this module
 pub mod attitude_loop;
 pub mod cascade;
 pub mod controller;
@@ -27,6 +30,7 @@ pub mod paper_model;
 pub mod pid;
 pub mod presets;
 pub mod reaching;
+#[allow(missing_docs)] // documented by the owner of this module
 pub mod reproduce;
 pub mod runner;
 pub mod se3;
@@ -34,6 +38,7 @@ pub mod smc;
 pub mod spec;
 mod spectrum;
 pub mod surface;
+#[allow(missing_docs)] // documented by the owner of this module
 pub mod tuning;
 
 pub use allocation::{Allocation, OutputMode, OutputStage};
@@ -46,7 +51,7 @@ pub use model::{ControlModel, CHANNELS};
 pub use pid::{PidController, PidGains};
 pub use presets::SmcGains;
 pub use reaching::{
-    Boundary, Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw,
+    Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw, SmoothSignBoundary,
     SmoothSignLaw,
 };
 pub use runner::{

@@ -109,16 +109,22 @@ pub fn step_metrics(e: &[f64], dt: f64, band: f64) -> StepMetrics {
 /// Metrics of one error channel.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ChannelMetrics {
+    /// [`ise`], unit² · s.
     pub ise: f64,
+    /// [`mse`], unit².
     pub mse: f64,
+    /// [`iae`], unit · s.
     pub iae: f64,
+    /// [`max_abs`], in the channel's unit.
     pub max_abs: f64,
     /// `|e|` at the last sample.
     pub final_abs: f64,
+    /// Step-response figures.
     pub step: StepMetrics,
 }
 
 impl ChannelMetrics {
+    /// The metrics of `e` sampled every `dt`, s, settling band `band` (0.02 for 2 %).
     pub fn of(e: &[f64], dt: f64, band: f64) -> Self {
         Self {
             ise: ise(e, dt),
@@ -206,6 +212,7 @@ impl MetricOptions {
         }
     }
 
+    /// Checks the settling band and chattering settings (fields named `metrics.*`).
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("metrics.settle_band", self.settle_band)?;
         if let Some(c) = &self.chattering {
@@ -260,10 +267,13 @@ pub struct ControlMetrics {
 pub struct FlightMetrics {
     /// Per channel `[φ, θ, ψ, x, y, z]`.
     pub channels: [ChannelMetrics; 6],
+    /// Control effort and chattering of the inputs.
     pub control: ControlMetrics,
     /// Largest rotor speed applied, rad/s.
     pub rotor_peak: f64,
+    /// The paper's cost CF1 ([`cf1`]).
     pub cf1: f64,
+    /// The paper's cost CF2 ([`cf2`]).
     pub cf2: f64,
     /// See [`chattering_index`]; 0 when the chattering figures are off.
     pub chattering_index: f64,

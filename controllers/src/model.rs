@@ -7,11 +7,17 @@ pub const CHANNELS: [&str; 6] = ["phi", "theta", "psi", "x", "y", "z"];
 
 /// Index of each channel in [`CHANNELS`].
 pub mod channel {
+    /// Roll φ.
     pub const PHI: usize = 0;
+    /// Pitch θ.
     pub const THETA: usize = 1;
+    /// Yaw ψ.
     pub const PSI: usize = 2;
+    /// x.
     pub const X: usize = 3;
+    /// y.
     pub const Y: usize = 4;
+    /// z (up).
     pub const Z: usize = 5;
 }
 

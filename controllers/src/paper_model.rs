@@ -42,10 +42,12 @@ impl PaperModel {
         }
     }
 
+    /// `X = [φ, θ, ψ, x, y, z]` (rad, m).
     pub fn outputs(&self) -> [f64; 6] {
         self.x
     }
 
+    /// `X'` (rad/s, m/s).
     pub fn rates(&self) -> [f64; 6] {
         self.v
     }

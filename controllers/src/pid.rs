@@ -22,7 +22,9 @@ use crate::error::{non_negative, positive, ControlError};
 pub struct PidGains {
     /// `[x, y, z]`.
     pub position_kp: [f64; 3],
+    /// Position integral gains `[x, y, z]`, 1/s³.
     pub position_ki: [f64; 3],
+    /// Position derivative gains `[x, y, z]`, 1/s.
     pub position_kd: [f64; 3],
     /// Bound on each position integral, m·s.
     pub position_integral_limit: f64,
@@ -32,12 +34,15 @@ pub struct PidGains {
     pub position_integral_zone: f64,
     /// `[φ, θ, ψ]`.
     pub attitude_kp: [f64; 3],
+    /// Attitude integral gains `[φ, θ, ψ]`, 1/s³.
     pub attitude_ki: [f64; 3],
+    /// Attitude derivative gains `[φ, θ, ψ]`, 1/s.
     pub attitude_kd: [f64; 3],
     /// Bound on each attitude integral, rad·s.
     pub attitude_integral_limit: f64,
     /// Largest commanded roll/pitch, rad.
     pub tilt_limit: f64,
+    /// How the thrust follows from the vertical force.
     pub thrust: ThrustMode,
 }
 
@@ -60,6 +65,7 @@ impl Default for PidGains {
 }
 
 impl PidGains {
+    /// Checks every gain and limit (fields named `pid.*`).
     pub fn validate(&self) -> Result<(), ControlError> {
         for i in 0..3 {
             for (name, v) in [
@@ -105,6 +111,7 @@ pub struct PidController {
 }
 
 impl PidController {
+    /// The controller for a vehicle with nominal parameters `params`, handing `output` to the actuators.
     pub fn new(
         gains: PidGains,
         params: &QuadParams,
@@ -124,6 +131,7 @@ impl PidController {
         })
     }
 
+    /// The gains.
     pub fn gains(&self) -> &PidGains {
         &self.gains
     }

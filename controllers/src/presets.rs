@@ -18,7 +18,7 @@ use std::path::Path;
 
 use crate::error::{non_negative, positive, ControlError};
 use crate::model::CHANNELS;
-use crate::reaching::{Boundary, Law, LawKind};
+use crate::reaching::{SmoothSignBoundary, Law, LawKind};
 use crate::surface::SlidingSurface;
 
 /// Default S-SMC boundary layer μ. **Choice** (docs/PAPER.md §3): the paper gives no value; 0.1 is
@@ -43,6 +43,7 @@ pub const DEFAULT_MU: f64 = 0.1;
 pub struct SmcGains {
     /// Display name ("SMC", "S-SMC", "SSF-SMC", "MSMC" for the paper's).
     pub name: String,
+    /// The reaching law.
     pub law: LawKind,
     /// Sliding-surface slopes λ > 0 per channel, 1/s.
     pub lambda: [f64; 6],
@@ -59,7 +60,7 @@ pub struct SmcGains {
     pub epsilon: Option<f64>,
     /// How δ² follows from ε.
     #[serde(default)]
-    pub boundary: Boundary,
+    pub boundary: SmoothSignBoundary,
 }
 
 fn default_mu() -> f64 {
@@ -103,7 +104,7 @@ impl SmcGains {
             r,
             mu: DEFAULT_MU,
             epsilon: None,
-            boundary: Boundary::Eps,
+            boundary: SmoothSignBoundary::Eps,
         }
     }
 
@@ -227,6 +228,7 @@ impl SmcGains {
         Ok(g)
     }
 
+    /// The gains as pretty JSON (what [`SmcGains::load`] reads).
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).expect("gains serialise")
     }
@@ -318,7 +320,7 @@ mod tests {
         .unwrap();
         assert_eq!(g.law, LawKind::ModifiedExponential);
         assert_eq!(g.mu, DEFAULT_MU);
-        assert_eq!(g.boundary, Boundary::Eps);
+        assert_eq!(g.boundary, SmoothSignBoundary::Eps);
         assert_eq!(SmcGains::vector_names(g.law).len(), 18);
     }
 }

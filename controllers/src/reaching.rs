@@ -24,6 +24,7 @@ pub trait ReachingLaw {
 /// `σ = k sign(S)` (eq 35), `sign(0) = 0`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SignLaw {
+    /// Reaching gain `k ≥ 0`, in the channel's acceleration unit (rad/s² or m/s²).
     pub k: f64,
 }
 
@@ -43,6 +44,7 @@ impl ReachingLaw for SignLaw {
 /// `σ = k sat(S/μ)`, `sat(x) = clamp(x, −1, 1)` (eq 41): linear inside the boundary layer `|S| ≤ μ`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SaturationLaw {
+    /// Reaching gain `k ≥ 0`, in the channel's acceleration unit (rad/s² or m/s²).
     pub k: f64,
     /// Boundary-layer half width μ > 0, in the units of `S`.
     pub mu: f64,
@@ -59,8 +61,9 @@ impl ReachingLaw for SaturationLaw {
 /// sign law back.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SmoothSignLaw {
+    /// Reaching gain `k ≥ 0`, in the channel's acceleration unit (rad/s² or m/s²).
     pub k: f64,
-    /// δ² > 0 (see [`Boundary`] for how it follows from ε).
+    /// δ² > 0 (see [`SmoothSignBoundary`] for how it follows from ε).
     pub delta_sq: f64,
 }
 
@@ -80,9 +83,11 @@ impl ReachingLaw for SmoothSignLaw {
 /// and its `1/2` into the tuned `R` (eq 51).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModifiedExponentialLaw {
+    /// Reaching gain `k ≥ 0`, in the channel's acceleration unit (rad/s² or m/s²).
     pub k: f64,
     /// Kernel constant `R ≥ 0`, in `1/S²`.
     pub r: f64,
+    /// δ² > 0, in the units of `S²`.
     pub delta_sq: f64,
 }
 
@@ -97,7 +102,7 @@ impl ReachingLaw for ModifiedExponentialLaw {
 /// How the smooth signum's `δ²` follows from the paper's ε (docs/PAPER.md §3, a **choice**).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
-pub enum Boundary {
+pub enum SmoothSignBoundary {
     /// `δ² = ε` (δ ≈ 0.32 at ε = 0.1): the reading that reproduces the paper's SSF-SMC results;
     /// the `paper` presets use it.
     #[default]
@@ -106,33 +111,17 @@ pub enum Boundary {
     ExpInvEps,
 }
 
-impl Boundary {
-    pub const NAMES: [&'static str; 2] = ["eps", "exp_inv_eps"];
+quadsmc_env::named_enum!(SmoothSignBoundary: "smooth-signum boundary" => ControlError {
+    Eps => "eps",
+    ExpInvEps => "exp_inv_eps",
+});
 
-    pub fn name(&self) -> &'static str {
-        Self::NAMES[*self as usize]
-    }
-
+impl SmoothSignBoundary {
     /// δ² for a smoothing constant ε.
     pub fn delta_sq(&self, epsilon: f64) -> f64 {
         match self {
-            Boundary::Eps => epsilon,
-            Boundary::ExpInvEps => (-1.0 / epsilon).exp(),
-        }
-    }
-}
-
-impl FromStr for Boundary {
-    type Err = ControlError;
-    fn from_str(s: &str) -> Result<Self, ControlError> {
-        match s {
-            "eps" => Ok(Self::Eps),
-            "exp_inv_eps" => Ok(Self::ExpInvEps),
-            _ => Err(ControlError::unknown(
-                "smooth-signum boundary",
-                s,
-                &Self::NAMES,
-            )),
+            SmoothSignBoundary::Eps => epsilon,
+            SmoothSignBoundary::ExpInvEps => (-1.0 / epsilon).exp(),
         }
     }
 }
@@ -142,30 +131,35 @@ impl FromStr for Boundary {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum LawKind {
+    /// `k sign(S)` (SMC).
     #[serde(alias = "smc")]
     Sign,
+    /// `k sat(S/μ)` (S-SMC).
     #[serde(alias = "s_smc")]
     Saturation,
+    /// The smooth signum (SSF-SMC).
     #[serde(alias = "ssf_smc")]
     SmoothSign,
+    /// The modified exponential law (MSMC).
     #[serde(alias = "msmc")]
     ModifiedExponential,
 }
 
+quadsmc_env::named_enum!(LawKind {
+    Sign => "sign",
+    Saturation => "saturation",
+    SmoothSign => "smooth_sign",
+    ModifiedExponential => "modified_exponential",
+});
+
 impl LawKind {
+    /// The four laws in the paper's order.
     pub const ALL: [LawKind; 4] = [
         LawKind::Sign,
         LawKind::Saturation,
         LawKind::SmoothSign,
         LawKind::ModifiedExponential,
     ];
-    pub const NAMES: [&'static str; 4] =
-        ["sign", "saturation", "smooth_sign", "modified_exponential"];
-
-    pub fn name(&self) -> &'static str {
-        Self::NAMES[*self as usize]
-    }
-
     /// The paper's name of the controller built on this law.
     pub fn controller_name(&self) -> &'static str {
         ["SMC", "S-SMC", "SSF-SMC", "MSMC"][*self as usize]
@@ -180,7 +174,7 @@ impl LawKind {
         }
     }
 
-    /// Whether the law uses ε (and a [`Boundary`]).
+    /// Whether the law uses ε (and a [`SmoothSignBoundary`]).
     pub fn is_smooth(&self) -> bool {
         matches!(self, LawKind::SmoothSign | LawKind::ModifiedExponential)
     }
@@ -224,30 +218,38 @@ impl FromStr for LawKind {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "law", rename_all = "snake_case")]
 pub enum Law {
+    /// SMC.
     Sign(SignLaw),
+    /// S-SMC.
     Saturation(SaturationLaw),
+    /// SSF-SMC.
     SmoothSign(SmoothSignLaw),
+    /// MSMC.
     ModifiedExponential(ModifiedExponentialLaw),
 }
 
 impl Law {
+    /// `k sign(S)`; `k ≥ 0`.
     pub fn sign(k: f64) -> Result<Self, ControlError> {
         non_negative("k", k)?;
         Ok(Law::Sign(SignLaw { k }))
     }
 
+    /// `k sat(S/μ)`; `k ≥ 0`, `μ > 0`.
     pub fn saturation(k: f64, mu: f64) -> Result<Self, ControlError> {
         non_negative("k", k)?;
         positive("mu", mu)?;
         Ok(Law::Saturation(SaturationLaw { k, mu }))
     }
 
+    /// `k S / sqrt(S² + δ²)`; `k ≥ 0`, `δ² > 0`.
     pub fn smooth_sign(k: f64, delta_sq: f64) -> Result<Self, ControlError> {
         non_negative("k", k)?;
         positive("delta_sq", delta_sq)?;
         Ok(Law::SmoothSign(SmoothSignLaw { k, delta_sq }))
     }
 
+    /// `k e^(−R S²) S / sqrt(S² + δ²)`; `k, R ≥ 0`, `δ² > 0`.
     pub fn modified_exponential(k: f64, r: f64, delta_sq: f64) -> Result<Self, ControlError> {
         non_negative("k", k)?;
         non_negative("r", r)?;
@@ -259,6 +261,7 @@ impl Law {
         }))
     }
 
+    /// Which of the four laws this is.
     pub fn kind(&self) -> LawKind {
         match self {
             Law::Sign(_) => LawKind::Sign,
@@ -327,13 +330,13 @@ mod tests {
         }
         let e = "sigmoid".parse::<LawKind>().unwrap_err().to_string();
         assert!(e.contains("sigmoid") && e.contains("msmc"), "{e}");
-        let e = "exp".parse::<Boundary>().unwrap_err().to_string();
+        let e = "exp".parse::<SmoothSignBoundary>().unwrap_err().to_string();
         assert!(e.contains("exp_inv_eps"), "{e}");
     }
 
     #[test]
     fn boundary_forms() {
-        assert_eq!(Boundary::Eps.delta_sq(0.1), 0.1);
-        assert!((Boundary::ExpInvEps.delta_sq(0.1) - (-10.0f64).exp()).abs() < 1e-18);
+        assert_eq!(SmoothSignBoundary::Eps.delta_sq(0.1), 0.1);
+        assert!((SmoothSignBoundary::ExpInvEps.delta_sq(0.1) - (-10.0f64).exp()).abs() < 1e-18);
     }
 }

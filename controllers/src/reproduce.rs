@@ -20,7 +20,7 @@ use crate::metrics::{performance_improvement, FlightMetrics, MetricOptions};
 use crate::model::CHANNELS;
 use crate::paper_model::fly_paper_model;
 use crate::presets::SmcGains;
-use crate::reaching::{Boundary, LawKind};
+use crate::reaching::{SmoothSignBoundary, LawKind};
 use crate::runner::{FlightJob, FlightOptions, StopConditions, StopReason};
 use crate::smc::SlidingModeController;
 use crate::spec::ControllerSpec;
@@ -122,7 +122,7 @@ pub struct FlightRecord {
     /// Controller name, with `(exp)` for the `δ² = e^(−1/ε)` variants.
     pub controller: String,
     pub law: LawKind,
-    pub boundary: Boundary,
+    pub boundary: SmoothSignBoundary,
     pub scenario: String,
     pub epsilon: f64,
     pub stop: Option<StopReason>,
@@ -135,7 +135,7 @@ pub struct FlightRecord {
 pub struct ControllerRow {
     pub controller: String,
     pub law: LawKind,
-    pub boundary: Boundary,
+    pub boundary: SmoothSignBoundary,
     pub ours: Table3Row,
     /// Paper values (the paper's presets only).
     pub paper: Option<Table3Row>,
@@ -176,7 +176,7 @@ fn variants(both: bool) -> Vec<Variant> {
     if both {
         for law in [LawKind::SmoothSign, LawKind::ModifiedExponential] {
             let mut g = SmcGains::paper(law);
-            g.boundary = Boundary::ExpInvEps;
+            g.boundary = SmoothSignBoundary::ExpInvEps;
             g.name = format!("{} (exp)", g.name);
             v.push(Variant {
                 gains: g,

@@ -77,7 +77,9 @@ pub enum Record {
 pub struct FlightOptions {
     /// Physics steps per control step (1: control at the physics rate, 1 kHz by default).
     pub control_every: usize,
+    /// Whether to keep full samples.
     pub record: Record,
+    /// When to stop early.
     pub stop: StopConditions,
     /// Seed of the simulator's noise stream when the scenario does not fix one.
     pub seed: u64,
@@ -101,6 +103,7 @@ impl Default for FlightOptions {
 }
 
 impl FlightOptions {
+    /// Checks `control_every`, the recording interval, the duration and the output mode.
     pub fn validate(&self) -> Result<(), ControlError> {
         if self.control_every == 0 {
             return Err(ControlError::invalid("control_every", "must be >= 1"));
@@ -148,6 +151,7 @@ impl Signals {
         self.errors[0].len()
     }
 
+    /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -161,11 +165,13 @@ impl Signals {
 /// Everything about one instant of a recorded flight.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
+    /// Time, s.
     pub time: f64,
     /// The true state (continuous yaw).
     pub truth: Measurement,
     /// What the controller saw at its last control instant.
     pub measurement: Measurement,
+    /// The reference.
     pub reference: RefPoint,
     /// Commanded `[φd, θd, ψd]`.
     pub setpoint: [f64; 3],
@@ -173,16 +179,22 @@ pub struct Sample {
     pub commanded: Wrench,
     /// The wrench and rotor speeds the actuators applied.
     pub wrench: Wrench,
+    /// The rotor speeds, rad/s.
     pub rotor_speeds: [f64; 4],
+    /// Tracking errors `[φ, θ, ψ, x, y, z]` as in [`Signals::errors`] (rad, m).
     pub errors: [f64; 6],
 }
 
 /// A flown flight.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Flight {
+    /// The controller's display name.
     pub controller: String,
+    /// The scenario's name.
     pub scenario: String,
+    /// The backend's name.
     pub backend: String,
+    /// The actuator mode.
     pub actuator: ActuatorMode,
     /// Planned length, s.
     pub duration: f64,
@@ -190,6 +202,7 @@ pub struct Flight {
     pub steps: usize,
     /// Why it stopped early, if it did.
     pub stop: Option<StopReason>,
+    /// Errors, wrench and rotor speeds at the physics rate.
     pub signals: Signals,
     /// Full samples (empty with [`Record::Off`]).
     pub samples: Vec<Sample>,
@@ -331,9 +344,13 @@ pub fn fly(
 /// One flight to fly: simulator settings, scenario, controller and options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FlightJob {
+    /// Simulator settings.
     pub sim: SimConfig,
+    /// The flight.
     pub scenario: Scenario,
+    /// The controller.
     pub controller: ControllerSpec,
+    /// Rates, recording, stop conditions, seed, duration.
     #[serde(default)]
     pub options: FlightOptions,
 }

@@ -60,6 +60,7 @@ impl Se3Gains {
         }
     }
 
+    /// Checks every gain and limit (fields named `se3.*`).
     pub fn validate(&self) -> Result<(), ControlError> {
         for i in 0..3 {
             positive(&format!("se3.kx[{i}]"), self.kx[i])?;
@@ -109,6 +110,7 @@ pub struct Se3Controller {
 }
 
 impl Se3Controller {
+    /// The controller for a vehicle with nominal parameters `params`, handing `output` to the actuators.
     pub fn new(
         gains: Se3Gains,
         params: &QuadParams,
@@ -128,6 +130,7 @@ impl Se3Controller {
         })
     }
 
+    /// The gains.
     pub fn gains(&self) -> &Se3Gains {
         &self.gains
     }

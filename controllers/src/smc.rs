@@ -29,7 +29,9 @@ use crate::surface::SlidingSurface;
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmcChannel {
+    /// The sliding surface `S = e' + λe`.
     pub surface: SlidingSurface,
+    /// The reaching law `σ(S)`.
     pub law: Law,
 }
 
@@ -55,6 +57,7 @@ pub struct SmcDiagnostics {
     pub channel_controls: [f64; 6],
     /// Errors `e_i` and their rates.
     pub error: [f64; 6],
+    /// Error rates `e_i'`.
     pub error_rate: [f64; 6],
 }
 
@@ -103,11 +106,13 @@ impl SmcBuilder {
         self
     }
 
+    /// The cascade options (default: the paper's).
     pub fn cascade(mut self, cascade: CascadeOptions) -> Self {
         self.cascade = cascade;
         self
     }
 
+    /// What the controller hands to the actuators (default: the wrench).
     pub fn output(mut self, output: OutputMode) -> Self {
         self.output = output;
         self
@@ -138,6 +143,7 @@ impl SmcBuilder {
 }
 
 impl SlidingModeController {
+    /// A builder with `gains`, the paper cascade and wrench output.
     pub fn builder(gains: SmcGains) -> SmcBuilder {
         SmcBuilder {
             gains,
@@ -154,6 +160,7 @@ impl SlidingModeController {
             .build(params)
     }
 
+    /// The gains.
     pub fn gains(&self) -> &SmcGains {
         &self.gains
     }
@@ -163,10 +170,12 @@ impl SlidingModeController {
         self.epsilon
     }
 
+    /// The six channels `[φ, θ, ψ, x, y, z]`.
     pub fn channels(&self) -> &[SmcChannel; 6] {
         &self.channels
     }
 
+    /// The cascade options.
     pub fn cascade(&self) -> &CascadeOptions {
         &self.cascade
     }

@@ -30,16 +30,21 @@ use crate::smc::SlidingModeController;
 pub enum ControllerSpec {
     /// A sliding-mode controller; ε from the gains or else the scenario.
     Smc {
+        /// The gains (with the reaching law).
         gains: SmcGains,
+        /// The cascade options.
         #[serde(default)]
         cascade: CascadeOptions,
     },
+    /// The cascaded PID baseline.
     Pid {
+        /// Its gains.
         #[serde(default)]
         gains: PidGains,
     },
     /// `gains: None` scales the default gains to the nominal vehicle.
     Se3 {
+        /// Its gains.
         #[serde(default)]
         gains: Option<Se3Gains>,
     },
@@ -54,6 +59,7 @@ impl ControllerSpec {
         Self::smc(SmcGains::paper(law))
     }
 
+    /// An SMC with `gains` and the paper cascade.
     pub fn smc(gains: SmcGains) -> Self {
         Self::Smc {
             gains,

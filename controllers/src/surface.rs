@@ -20,6 +20,7 @@ pub struct SlidingSurface {
 }
 
 impl SlidingSurface {
+    /// The surface of slope `lambda > 0`, 1/s.
     pub fn new(lambda: f64) -> Result<Self, ControlError> {
         positive("lambda", lambda)?;
         Ok(Self { lambda })

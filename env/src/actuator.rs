@@ -12,7 +12,6 @@
 //! speeds in rotor mode and on the four wrench components in ideal mode.
 
 use serde::{Deserialize, Serialize};
-use std::str::FromStr;
 
 use crate::error::{positive, ConfigError};
 use crate::mixer::{RotorMixer, Wrench};
@@ -33,20 +32,10 @@ pub enum ActuatorMode {
     RotorSpeeds,
 }
 
-impl ActuatorMode {
-    pub const NAMES: [&'static str; 2] = ["wrench", "rotor_speeds"];
-}
-
-impl FromStr for ActuatorMode {
-    type Err = ConfigError;
-    fn from_str(s: &str) -> Result<Self, ConfigError> {
-        match s {
-            "wrench" => Ok(Self::Wrench),
-            "rotor_speeds" => Ok(Self::RotorSpeeds),
-            _ => Err(ConfigError::unknown("actuator mode", s, &Self::NAMES)),
-        }
-    }
-}
+crate::named_enum!(ActuatorMode: "actuator mode" {
+    Wrench => "wrench",
+    RotorSpeeds => "rotor_speeds",
+});
 
 /// What a controller or agent asks of the actuators.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -61,6 +50,7 @@ pub enum Command {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ActuatorConfig {
+    /// Which quantity the actuator realises (the env sets it from its action mode).
     pub mode: ActuatorMode,
     /// Upper rotor speed, rad/s (rotor mode only).
     pub omega_max: f64,
@@ -79,6 +69,7 @@ impl Default for ActuatorConfig {
 }
 
 impl ActuatorConfig {
+    /// Checks `omega_max` and the motor time constant (fields named `actuator.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("actuator.omega_max", self.omega_max)?;
         if let Some(tau) = self.motor_time_constant {
@@ -91,7 +82,9 @@ impl ActuatorConfig {
 /// What the actuators deliver during one physics step.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct ActuatorOutput {
+    /// The wrench `[U1, U2, U3, U4]` acting on the body (N, N, N, N·m).
     pub wrench: Wrench,
+    /// The rotor speeds behind it, rad/s (the gyroscopic torque's `Ω_r`).
     pub rotor_speeds: [f64; 4],
 }
 
@@ -106,6 +99,7 @@ pub struct Actuator {
 }
 
 impl Actuator {
+    /// Motors at rest, with the mixer of vehicle `params`.
     pub fn new(config: ActuatorConfig, params: &QuadParams) -> Self {
         let mut a = Self {
             config,
@@ -117,10 +111,12 @@ impl Actuator {
         a
     }
 
+    /// The settings.
     pub fn config(&self) -> &ActuatorConfig {
         &self.config
     }
 
+    /// The mixer between rotor speeds and wrench.
     pub fn mixer(&self) -> &RotorMixer {
         &self.mixer
     }

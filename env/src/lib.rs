@@ -12,11 +12,16 @@
 //!   parameter variation) or loaded from JSON/TOML.
 //! * [`Simulator`]: one physics step at a time, truth and noisy measurement.
 //! * [`QuadEnv`] / [`VecEnv`]: the reinforcement-learning interface, single and vectorised.
+//! * [`error`]: [`ConfigError`], [`StepError`] and the [`FieldError`] every crate shares;
+//!   [`named_enum!`]: the names of the unit enums.
+
+#![warn(missing_docs)]
 
 pub mod actuator;
 pub mod dynamics;
 pub mod error;
 pub mod math;
+mod named;
 pub mod mixer;
 pub mod params;
 pub mod plant;
@@ -24,7 +29,7 @@ pub mod state;
 
 pub use actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
 pub use dynamics::{loads, Loads, PlantInput};
-pub use error::{ConfigError, StepError};
+pub use error::{ConfigError, FieldError, StepError};
 pub use mixer::{RotorMixer, Wrench};
 pub use params::QuadParams;
 pub use plant::{AnalyticPlant, BackendKind, Plant, PlantConfig, RapierPlant, RapierSettings};
@@ -40,9 +45,9 @@ pub mod sim;
 pub use sim::{SimConfig, Simulator};
 pub mod env;
 pub use env::{
-    measurement_from_observation, observation, ActionMode, ActionScale, AttitudeLoop, EndReason,
-    EnvConfig, EpisodeStats, QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
-    OBS_DIM,
+    measurement_from_observation, observation, substeps_for, ActionMode, ActionScale,
+    AttitudeLoop, AttitudeTarget, EndReason, EnvConfig, EpisodeStats, QuadEnv, RewardWeights,
+    StepInfo, StepResult, Termination, ACT_DIM, OBS_DIM,
 };
 pub mod vec_env;
 pub use vec_env::VecEnv;

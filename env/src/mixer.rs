@@ -20,11 +20,14 @@ pub type Wrench = [f64; 4];
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RotorMixer {
+    /// Thrust coefficient `b`, N/(rad/s)².
     pub b: f64,
+    /// Drag-moment coefficient `d`, N·m/(rad/s)².
     pub d: f64,
 }
 
 impl RotorMixer {
+    /// The mixer of vehicle `params` (its `b` and `d`).
     pub fn new(params: &QuadParams) -> Self {
         Self {
             b: params.b,

@@ -13,7 +13,9 @@ use crate::error::{finite, non_negative, positive, ConfigError};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NoiseSpec {
+    /// Noise power (the height of the power spectral density), in the output's unit² · s.
     pub power: f64,
+    /// Hold time of each sample, s (at least the physics step).
     pub sample_time: f64,
     /// Fixed seed of the noise stream (the paper's 23341); `None` draws it from the episode seed.
     #[serde(default)]
@@ -35,9 +37,10 @@ impl NoiseSpec {
         (self.power / self.sample_time).sqrt()
     }
 
+    /// Checks `power >= 0` and `sample_time > 0` (fields named `noise.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         non_negative("noise.power", self.power)?;
-        positive("noise.sample_time", self.sample_time)
+        Ok(positive("noise.sample_time", self.sample_time)?)
     }
 }
 
@@ -52,6 +55,7 @@ pub struct NoiseStream {
 }
 
 impl NoiseStream {
+    /// A stream of `spec`, seeded by `spec.seed` or else by `seed`.
     pub fn new(spec: NoiseSpec, seed: u64) -> Self {
         Self {
             spec,
@@ -87,8 +91,10 @@ pub struct Disturbance {
     pub amplitude: [f64; 6],
     /// rad/s.
     pub frequency: f64,
+    /// Phase, rad.
     #[serde(default)]
     pub phase: f64,
+    /// Constant offset per channel, rad/s² and m/s².
     #[serde(default)]
     pub bias: [f64; 6],
 }
@@ -104,18 +110,20 @@ impl Disturbance {
         }
     }
 
+    /// The disturbance on `[φ, θ, ψ, x, y, z]` at time `t`, s (rad/s², m/s²).
     #[inline]
     pub fn at(&self, t: f64) -> [f64; 6] {
         let s = (self.frequency * t + self.phase).sin();
         std::array::from_fn(|i| self.amplitude[i] * s + self.bias[i])
     }
 
+    /// Checks finiteness and `frequency >= 0` (fields named `disturbance.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         for i in 0..6 {
             finite(&format!("disturbance.amplitude[{i}]"), self.amplitude[i])?;
             finite(&format!("disturbance.bias[{i}]"), self.bias[i])?;
         }
         non_negative("disturbance.frequency", self.frequency)?;
-        finite("disturbance.phase", self.phase)
+        Ok(finite("disturbance.phase", self.phase)?)
     }
 }

@@ -21,7 +21,9 @@ pub struct QuadParams {
     pub g: f64,
     /// Principal moments of inertia `Ix, Iy, Iz`, kg·m².
     pub ix: f64,
+    /// `Iy`, kg·m².
     pub iy: f64,
+    /// `Iz`, kg·m².
     pub iz: f64,
     /// Arm length `l`, m.
     pub l: f64,
@@ -33,11 +35,15 @@ pub struct QuadParams {
     pub jr: f64,
     /// Translational drag coefficients `Kftx, Kfty, Kftz`, N/(m/s).
     pub kftx: f64,
+    /// `Kfty`, N/(m/s).
     pub kfty: f64,
+    /// `Kftz`, N/(m/s).
     pub kftz: f64,
     /// Aerodynamic friction torque coefficients `Kfax, Kfay, Kfaz`, N·m/(rad/s)².
     pub kfax: f64,
+    /// `Kfay`, N·m/(rad/s)².
     pub kfay: f64,
+    /// `Kfaz`, N·m/(rad/s)².
     pub kfaz: f64,
 }
 

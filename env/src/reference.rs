@@ -83,11 +83,11 @@ impl Signal {
     /// Checks finiteness, positive periods and increasing, non-empty point lists.
     pub fn validate(&self, field: &str) -> Result<(), ConfigError> {
         match self {
-            Signal::Constant { value } => finite(&format!("{field}.value"), *value),
+            Signal::Constant { value } => Ok(finite(&format!("{field}.value"), *value)?),
             Signal::Step { time, from, to } => {
                 finite(&format!("{field}.time"), *time)?;
                 finite(&format!("{field}.from"), *from)?;
-                finite(&format!("{field}.to"), *to)
+                Ok(finite(&format!("{field}.to"), *to)?)
             }
             Signal::Sine {
                 offset,
@@ -98,7 +98,7 @@ impl Signal {
                 finite(&format!("{field}.offset"), *offset)?;
                 finite(&format!("{field}.amplitude"), *amplitude)?;
                 positive(&format!("{field}.period"), *period)?;
-                finite(&format!("{field}.phase"), *phase)
+                Ok(finite(&format!("{field}.phase"), *phase)?)
             }
             Signal::PiecewiseLinear { points } => {
                 if points.is_empty() {
@@ -127,8 +127,11 @@ impl Signal {
 /// derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RefPoint {
+    /// Position `[x, y, z]`, m.
     pub position: [f64; 3],
+    /// Velocity, m/s.
     pub velocity: [f64; 3],
+    /// Acceleration, m/s².
     pub acceleration: [f64; 3],
     /// `[ψd, ψd', ψd'']`.
     pub yaw: [f64; 3],
@@ -138,9 +141,13 @@ pub struct RefPoint {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
+    /// x, m.
     pub x: Signal,
+    /// y, m.
     pub y: Signal,
+    /// z (up), m.
     pub z: Signal,
+    /// Yaw ψ, rad.
     pub yaw: Signal,
 }
 
@@ -156,6 +163,7 @@ impl Reference {
         }
     }
 
+    /// The reference at time `t`, s.
     #[inline]
     pub fn sample(&self, t: f64) -> RefPoint {
         let (x, vx, ax) = self.x.eval(t);
@@ -170,6 +178,7 @@ impl Reference {
         }
     }
 
+    /// Checks the four signals (fields named `reference.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.x.validate("reference.x")?;
         self.y.validate("reference.y")?;

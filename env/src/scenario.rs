@@ -15,8 +15,10 @@ use crate::reference::{Reference, Signal};
 /// In a file: `[params]` with `scale = 2.0` and/or any of [`QuadParams::NAMES`], e.g. `m = 0.7`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ParamVariation {
+    /// Factor on every vehicle parameter except `g`.
     #[serde(default = "one")]
     pub scale: f64,
+    /// Parameters set to a value after scaling, by name.
     #[serde(flatten)]
     pub overrides: BTreeMap<String, f64>,
 }
@@ -59,15 +61,20 @@ impl ParamVariation {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The scenario's name (a preset's name, or the file's).
     pub name: String,
     /// Flight length, s.
     #[serde(default = "default_duration")]
     pub duration: f64,
+    /// What the vehicle tracks.
     pub reference: Reference,
+    /// An acceleration disturbance on the six channels, if any.
     #[serde(default)]
     pub disturbance: Option<Disturbance>,
+    /// Measurement noise, if any.
     #[serde(default)]
     pub noise: Option<NoiseSpec>,
+    /// Changes of the plant's parameters (the controllers keep the nominal model).
     #[serde(default)]
     pub params: ParamVariation,
     /// ε of the smooth signum (SSF-SMC, MSMC): 0.1 when hovering, 0.2 on trajectories.
@@ -241,7 +248,7 @@ impl Scenario {
         for (i, v) in self.initial_position.iter().enumerate() {
             finite(&format!("initial_position[{i}]"), *v)?;
         }
-        finite("initial_yaw", self.initial_yaw)
+        Ok(finite("initial_yaw", self.initial_yaw)?)
     }
 }
 

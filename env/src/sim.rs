@@ -26,7 +26,9 @@ const CONTACT_HEIGHT: f64 = 5e-3;
 pub struct SimConfig {
     /// Physics step, s (1 ms, the paper's).
     pub physics_dt: f64,
+    /// Backend and ground.
     pub plant: PlantConfig,
+    /// Actuator mode, rotor speed limit and motor lag.
     pub actuator: ActuatorConfig,
     /// The nominal vehicle (Table 1): what controllers assume, and what the plant is before the
     /// scenario's parameter variation.
@@ -45,6 +47,7 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// Checks the physics step, actuator and nominal parameters.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("physics_dt", self.physics_dt)?;
         self.actuator.validate()?;
@@ -79,6 +82,7 @@ pub struct Simulator {
 }
 
 impl Simulator {
+    /// A simulator of `scenario` (validated with `config`); call [`reset`](Self::reset) before stepping.
     pub fn new(config: SimConfig, scenario: Scenario) -> Result<Self, ConfigError> {
         config.validate()?;
         scenario.validate()?;
@@ -178,10 +182,12 @@ impl Simulator {
         self.steps as f64 * self.config.physics_dt
     }
 
+    /// Physics steps since the last reset.
     pub fn steps(&self) -> u64 {
         self.steps
     }
 
+    /// Physics step, s.
     pub fn dt(&self) -> f64 {
         self.config.physics_dt
     }
@@ -214,10 +220,12 @@ impl Simulator {
         self.scenario.reference.sample(self.time())
     }
 
+    /// The scenario flown.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
 
+    /// The settings.
     pub fn config(&self) -> &SimConfig {
         &self.config
     }
@@ -232,10 +240,12 @@ impl Simulator {
         &self.plant_params
     }
 
+    /// The actuator and its motor state.
     pub fn actuator(&self) -> &Actuator {
         &self.actuator
     }
 
+    /// The integrating backend.
     pub fn plant(&self) -> &Plant {
         &self.plant
     }

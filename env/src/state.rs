@@ -8,9 +8,13 @@ use crate::math::{euler_rates, euler_zyx, wrap_angle, DQuat, DVec3};
 /// attitude (body → inertial) and body rates `Ω = [p, q, r]` in the body frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct QuadState {
+    /// Position of the centre of mass, m.
     pub position: DVec3,
+    /// Velocity of the centre of mass, m/s.
     pub velocity: DVec3,
+    /// Attitude, body → inertial.
     pub attitude: DQuat,
+    /// Body rates `Ω = [p, q, r]` in the body frame, rad/s.
     pub body_rates: DVec3,
 }
 
@@ -31,6 +35,7 @@ impl QuadState {
         }
     }
 
+    /// Whether every component is finite (not diverged).
     pub fn is_finite(&self) -> bool {
         self.position.is_finite()
             && self.velocity.is_finite()
@@ -52,6 +57,7 @@ pub struct YawUnwrapper {
 }
 
 impl YawUnwrapper {
+    /// Starts at the continuous yaw `initial_yaw`, rad.
     pub fn new(initial_yaw: f64) -> Self {
         Self { yaw: initial_yaw }
     }
@@ -62,6 +68,7 @@ impl YawUnwrapper {
         self.yaw
     }
 
+    /// The continuous yaw, rad.
     pub fn yaw(&self) -> f64 {
         self.yaw
     }
@@ -73,7 +80,9 @@ impl YawUnwrapper {
 pub struct Measurement {
     /// Time, s.
     pub time: f64,
+    /// Position `[x, y, z]`, m.
     pub position: [f64; 3],
+    /// Velocity `[x', y', z']`, m/s.
     pub velocity: [f64; 3],
     /// `[φ, θ, ψ]`, rad, ψ continuous.
     pub euler: [f64; 3],
@@ -112,6 +121,7 @@ impl Measurement {
         [p, t, y, x, yy, z]
     }
 
+    /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
         self.position
             .iter()

@@ -65,10 +65,12 @@ impl VecEnv {
         })
     }
 
+    /// Number of environments N.
     pub fn num_envs(&self) -> usize {
         self.envs.len()
     }
 
+    /// The environments, in row order.
     pub fn envs(&self) -> &[QuadEnv] {
         &self.envs
     }
@@ -161,15 +163,19 @@ impl VecEnv {
     pub fn final_obs(&self) -> &[f32] {
         &self.final_obs
     }
+    /// Rewards of the latest step, one per env.
     pub fn rewards(&self) -> &[f32] {
         &self.rewards
     }
+    /// `terminated` flags of the latest step, one per env.
     pub fn terminated(&self) -> &[bool] {
         &self.terminated
     }
+    /// `truncated` flags of the latest step, one per env.
     pub fn truncated(&self) -> &[bool] {
         &self.truncated
     }
+    /// Info records of the latest step, one per env (final ones for ended episodes).
     pub fn infos(&self) -> &[StepInfo] {
         &self.infos
     }

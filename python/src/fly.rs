@@ -296,21 +296,7 @@ pub fn flight_job<'py>(
     )?;
     let control_every = match control_hz {
         None => 1,
-        Some(hz) => {
-            let ratio = physics_hz / hz;
-            if !(hz.is_finite() && hz > 0.0)
-                || ratio < 1.0 - 1e-9
-                || (ratio - ratio.round()).abs() > 1e-6
-            {
-                return Err(invalid(
-                    "control_hz",
-                    format!(
-                        "physics_hz ({physics_hz}) must be a whole multiple of control_hz ({hz})"
-                    ),
-                ));
-            }
-            ratio.round() as usize
-        }
+        Some(hz) => quadsmc_env::substeps_for(physics_hz, hz).map_err(config_error)?,
     };
     // Validated here so a bad name fails when the job is built, not when it flies.
     metric_options(metrics, true)?;

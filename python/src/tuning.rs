@@ -9,7 +9,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use quadsmc_controllers::reproduce::{run as run_reproduction, ReproduceOptions};
 use quadsmc_controllers::tuning::{
-    tune as run_tuning, Boundary, Cost, Observer, Progress, TuningError, TuningProblem,
+    tune as run_tuning, BoundaryHandling, Cost, Observer, Progress, TuningError, TuningProblem,
 };
 use quadsmc_controllers::{LawKind, SmcGains};
 use quadsmc_env::{ActuatorMode, BackendKind};
@@ -181,7 +181,7 @@ pub fn tune<'py>(
     pso.cognitive = cognitive;
     pso.social = social;
     pso.velocity_clamp = velocity_clamp;
-    pso.boundary = boundary.parse::<Boundary>().map_err(tuning_error)?;
+    pso.boundary = boundary.parse::<BoundaryHandling>().map_err(tuning_error)?;
     if warm_start {
         pso.initial = vec![problem
             .space

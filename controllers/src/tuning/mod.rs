@@ -29,7 +29,7 @@ pub mod space;
 pub use cost::{Cost, CostTerm, Metric};
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
 pub use pso::{
-    minimize, minimize_batch, Boundary, IterationRecord, Observer, OnIteration, Progress,
+    minimize, minimize_batch, BoundaryHandling, IterationRecord, Observer, OnIteration, Progress,
     PsoConfig, PsoResult,
 };
 pub use space::GainSpace;
@@ -46,8 +46,8 @@ use crate::presets::SmcGains;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TuningError {
     /// A setting outside its valid range.
-    #[error("invalid value for `{field}`: {reason}")]
-    Invalid { field: String, reason: String },
+    #[error(transparent)]
+    Invalid(#[from] quadsmc_env::FieldError),
     /// A batch cost function returned the wrong number of costs.
     #[error("the cost function returned {got} costs, expected {expected} (one per particle)")]
     CostCount { expected: usize, got: usize },
@@ -70,10 +70,7 @@ impl From<quadsmc_env::ConfigError> for TuningError {
 
 impl TuningError {
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self::Invalid {
-            field: field.into(),
-            reason: reason.into(),
-        }
+        Self::Invalid(quadsmc_env::FieldError::new(field, reason))
     }
 }
 

@@ -20,7 +20,7 @@
 //!   towards the global best of the previous iteration.
 //! * **Velocity clamp** ([`PsoConfig::velocity_clamp`], off by default as in the paper): each
 //!   component is limited to `±clamp · (hi − lo)` after the update, before the move.
-//! * **Boundary handling** ([`Boundary`], default [`Boundary::Absorb`]): what happens to a
+//! * **Boundary handling** ([`BoundaryHandling`], default [`BoundaryHandling::Absorb`]): what happens to a
 //!   component that leaves `[lo, hi]` after the move.
 //! * **Non-finite costs.** A NaN cost is ranked as `+∞`: it never becomes a personal or global
 //!   best over a finite cost. (The closed-loop fitness never returns one: diverged flights get
@@ -47,7 +47,7 @@ use super::TuningError;
 /// What happens to a position component that leaves its `[lo, hi]` interval after a move.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Boundary {
+pub enum BoundaryHandling {
     /// The component is put on the violated bound and its velocity set to zero (the particle
     /// "sticks" to the wall until the attraction terms pull it back in). The default: MATLAB's
     /// `particleswarm` behaves so, and it lets a gain settle exactly on a bound, as several of
@@ -61,33 +61,24 @@ pub enum Boundary {
     Reflect,
 }
 
-impl Boundary {
-    pub const NAMES: [&'static str; 3] = ["absorb", "clamp", "reflect"];
+quadsmc_env::named_enum!(BoundaryHandling {
+    Absorb => "absorb",
+    Clamp => "clamp",
+    Reflect => "reflect",
+});
 
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Absorb => "absorb",
-            Self::Clamp => "clamp",
-            Self::Reflect => "reflect",
-        }
-    }
-}
-
-impl std::str::FromStr for Boundary {
+impl std::str::FromStr for BoundaryHandling {
     type Err = TuningError;
     fn from_str(s: &str) -> Result<Self, TuningError> {
-        match s {
-            "absorb" => Ok(Self::Absorb),
-            "clamp" => Ok(Self::Clamp),
-            "reflect" => Ok(Self::Reflect),
-            _ => Err(TuningError::invalid(
+        Self::from_name(s).ok_or_else(|| {
+            TuningError::invalid(
                 "boundary",
                 format!(
                     "unknown `{s}` (expected one of: {})",
                     Self::NAMES.join(", ")
                 ),
-            )),
-        }
+            )
+        })
     }
 }
 
@@ -118,7 +109,7 @@ pub struct PsoConfig {
     #[serde(default)]
     pub initial_velocity: f64,
     #[serde(default)]
-    pub boundary: Boundary,
+    pub boundary: BoundaryHandling,
     /// Seed of the one random generator.
     #[serde(default)]
     pub seed: u64,
@@ -141,7 +132,7 @@ impl PsoConfig {
             social: 1.2,
             velocity_clamp: None,
             initial_velocity: 0.0,
-            boundary: Boundary::Absorb,
+            boundary: BoundaryHandling::Absorb,
             seed: 0,
             initial: Vec::new(),
         }
@@ -540,7 +531,7 @@ where
 }
 
 /// Applies the boundary rule to one component after a move; returns (position, velocity).
-fn confine(x: f64, v: f64, lo: f64, hi: f64, rule: Boundary) -> (f64, f64) {
+fn confine(x: f64, v: f64, lo: f64, hi: f64, rule: BoundaryHandling) -> (f64, f64) {
     if x >= lo && x <= hi {
         return (x, v);
     }
@@ -550,9 +541,9 @@ fn confine(x: f64, v: f64, lo: f64, hi: f64, rule: Boundary) -> (f64, f64) {
         return (edge, 0.0);
     }
     match rule {
-        Boundary::Absorb => (x.clamp(lo, hi), 0.0),
-        Boundary::Clamp => (x.clamp(lo, hi), v),
-        Boundary::Reflect => {
+        BoundaryHandling::Absorb => (x.clamp(lo, hi), 0.0),
+        BoundaryHandling::Clamp => (x.clamp(lo, hi), v),
+        BoundaryHandling::Reflect => {
             // Fold into [lo, hi]: unrolled, the box repeats with period 2·range, every other
             // copy mirrored. Landing in a mirrored copy means an odd number of wall hits, which
             // reverses the velocity.
@@ -592,7 +583,7 @@ mod tests {
         assert_eq!((c.inertia, c.cognitive, c.social), (0.8, 0.8, 1.2));
         assert!(c.bounds.iter().all(|b| *b == [0.0, 500.0]));
         assert_eq!(c.velocity_clamp, None);
-        assert_eq!(c.boundary, Boundary::Absorb);
+        assert_eq!(c.boundary, BoundaryHandling::Absorb);
         c.validate().unwrap();
     }
 
@@ -728,7 +719,7 @@ mod tests {
 
     #[test]
     fn positions_stay_in_bounds_under_every_rule() {
-        for boundary in [Boundary::Absorb, Boundary::Clamp, Boundary::Reflect] {
+        for boundary in [BoundaryHandling::Absorb, BoundaryHandling::Clamp, BoundaryHandling::Reflect] {
             let config = PsoConfig {
                 boundary,
                 initial_velocity: 3.0, // throws particles far out
@@ -756,18 +747,18 @@ mod tests {
 
     #[test]
     fn confine_rules() {
-        assert_eq!(confine(2.5, 1.0, 0.0, 2.0, Boundary::Absorb), (2.0, 0.0));
-        assert_eq!(confine(-0.5, -1.0, 0.0, 2.0, Boundary::Clamp), (0.0, -1.0));
-        assert_eq!(confine(2.5, 1.0, 0.0, 2.0, Boundary::Reflect), (1.5, -1.0));
-        assert_eq!(confine(-0.5, -1.0, 0.0, 2.0, Boundary::Reflect), (0.5, 1.0));
+        assert_eq!(confine(2.5, 1.0, 0.0, 2.0, BoundaryHandling::Absorb), (2.0, 0.0));
+        assert_eq!(confine(-0.5, -1.0, 0.0, 2.0, BoundaryHandling::Clamp), (0.0, -1.0));
+        assert_eq!(confine(2.5, 1.0, 0.0, 2.0, BoundaryHandling::Reflect), (1.5, -1.0));
+        assert_eq!(confine(-0.5, -1.0, 0.0, 2.0, BoundaryHandling::Reflect), (0.5, 1.0));
         // Far out: folded back into the box.
-        let (x, _) = confine(7.5, 8.0, 0.0, 2.0, Boundary::Reflect);
+        let (x, _) = confine(7.5, 8.0, 0.0, 2.0, BoundaryHandling::Reflect);
         assert!((x - 0.5).abs() < 1e-12, "{x}");
         assert_eq!(
-            confine(f64::INFINITY, f64::INFINITY, 0.0, 2.0, Boundary::Reflect),
+            confine(f64::INFINITY, f64::INFINITY, 0.0, 2.0, BoundaryHandling::Reflect),
             (2.0, 0.0)
         );
-        assert_eq!(confine(1.0, 0.3, 0.0, 2.0, Boundary::Reflect), (1.0, 0.3));
+        assert_eq!(confine(1.0, 0.3, 0.0, 2.0, BoundaryHandling::Reflect), (1.0, 0.3));
     }
 
     #[test]

@@ -37,6 +37,7 @@ struct Deriv {
 }
 
 impl AnalyticPlant {
+    /// The vehicle `params` in `state`, with an inelastic floor at z = 0 when `ground`.
     pub fn new(params: &QuadParams, state: &QuadState, ground: bool) -> Self {
         Self {
             params: *params,
@@ -45,15 +46,18 @@ impl AnalyticPlant {
         }
     }
 
+    /// Puts the vehicle in `state` with (possibly new) `params`.
     pub fn reset(&mut self, params: &QuadParams, state: &QuadState) {
         self.params = *params;
         self.state = *state;
     }
 
+    /// The plant's parameters.
     pub fn params(&self) -> &QuadParams {
         &self.params
     }
 
+    /// The current rigid-body state.
     pub fn state(&self) -> QuadState {
         self.state
     }

@@ -13,10 +13,8 @@ pub use analytic::AnalyticPlant;
 pub use rapier::{RapierPlant, RapierSettings};
 
 use serde::{Deserialize, Serialize};
-use std::str::FromStr;
 
 use crate::dynamics::PlantInput;
-use crate::error::ConfigError;
 use crate::params::QuadParams;
 use crate::state::QuadState;
 
@@ -24,37 +22,23 @@ use crate::state::QuadState;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum BackendKind {
+    /// rapier3d (f64) rigid body over a ground collider.
     #[default]
     Rapier,
+    /// The exact Newton–Euler integrator ([`AnalyticPlant`]).
     Analytic,
 }
 
-impl BackendKind {
-    pub const NAMES: [&'static str; 2] = ["rapier", "analytic"];
-
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Rapier => "rapier",
-            Self::Analytic => "analytic",
-        }
-    }
-}
-
-impl FromStr for BackendKind {
-    type Err = ConfigError;
-    fn from_str(s: &str) -> Result<Self, ConfigError> {
-        match s {
-            "rapier" => Ok(Self::Rapier),
-            "analytic" => Ok(Self::Analytic),
-            _ => Err(ConfigError::unknown("backend", s, &Self::NAMES)),
-        }
-    }
-}
+crate::named_enum!(BackendKind: "backend" {
+    Rapier => "rapier",
+    Analytic => "analytic",
+});
 
 /// Settings shared by the backends.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PlantConfig {
+    /// Which backend integrates the plant.
     pub backend: BackendKind,
     /// Whether there is a ground at z = 0 (a rapier collider; an inelastic floor in the
     /// analytic backend).
@@ -75,7 +59,9 @@ impl Default for PlantConfig {
 #[derive(Debug)]
 #[allow(clippy::large_enum_variant)] // the analytic state is small and hot; rapier is boxed
 pub enum Plant {
+    /// A rapier3d rigid body.
     Rapier(Box<RapierPlant>),
+    /// The exact Newton–Euler integrator.
     Analytic(AnalyticPlant),
 }
 
@@ -107,6 +93,7 @@ impl Plant {
         }
     }
 
+    /// The current rigid-body state.
     #[inline]
     pub fn state(&self) -> QuadState {
         match self {
@@ -124,6 +111,7 @@ impl Plant {
         }
     }
 
+    /// The plant's parameters.
     pub fn params(&self) -> &QuadParams {
         match self {
             Plant::Rapier(p) => p.params(),
@@ -131,6 +119,7 @@ impl Plant {
         }
     }
 
+    /// Which backend this is.
     pub fn kind(&self) -> BackendKind {
         match self {
             Plant::Rapier(_) => BackendKind::Rapier,

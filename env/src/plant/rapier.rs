@@ -24,9 +24,13 @@ const BODY_HALF_HEIGHT: f64 = 0.03;
 ///   rates of several hundred rad/s (paper gains on a 5 rad step) must not be capped.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RapierSettings {
+    /// Whether a ground collider lies at z = 0.
     pub ground: bool,
+    /// Solver iterations per step.
     pub solver_iterations: usize,
+    /// Contact penetration the solver tolerates, m.
     pub allowed_penetration: f64,
+    /// Friction coefficient of the ground contact.
     pub ground_friction: f64,
 }
 
@@ -60,6 +64,7 @@ pub struct RapierPlant {
 }
 
 impl RapierPlant {
+    /// A world with the vehicle `params` in `state`, stepping by `dt`, s.
     pub fn new(params: &QuadParams, state: &QuadState, dt: f64, settings: RapierSettings) -> Self {
         let (world, body) = Self::build(params, state, dt, &settings);
         Self {
@@ -120,6 +125,7 @@ impl RapierPlant {
         (world, body)
     }
 
+    /// Rebuilds the world with the vehicle `params` in `state`, stepping by `dt`, s.
     pub fn reset(&mut self, params: &QuadParams, state: &QuadState, dt: f64) {
         let (world, body) = Self::build(params, state, dt, &self.settings);
         self.world = world;
@@ -128,10 +134,12 @@ impl RapierPlant {
         self.diverged = false;
     }
 
+    /// The plant's parameters.
     pub fn params(&self) -> &QuadParams {
         &self.params
     }
 
+    /// The current rigid-body state (NaN after divergence, until the next reset).
     #[inline]
     pub fn state(&self) -> QuadState {
         if self.diverged {

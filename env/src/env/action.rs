@@ -1,0 +1,247 @@
+//! Actions: what the four normalised components mean, their physical ranges, and the inner
+//! attitude loop of the attitude mode.
+
+use serde::{Deserialize, Serialize};
+
+use super::EnvConfig;
+use crate::actuator::{ActuatorMode, Command};
+use crate::mixer::RotorMixer;
+use crate::sim::Simulator;
+use crate::state::Measurement;
+
+/// Length of the action vector.
+pub const ACT_DIM: usize = 4;
+
+/// What the four normalised action components mean. Every component is in `[-1, 1]`; values
+/// outside are clipped to it (the only change the environment makes to an action).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ActionMode {
+    /// `ω_i = (a_i + 1)/2 · ω_max`, rotor speeds clamped to `[0, ω_max]` by construction.
+    #[default]
+    RotorSpeeds,
+    /// `U1 = (a0 + 1)/2 · 4bω_max²`, `U2, U3 = a · bω_max²`, `U4 = a3 · 2dω_max²`, applied as an
+    /// ideal wrench.
+    Wrench,
+    /// Collective thrust `U1` as in `Wrench`, roll and pitch set-points `a1, a2 · max_tilt`, yaw
+    /// set-point `ψ_ref + a3 · π`; an attitude loop inside tracks them at the physics rate and the
+    /// rotors are clamped to `[0, ω_max]`.
+    Attitude,
+}
+
+crate::named_enum!(ActionMode: "action mode" {
+    RotorSpeeds => "rotor_speeds",
+    Wrench => "wrench",
+    Attitude => "attitude",
+});
+
+impl ActionMode {
+    /// The actuator that realises this mode.
+    pub fn actuator_mode(&self) -> ActuatorMode {
+        match self {
+            ActionMode::Wrench => ActuatorMode::Wrench,
+            ActionMode::RotorSpeeds | ActionMode::Attitude => ActuatorMode::RotorSpeeds,
+        }
+    }
+}
+
+/// The physical ranges behind the normalised actions of an environment: one place for the
+/// mapping in both directions (the env's `step` and a controller acting through the env).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ActionScale {
+    /// The action mode the ranges are for.
+    pub mode: ActionMode,
+    /// Upper rotor speed ω_max, rad/s.
+    pub omega_max: f64,
+    /// `b ω_max²`: one rotor's largest thrust, N (U1 spans `[0, 4bω_max²]`, U2 and U3
+    /// `±bω_max²`).
+    pub rotor_thrust: f64,
+    /// `2 d ω_max²`: the yaw moment range ±, N·m.
+    pub yaw_moment: f64,
+    /// Roll/pitch set-point range ±, rad (attitude mode).
+    pub max_tilt: f64,
+}
+
+/// What an attitude-mode action asks for: a collective thrust held over the environment step
+/// and attitude set-points the inner loop tracks at every physics step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeTarget {
+    /// Collective thrust U1, N.
+    pub thrust: f64,
+    /// Roll set-point φd, rad.
+    pub roll: f64,
+    /// Pitch set-point θd, rad.
+    pub pitch: f64,
+    /// Yaw set-point relative to the reference yaw, `ψd − ψ_ref`, rad.
+    pub yaw_offset: f64,
+}
+
+impl AttitudeTarget {
+    /// The set-points `[φd, θd, ψd]`, rad, when the reference yaw is `yaw_ref`.
+    pub fn setpoint(&self, yaw_ref: f64) -> [f64; 3] {
+        [self.roll, self.pitch, yaw_ref + self.yaw_offset]
+    }
+}
+
+impl ActionScale {
+    /// The ranges of `config`'s action mode with its nominal vehicle and rotor limit.
+    pub fn new(config: &EnvConfig) -> Self {
+        let p = &config.sim.nominal;
+        let wmax = config.sim.actuator.omega_max;
+        Self {
+            mode: config.action_mode,
+            omega_max: wmax,
+            rotor_thrust: p.b * wmax * wmax,
+            yaw_moment: 2.0 * p.d * wmax * wmax,
+            max_tilt: config.max_tilt_command,
+        }
+    }
+
+    /// The command of a normalised action (in attitude mode the wrench's U1; U2..U4 come from
+    /// the attitude loop).
+    pub fn command(&self, a: &[f64; ACT_DIM]) -> Command {
+        match self.mode {
+            ActionMode::RotorSpeeds => Command::RotorSpeeds(a.map(|x| half(x) * self.omega_max)),
+            ActionMode::Wrench | ActionMode::Attitude => Command::Wrench([
+                self.thrust(a[0]),
+                a[1] * self.rotor_thrust,
+                a[2] * self.rotor_thrust,
+                a[3] * self.yaw_moment,
+            ]),
+        }
+    }
+
+    /// Attitude mode: the set-points `[φd, θd, ψd]` of a normalised action.
+    pub fn attitude_setpoint(&self, a: &[f64; ACT_DIM], yaw_ref: f64) -> [f64; 3] {
+        self.attitude_target(a).setpoint(yaw_ref)
+    }
+
+    /// Attitude mode: the thrust and set-points of a normalised action.
+    pub fn attitude_target(&self, a: &[f64; ACT_DIM]) -> AttitudeTarget {
+        AttitudeTarget {
+            thrust: self.thrust(a[0]),
+            roll: a[1] * self.max_tilt,
+            pitch: a[2] * self.max_tilt,
+            yaw_offset: a[3] * std::f64::consts::PI,
+        }
+    }
+
+    /// Collective thrust U1, N, of the normalised thrust component `a0`.
+    fn thrust(&self, a0: f64) -> f64 {
+        half(a0) * 4.0 * self.rotor_thrust
+    }
+
+    /// The normalised action (not clipped) that asks for `command` (rotor speeds and wrench
+    /// modes) or for thrust `command`'s U1 and `setpoint` (attitude mode); `mixer` converts
+    /// between wrench and rotor speeds.
+    pub fn action(
+        &self,
+        command: Command,
+        setpoint: [f64; 3],
+        yaw_ref: f64,
+        mixer: &RotorMixer,
+    ) -> [f64; ACT_DIM] {
+        let wrench = |c: Command| match c {
+            Command::Wrench(u) => u,
+            Command::RotorSpeeds(w) => mixer.wrench(w),
+        };
+        let thrust = |u: [f64; 4]| 2.0 * u[0] / (4.0 * self.rotor_thrust) - 1.0;
+        match self.mode {
+            ActionMode::RotorSpeeds => {
+                let w = match command {
+                    Command::RotorSpeeds(w) => w,
+                    Command::Wrench(u) => mixer.rotor_speeds(u, self.omega_max),
+                };
+                w.map(|w| 2.0 * w / self.omega_max - 1.0)
+            }
+            ActionMode::Wrench => {
+                let u = wrench(command);
+                [
+                    thrust(u),
+                    u[1] / self.rotor_thrust,
+                    u[2] / self.rotor_thrust,
+                    u[3] / self.yaw_moment,
+                ]
+            }
+            ActionMode::Attitude => [
+                thrust(wrench(command)),
+                setpoint[0] / self.max_tilt,
+                setpoint[1] / self.max_tilt,
+                (setpoint[2] - yaw_ref) / std::f64::consts::PI,
+            ],
+        }
+    }
+}
+
+/// `[-1, 1] → [0, 1]`.
+fn half(x: f64) -> f64 {
+    0.5 * (x + 1.0)
+}
+
+/// An inner attitude loop for [`ActionMode::Attitude`]: body moments from attitude set-points.
+/// The controllers crate implements it with the MSMC attitude channels.
+pub trait AttitudeLoop: Send + Sync + std::fmt::Debug {
+    /// `[U2, U3, U4]` that steer the measured attitude to `setpoint = [φd, θd, ψd]`
+    /// (set-point rates taken as zero).
+    fn torques(&mut self, setpoint: [f64; 3], measurement: &Measurement, dt: f64) -> [f64; 3];
+    /// Forget any internal state (filters, integrators).
+    fn reset(&mut self);
+    /// A boxed copy (the vector env clones its template).
+    fn boxed_clone(&self) -> Box<dyn AttitudeLoop>;
+}
+
+/// How an environment turns actions into commands: held as decoded, or through the attitude
+/// loop. The loop exists exactly when the mode needs it.
+#[derive(Debug)]
+pub(crate) enum Actuation {
+    /// Rotor speeds or wrench: the decoded command is held for every physics step.
+    Hold,
+    /// Attitude mode: the loop computes the moments at every physics step.
+    Attitude(Box<dyn AttitudeLoop>),
+}
+
+/// One environment step's action, decoded: what each mode needs over the substeps.
+pub(crate) enum DecodedAction<'a> {
+    /// The command held for every physics step.
+    Hold(Command),
+    /// The thrust and set-points, and the loop that tracks them.
+    Attitude {
+        target: AttitudeTarget,
+        inner: &'a mut dyn AttitudeLoop,
+    },
+}
+
+impl Actuation {
+    /// Decodes the clipped normalised action `a` with `scale`.
+    pub(crate) fn decode(&mut self, scale: &ActionScale, a: &[f64; ACT_DIM]) -> DecodedAction<'_> {
+        match self {
+            Actuation::Hold => DecodedAction::Hold(scale.command(a)),
+            Actuation::Attitude(inner) => DecodedAction::Attitude {
+                target: scale.attitude_target(a),
+                inner: inner.as_mut(),
+            },
+        }
+    }
+
+    /// Forgets the loop's state, if there is a loop.
+    pub(crate) fn reset(&mut self) {
+        if let Actuation::Attitude(inner) = self {
+            inner.reset();
+        }
+    }
+}
+
+impl DecodedAction<'_> {
+    /// The command of the next physics step of `sim` (the attitude loop measures the state).
+    pub(crate) fn command(&mut self, sim: &mut Simulator) -> Command {
+        match self {
+            DecodedAction::Hold(command) => *command,
+            DecodedAction::Attitude { target, inner } => {
+                let m = sim.measure();
+                let yaw_ref = sim.reference().yaw[0];
+                let [u2, u3, u4] = inner.torques(target.setpoint(yaw_ref), &m, sim.dt());
+                Command::Wrench([target.thrust, u2, u3, u4])
+            }
+        }
+    }
+}

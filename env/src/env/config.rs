@@ -1,0 +1,298 @@
+//! What defines an environment: scenario, simulator, rates, action mode, termination, reward.
+
+use serde::{Deserialize, Serialize};
+
+use super::{ActionMode, EndReason, ACT_DIM};
+use crate::error::{non_negative, positive, ConfigError, FieldError};
+use crate::math::wrap_angle;
+use crate::reference::RefPoint;
+use crate::scenario::Scenario;
+use crate::sim::{SimConfig, Simulator};
+use crate::state::Measurement;
+
+/// Physics steps per control step for rates `physics_hz` and `control_hz`, Hz: both finite and
+/// positive, the physics rate a whole multiple of the control rate.
+///
+/// ```
+/// use quadsmc_env::substeps_for;
+/// assert_eq!(substeps_for(1000.0, 100.0), Ok(10));
+/// assert!(substeps_for(1000.0, 300.0).unwrap_err().to_string().contains("whole multiple"));
+/// ```
+pub fn substeps_for(physics_hz: f64, control_hz: f64) -> Result<usize, ConfigError> {
+    positive("physics_hz", physics_hz)?;
+    positive("control_hz", control_hz)?;
+    let ratio = physics_hz / control_hz;
+    if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {
+        return Err(ConfigError::invalid(
+            "control_hz",
+            format!(
+                "physics_hz ({physics_hz}) must be a whole multiple of control_hz ({control_hz})"
+            ),
+        ));
+    }
+    Ok(ratio.round() as usize)
+}
+
+/// When an episode ends early.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Termination {
+    /// Largest tilt (angle of body z from vertical), rad.
+    pub max_tilt: f64,
+    /// Largest downward speed at ground contact, m/s.
+    pub max_impact_speed: f64,
+    /// Largest horizontal distance from the origin, m.
+    pub max_horizontal: f64,
+    /// Allowed altitude range `[min, max]`, m.
+    pub altitude: [f64; 2],
+}
+
+impl Default for Termination {
+    fn default() -> Self {
+        Self {
+            max_tilt: std::f64::consts::FRAC_PI_2,
+            max_impact_speed: 3.0,
+            max_horizontal: 50.0,
+            altitude: [-1.0, 50.0],
+        }
+    }
+}
+
+impl Termination {
+    /// Checks every limit (fields named `termination.*`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        positive("termination.max_tilt", self.max_tilt)?;
+        positive("termination.max_impact_speed", self.max_impact_speed)?;
+        positive("termination.max_horizontal", self.max_horizontal)?;
+        if self.altitude[0].partial_cmp(&self.altitude[1]) != Some(std::cmp::Ordering::Less) {
+            return Err(FieldError::new("termination.altitude", "needs min < max"));
+        }
+        Ok(())
+    }
+
+    /// Why the episode of `sim` must end now, if it must (the health check after each physics
+    /// step, on the true state).
+    pub(crate) fn check(&self, sim: &Simulator) -> Option<EndReason> {
+        let s = sim.state();
+        if !s.is_finite() {
+            return Some(EndReason::NonFinite);
+        }
+        if sim
+            .touchdown_speed()
+            .is_some_and(|v| v > self.max_impact_speed)
+        {
+            return Some(EndReason::GroundImpact);
+        }
+        if s.tilt() > self.max_tilt {
+            return Some(EndReason::Tilt);
+        }
+        let p = s.position;
+        if p.x.hypot(p.y) > self.max_horizontal
+            || p.z < self.altitude[0]
+            || p.z > self.altitude[1]
+        {
+            return Some(EndReason::OutOfBounds);
+        }
+        None
+    }
+}
+
+/// Weights of the reward `r = −Δt (w_p|e_p|² + w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²))
+/// − w_u Δt |a − a_hover|² − w_crash [terminated]`, all from the true state.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardWeights {
+    /// `w_p`: penalty per second per m² of squared position error.
+    pub position: f64,
+    /// `w_v`: penalty per second per (m/s)² of squared velocity error.
+    pub velocity: f64,
+    /// `w_ψ`: penalty per second per rad² of squared (wrapped) yaw error.
+    pub yaw: f64,
+    /// `w_tilt`: penalty per second per rad² of `φ² + θ²`.
+    pub tilt: f64,
+    /// `w_u`: penalty per second of the squared distance of the (dimensionless) action from
+    /// the hover action.
+    pub control: f64,
+    /// `w_crash`: the reward of a terminating step is `−w_crash`.
+    pub crash: f64,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        Self {
+            position: 1.0,
+            velocity: 0.05,
+            yaw: 0.1,
+            tilt: 0.0,
+            control: 0.01,
+            crash: 10.0,
+        }
+    }
+}
+
+impl RewardWeights {
+    /// Checks that every weight is finite and not negative (fields named `reward.*`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (name, v) in [
+            ("position", self.position),
+            ("velocity", self.velocity),
+            ("yaw", self.yaw),
+            ("tilt", self.tilt),
+            ("control", self.control),
+            ("crash", self.crash),
+        ] {
+            non_negative(&format!("reward.{name}"), v)?;
+        }
+        Ok(())
+    }
+
+    /// The reward of a step of `control_dt` seconds that ended at `truth` with tracking errors
+    /// `errors` against `r`, after action `a` (hover action `hover`); `−crash` for a
+    /// terminating step or a non-finite reward.
+    pub(crate) fn reward(
+        &self,
+        step: (&Measurement, &RefPoint, &[f64; 4]),
+        a: &[f64; ACT_DIM],
+        hover: &[f64; ACT_DIM],
+        control_dt: f64,
+        terminated: bool,
+    ) -> f64 {
+        let (truth, r, errors) = step;
+        let reward = if terminated {
+            -self.crash
+        } else {
+            let ev: f64 = (0..3)
+                .map(|i| (truth.velocity[i] - r.velocity[i]).powi(2))
+                .sum();
+            let ep: f64 = errors[..3].iter().map(|e| e * e).sum();
+            let tilt = truth.euler[0].powi(2) + truth.euler[1].powi(2);
+            let du: f64 = (0..ACT_DIM).map(|i| (a[i] - hover[i]).powi(2)).sum();
+            -control_dt
+                * (self.position * ep
+                    + self.velocity * ev
+                    + self.yaw * wrap_angle(errors[3]).powi(2)
+                    + self.tilt * tilt
+                    + self.control * du)
+        };
+        if reward.is_finite() {
+            reward
+        } else {
+            -self.crash
+        }
+    }
+}
+
+/// Everything that defines an environment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvConfig {
+    /// The flight: reference, disturbance, noise, parameter variation, duration.
+    pub scenario: Scenario,
+    /// Physics step, backend, actuator limits and lag, nominal parameters. The actuator mode is
+    /// set from `action_mode`.
+    #[serde(default)]
+    pub sim: SimConfig,
+    /// Physics steps per environment step (control period = `substeps × physics_dt`).
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
+    /// Episode length, s; the scenario's duration when `None`.
+    #[serde(default)]
+    pub episode_seconds: Option<f64>,
+    /// What the action components mean.
+    #[serde(default)]
+    pub action_mode: ActionMode,
+    /// When an episode ends early.
+    #[serde(default)]
+    pub termination: Termination,
+    /// Weights of the reward.
+    #[serde(default)]
+    pub reward: RewardWeights,
+    /// Domain randomisation: on reset each vehicle parameter of the plant is scaled by an
+    /// independent `U[1 − r, 1 + r]` (0 = off). The controllers keep the nominal model.
+    #[serde(default)]
+    pub randomize: f64,
+    /// Roll/pitch set-point range of the attitude mode, rad.
+    #[serde(default = "default_max_tilt_command")]
+    pub max_tilt_command: f64,
+}
+
+fn default_substeps() -> usize {
+    10
+}
+
+fn default_max_tilt_command() -> f64 {
+    0.6
+}
+
+impl EnvConfig {
+    /// A scenario with defaults: 1 kHz physics, 100 Hz control, rapier, rotor-speed actions.
+    pub fn new(scenario: Scenario) -> Self {
+        Self {
+            scenario,
+            sim: SimConfig::default(),
+            substeps: default_substeps(),
+            episode_seconds: None,
+            action_mode: ActionMode::default(),
+            termination: Termination::default(),
+            reward: RewardWeights::default(),
+            randomize: 0.0,
+            max_tilt_command: default_max_tilt_command(),
+        }
+    }
+
+    /// Sets physics and control rates in Hz; the physics rate must be a multiple of the control
+    /// rate ([`substeps_for`]).
+    pub fn with_rates(mut self, physics_hz: f64, control_hz: f64) -> Result<Self, ConfigError> {
+        self.substeps = substeps_for(physics_hz, control_hz)?;
+        self.sim.physics_dt = 1.0 / physics_hz;
+        Ok(self)
+    }
+
+    /// Checks every field (and the scenario and simulator settings).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.scenario.validate()?;
+        self.sim.validate()?;
+        if self.substeps == 0 {
+            return Err(ConfigError::invalid("substeps", "must be >= 1"));
+        }
+        if let Some(s) = self.episode_seconds {
+            positive("episode_seconds", s)?;
+        }
+        self.termination.validate()?;
+        self.reward.validate()?;
+        non_negative("randomize", self.randomize)?;
+        if self.randomize >= 1.0 {
+            return Err(ConfigError::invalid(
+                "randomize",
+                "must be < 1 (a fraction)",
+            ));
+        }
+        if self.randomize > 0.0 {
+            // Every randomised parameter lies between these two extremes (the product is
+            // monotonic in the factor), so `reset` can never draw an invalid plant.
+            let plant = self.scenario.params.apply(&self.sim.nominal)?;
+            for factor in [1.0 - self.randomize, 1.0 + self.randomize] {
+                plant.scaled(factor).validate().map_err(|e| {
+                    ConfigError::invalid(
+                        "randomize",
+                        format!(
+                            "scaling the plant's parameters by {factor} makes them invalid: {e}"
+                        ),
+                    )
+                })?;
+            }
+        }
+        Ok(positive("max_tilt_command", self.max_tilt_command)?)
+    }
+
+    /// Episode length in environment steps.
+    pub fn max_steps(&self) -> u64 {
+        let seconds = self.episode_seconds.unwrap_or(self.scenario.duration);
+        (seconds / self.control_dt()).round().max(1.0) as u64
+    }
+
+    /// Control period (one environment step), s.
+    pub fn control_dt(&self) -> f64 {
+        self.sim.physics_dt * self.substeps as f64
+    }
+}

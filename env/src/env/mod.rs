@@ -1,0 +1,278 @@
+//! The reinforcement-learning interface: `reset(seed)` / `step(action)`.
+//!
+//! An environment step holds the action for `substeps` physics steps (zero-order hold), then
+//! returns the observation, reward, `terminated` / `truncated` and an info record.
+//!
+//! * [`action`]: what the action components mean ([`ActionMode`], [`ActionScale`]) and the
+//!   attitude mode's inner loop ([`AttitudeLoop`]).
+//! * [`config`]: [`EnvConfig`] with its [`Termination`] limits, [`RewardWeights`] and rates
+//!   ([`substeps_for`]).
+//! * [`observation`](mod@observation): the observation vector and its inverse.
+//! * [`episode`]: [`EndReason`], [`EpisodeStats`], [`StepInfo`], [`StepResult`].
+//! * [`QuadEnv`] (here): one environment; a step decodes the action, applies it for the
+//!   substeps with the health check after each, observes, rewards and updates the statistics.
+
+pub mod action;
+pub mod config;
+pub mod episode;
+pub mod observation;
+
+pub use action::{ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, ACT_DIM};
+pub use config::{substeps_for, EnvConfig, RewardWeights, Termination};
+pub use episode::{EndReason, EpisodeStats, StepInfo, StepResult};
+pub use observation::{measurement_from_observation, observation, OBS_DIM};
+
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::actuator::Command;
+use crate::error::{ConfigError, StepError};
+use crate::mixer::RotorMixer;
+use crate::params::QuadParams;
+use crate::reference::RefPoint;
+use crate::sim::Simulator;
+use action::Actuation;
+use episode::tracking_errors;
+
+/// Seed of an environment reset without a seed before it was ever seeded.
+pub const DEFAULT_SEED: u64 = 0;
+
+/// A single quadcopter environment.
+///
+/// ```
+/// use quadsmc_env::{EnvConfig, QuadEnv, Scenario};
+/// let mut env = QuadEnv::new(EnvConfig::new(Scenario::preset("hover").unwrap())).unwrap();
+/// let obs = env.reset(Some(42));
+/// let hover = env.hover_action();
+/// let step = env.step(&hover).unwrap();
+/// assert!(!step.terminated && obs.len() == 24);
+/// ```
+#[derive(Debug)]
+pub struct QuadEnv {
+    config: EnvConfig,
+    sim: Simulator,
+    scale: ActionScale,
+    actuation: Actuation,
+    rng: ChaCha8Rng,
+    max_steps: u64,
+    steps: u64,
+    stats: EpisodeStats,
+    ended: Option<EndReason>,
+    was_reset: bool,
+    hover_action: [f64; ACT_DIM],
+    last_obs: [f32; OBS_DIM],
+}
+
+impl QuadEnv {
+    /// An environment without an attitude loop (not for [`ActionMode::Attitude`]).
+    pub fn new(config: EnvConfig) -> Result<Self, ConfigError> {
+        Self::with_attitude_loop(config, None)
+    }
+
+    /// An environment; [`ActionMode::Attitude`] needs `attitude_loop` (the other modes do not
+    /// use it).
+    pub fn with_attitude_loop(
+        mut config: EnvConfig,
+        attitude_loop: Option<Box<dyn AttitudeLoop>>,
+    ) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let actuation = match (config.action_mode, attitude_loop) {
+            (ActionMode::Attitude, Some(inner)) => Actuation::Attitude(inner),
+            (ActionMode::Attitude, None) => {
+                return Err(ConfigError::invalid(
+                    "action_mode",
+                    "`attitude` needs an attitude loop (quadsmc_controllers provides the MSMC one)",
+                ))
+            }
+            (ActionMode::RotorSpeeds | ActionMode::Wrench, _) => Actuation::Hold,
+        };
+        config.sim.actuator.mode = config.action_mode.actuator_mode();
+        let sim = Simulator::new(config.sim, config.scenario.clone())?;
+        let max_steps = config.max_steps();
+        let scale = ActionScale::new(&config);
+        let p = &config.sim.nominal;
+        let hover = Command::Wrench([p.m * p.g, 0.0, 0.0, 0.0]);
+        let hover_action = scale.action(hover, [0.0; 3], 0.0, &RotorMixer::new(p));
+        Ok(Self {
+            hover_action,
+            config,
+            sim,
+            scale,
+            actuation,
+            rng: ChaCha8Rng::seed_from_u64(DEFAULT_SEED),
+            max_steps,
+            steps: 0,
+            stats: EpisodeStats::default(),
+            ended: None,
+            was_reset: false,
+            last_obs: [0.0; OBS_DIM],
+        })
+    }
+
+    /// The configuration (with the actuator mode set from the action mode).
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The simulator inside: truth, plant, reference, time.
+    pub fn simulator(&self) -> &Simulator {
+        &self.sim
+    }
+
+    /// Steps per episode.
+    pub fn max_steps(&self) -> u64 {
+        self.max_steps
+    }
+
+    /// The normalised action that holds a hover with the nominal vehicle.
+    pub fn hover_action(&self) -> [f64; ACT_DIM] {
+        self.hover_action
+    }
+
+    /// Starts an episode. `Some(seed)` reseeds the episode generator; `None` draws the next
+    /// episode from it (gymnasium's semantics). Returns the first observation.
+    pub fn reset(&mut self, seed: Option<u64>) -> [f32; OBS_DIM] {
+        if let Some(s) = seed {
+            self.rng = ChaCha8Rng::seed_from_u64(s);
+        }
+        let episode_seed = self.rng.next_u64();
+        let mut params = self
+            .sim
+            .scenario()
+            .params
+            .apply(&self.config.sim.nominal)
+            .expect("validated");
+        if self.config.randomize > 0.0 {
+            let mut rr = ChaCha8Rng::seed_from_u64(episode_seed ^ 0x005e_ed0f_d0a1_u64);
+            let r = self.config.randomize;
+            for name in QuadParams::NAMES.iter().filter(|n| **n != "g") {
+                let f = 1.0 + r * (2.0 * rr.random::<f64>() - 1.0);
+                let v = params.get(name).expect("known") * f;
+                params
+                    .set(name, v)
+                    .expect("a positive factor keeps parameters valid");
+            }
+        }
+        self.sim.reset_with_params(episode_seed, params);
+        self.actuation.reset();
+        self.steps = 0;
+        self.stats = EpisodeStats::default();
+        self.ended = None;
+        self.was_reset = true;
+        let m = self.sim.measure();
+        self.last_obs = observation(&m, &self.sim.reference());
+        self.last_obs
+    }
+
+    /// The latest observation.
+    pub fn last_obs(&self) -> &[f32; OBS_DIM] {
+        &self.last_obs
+    }
+
+    /// Checks an action's length and finiteness.
+    pub fn check_action(action: &[f64]) -> Result<(), StepError> {
+        if action.len() != ACT_DIM {
+            return Err(StepError::ActionShape {
+                expected: ACT_DIM,
+                got: action.len(),
+            });
+        }
+        if let Some((index, &value)) = action.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(StepError::NonFiniteAction { index, value });
+        }
+        Ok(())
+    }
+
+    /// One environment step: the action held for `substeps` physics steps.
+    pub fn step(&mut self, action: &[f64]) -> Result<StepResult, StepError> {
+        self.check_step(action)?;
+        let a: [f64; ACT_DIM] = std::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
+        let mut end = self.apply(&a);
+        self.steps += 1;
+        let truth = self.sim.truth();
+        let r = self.sim.reference();
+        let control_dt = self.config.control_dt();
+        let errors = if truth.is_finite() {
+            tracking_errors(&truth, &r)
+        } else {
+            [f64::NAN; 4]
+        };
+        let terminated = end.is_some();
+        let reward = self.config.reward.reward(
+            (&truth, &r, &errors),
+            &a,
+            &self.hover_action,
+            control_dt,
+            terminated,
+        );
+        self.stats
+            .record(self.steps, control_dt, &errors, reward, terminated);
+        let truncated = !terminated && self.steps >= self.max_steps;
+        if truncated {
+            end = Some(EndReason::TimeLimit);
+        }
+        self.ended = end;
+        self.last_obs = self.observe(&r);
+        Ok(StepResult {
+            obs: self.last_obs,
+            reward,
+            terminated,
+            truncated,
+            info: StepInfo {
+                time: self.sim.time(),
+                errors,
+                end,
+                stats: self.stats,
+            },
+        })
+    }
+
+    /// Refuses a malformed action and a step outside an episode.
+    fn check_step(&self, action: &[f64]) -> Result<(), StepError> {
+        Self::check_action(action)?;
+        if !self.was_reset {
+            return Err(StepError::NotReset);
+        }
+        if let Some(reason) = self.ended {
+            return Err(StepError::EpisodeOver {
+                reason: reason.name().into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Decodes the clipped action `a` and applies it for `substeps` physics steps, stopping at
+    /// the first step after which the episode must end (and returning why).
+    fn apply(&mut self, a: &[f64; ACT_DIM]) -> Option<EndReason> {
+        let mut decoded = self.actuation.decode(&self.scale, a);
+        for _ in 0..self.config.substeps {
+            let command = decoded.command(&mut self.sim);
+            self.sim.step(command);
+            if let Some(end) = self.config.termination.check(&self.sim) {
+                return Some(end);
+            }
+        }
+        None
+    }
+
+    /// The observation now against reference `r`; a diverged state gives a finite placeholder
+    /// (zeros) so no NaN reaches a learner (the episode has ended with `non_finite`).
+    fn observe(&mut self, r: &RefPoint) -> [f32; OBS_DIM] {
+        let m = self.sim.measure();
+        if m.is_finite() {
+            observation(&m, r)
+        } else {
+            [0.0; OBS_DIM]
+        }
+    }
+
+    /// The true tracking errors `[x, y, z, ψ]` now (ψ continuous), as `info.errors` reports them.
+    pub fn errors(&self) -> [f64; 4] {
+        tracking_errors(&self.sim.truth(), &self.sim.reference())
+    }
+
+    /// Whether the episode has ended (and why).
+    pub fn ended(&self) -> Option<EndReason> {
+        self.ended
+    }
+}
