@@ -11,7 +11,9 @@
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use quadsmc_controllers::tuning::{tune, BoundaryHandling, Cost, Observer, Progress, TuningProblem};
+use quadsmc_controllers::tuning::{
+    tune, BoundaryHandling, Cost, Observer, Progress, TuningProblem,
+};
 use quadsmc_controllers::{LawKind, SmcGains};
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
 use std::ops::ControlFlow;

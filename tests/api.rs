@@ -77,7 +77,10 @@ fn bad_input_is_an_error_that_names_the_problem() {
     assert!(e.contains("lqr") && e.contains("se3"), "{e}");
     let e = "sigmoid".parse::<LawKind>().unwrap_err().to_string();
     assert!(e.contains("sigmoid"), "{e}");
-    let e = "round".parse::<SmoothSignBoundary>().unwrap_err().to_string();
+    let e = "round"
+        .parse::<SmoothSignBoundary>()
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("round") && e.contains("exp_inv_eps"), "{e}");
     let e = SlidingSurface::new(f64::NAN).unwrap_err().to_string();
     assert!(e.contains("lambda"), "{e}");

@@ -32,7 +32,9 @@ pub enum OutputMode {
     Wrench,
     /// `Command::RotorSpeeds` through the nominal mixer, limited to `[0, omega_max]`.
     RotorSpeeds {
+        /// Upper rotor speed ω_max, rad/s.
         omega_max: f64,
+        /// How a wrench that does not fit is cut down.
         allocation: Allocation,
     },
 }

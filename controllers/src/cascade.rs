@@ -36,7 +36,10 @@ pub enum SetpointRates {
     /// A critically damped second-order filter of bandwidth `bandwidth` (rad/s) on each
     /// set-point, `p'' = ω²(φd − p) − 2ω p'`, whose `p'` and `p''` are used as the rate and the
     /// acceleration (the error itself stays `φ − φd`).
-    Filtered { bandwidth: f64 },
+    Filtered {
+        /// Filter bandwidth ω, rad/s.
+        bandwidth: f64,
+    },
 }
 
 /// Which yaw eq 27 rotates the horizontal force demand by.

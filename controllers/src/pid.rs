@@ -82,7 +82,7 @@ impl PidGains {
         non_negative("pid.position_integral_limit", self.position_integral_limit)?;
         non_negative("pid.position_integral_zone", self.position_integral_zone)?;
         non_negative("pid.attitude_integral_limit", self.attitude_integral_limit)?;
-        positive("pid.tilt_limit", self.tilt_limit)
+        Ok(positive("pid.tilt_limit", self.tilt_limit)?)
     }
 }
 

@@ -18,7 +18,7 @@ use std::path::Path;
 
 use crate::error::{non_negative, positive, ControlError};
 use crate::model::CHANNELS;
-use crate::reaching::{SmoothSignBoundary, Law, LawKind};
+use crate::reaching::{Law, LawKind, SmoothSignBoundary};
 use crate::surface::SlidingSurface;
 
 /// Default S-SMC boundary layer μ. **Choice** (docs/PAPER.md §3): the paper gives no value; 0.1 is

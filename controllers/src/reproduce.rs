@@ -20,7 +20,7 @@ use crate::metrics::{performance_improvement, FlightMetrics, MetricOptions};
 use crate::model::CHANNELS;
 use crate::paper_model::fly_paper_model;
 use crate::presets::SmcGains;
-use crate::reaching::{SmoothSignBoundary, LawKind};
+use crate::reaching::{LawKind, SmoothSignBoundary};
 use crate::runner::{FlightJob, FlightOptions, StopConditions, StopReason};
 use crate::smc::SlidingModeController;
 use crate::spec::ControllerSpec;

@@ -53,11 +53,22 @@ pub enum StopReason {
     /// The state (or the controller's command) stopped being finite.
     NonFinite,
     /// `|e|` of `channel` (a name of [`CHANNELS`]) passed its bound.
-    ErrorBound { channel: String, value: f64 },
+    ErrorBound {
+        /// The channel's name.
+        channel: String,
+        /// Its `|e|` then (rad or m).
+        value: f64,
+    },
     /// The vehicle tilted past the bound, rad.
-    Tilt { tilt: f64 },
+    Tilt {
+        /// The tilt, rad.
+        tilt: f64,
+    },
     /// It hit the ground faster than the bound, m/s.
-    GroundImpact { speed: f64 },
+    GroundImpact {
+        /// The downward speed, m/s.
+        speed: f64,
+    },
 }
 
 /// How much of the flight is kept beyond the signals the metrics need.

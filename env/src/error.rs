@@ -125,7 +125,10 @@ pub fn non_negative(field: &str, value: f64) -> Result<(), FieldError> {
 /// Checks that `value` is finite.
 pub fn finite(field: &str, value: f64) -> Result<(), FieldError> {
     if !value.is_finite() {
-        return Err(FieldError::new(field, format!("must be finite, got {value}")));
+        return Err(FieldError::new(
+            field,
+            format!("must be finite, got {value}"),
+        ));
     }
     Ok(())
 }

@@ -21,8 +21,8 @@ pub mod actuator;
 pub mod dynamics;
 pub mod error;
 pub mod math;
-mod named;
 pub mod mixer;
+mod named;
 pub mod params;
 pub mod plant;
 pub mod state;
@@ -45,9 +45,9 @@ pub mod sim;
 pub use sim::{SimConfig, Simulator};
 pub mod env;
 pub use env::{
-    measurement_from_observation, observation, substeps_for, ActionMode, ActionScale,
-    AttitudeLoop, AttitudeTarget, EndReason, EnvConfig, EpisodeStats, QuadEnv, RewardWeights,
-    StepInfo, StepResult, Termination, ACT_DIM, OBS_DIM,
+    measurement_from_observation, observation, substeps_for, ActionMode, ActionScale, AttitudeLoop,
+    AttitudeTarget, EndReason, EnvConfig, EpisodeStats, QuadEnv, RewardWeights, StepInfo,
+    StepResult, Termination, ACT_DIM, OBS_DIM,
 };
 pub mod vec_env;
 pub use vec_env::VecEnv;

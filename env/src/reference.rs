@@ -17,28 +17,41 @@ use crate::error::{finite, positive, ConfigError};
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
     /// `value` for all t.
-    Constant { value: f64 },
+    Constant {
+        /// The value (m or rad).
+        value: f64,
+    },
     /// `from` before `time`, `to` from `time` on (derivatives zero: the step's impulse is not
     /// fed forward).
     Step {
+        /// Time of the step, s.
         #[serde(default)]
         time: f64,
+        /// Value before it (m or rad).
         #[serde(default)]
         from: f64,
+        /// Value from it on.
         to: f64,
     },
     /// `offset + amplitude sin(2π t / period + phase)`.
     Sine {
+        /// Mean value (m or rad).
         #[serde(default)]
         offset: f64,
+        /// Amplitude, in the value's unit.
         amplitude: f64,
+        /// Period, s.
         period: f64,
+        /// Phase, rad.
         #[serde(default)]
         phase: f64,
     },
     /// Linear between `points` `[t, value]` (times increasing), constant outside; the
     /// derivative at a corner is the slope of the segment that starts there.
-    PiecewiseLinear { points: Vec<[f64; 2]> },
+    PiecewiseLinear {
+        /// `[t, value]` pairs, t in s, increasing.
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl Signal {

@@ -719,7 +719,11 @@ mod tests {
 
     #[test]
     fn positions_stay_in_bounds_under_every_rule() {
-        for boundary in [BoundaryHandling::Absorb, BoundaryHandling::Clamp, BoundaryHandling::Reflect] {
+        for boundary in [
+            BoundaryHandling::Absorb,
+            BoundaryHandling::Clamp,
+            BoundaryHandling::Reflect,
+        ] {
             let config = PsoConfig {
                 boundary,
                 initial_velocity: 3.0, // throws particles far out
@@ -747,18 +751,39 @@ mod tests {
 
     #[test]
     fn confine_rules() {
-        assert_eq!(confine(2.5, 1.0, 0.0, 2.0, BoundaryHandling::Absorb), (2.0, 0.0));
-        assert_eq!(confine(-0.5, -1.0, 0.0, 2.0, BoundaryHandling::Clamp), (0.0, -1.0));
-        assert_eq!(confine(2.5, 1.0, 0.0, 2.0, BoundaryHandling::Reflect), (1.5, -1.0));
-        assert_eq!(confine(-0.5, -1.0, 0.0, 2.0, BoundaryHandling::Reflect), (0.5, 1.0));
+        assert_eq!(
+            confine(2.5, 1.0, 0.0, 2.0, BoundaryHandling::Absorb),
+            (2.0, 0.0)
+        );
+        assert_eq!(
+            confine(-0.5, -1.0, 0.0, 2.0, BoundaryHandling::Clamp),
+            (0.0, -1.0)
+        );
+        assert_eq!(
+            confine(2.5, 1.0, 0.0, 2.0, BoundaryHandling::Reflect),
+            (1.5, -1.0)
+        );
+        assert_eq!(
+            confine(-0.5, -1.0, 0.0, 2.0, BoundaryHandling::Reflect),
+            (0.5, 1.0)
+        );
         // Far out: folded back into the box.
         let (x, _) = confine(7.5, 8.0, 0.0, 2.0, BoundaryHandling::Reflect);
         assert!((x - 0.5).abs() < 1e-12, "{x}");
         assert_eq!(
-            confine(f64::INFINITY, f64::INFINITY, 0.0, 2.0, BoundaryHandling::Reflect),
+            confine(
+                f64::INFINITY,
+                f64::INFINITY,
+                0.0,
+                2.0,
+                BoundaryHandling::Reflect
+            ),
             (2.0, 0.0)
         );
-        assert_eq!(confine(1.0, 0.3, 0.0, 2.0, BoundaryHandling::Reflect), (1.0, 0.3));
+        assert_eq!(
+            confine(1.0, 0.3, 0.0, 2.0, BoundaryHandling::Reflect),
+            (1.0, 0.3)
+        );
     }
 
     #[test]

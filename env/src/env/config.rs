@@ -87,9 +87,7 @@ impl Termination {
             return Some(EndReason::Tilt);
         }
         let p = s.position;
-        if p.x.hypot(p.y) > self.max_horizontal
-            || p.z < self.altitude[0]
-            || p.z > self.altitude[1]
+        if p.x.hypot(p.y) > self.max_horizontal || p.z < self.altitude[0] || p.z > self.altitude[1]
         {
             return Some(EndReason::OutOfBounds);
         }

@@ -76,16 +76,15 @@ impl QuadEnv {
         attitude_loop: Option<Box<dyn AttitudeLoop>>,
     ) -> Result<Self, ConfigError> {
         config.validate()?;
-        let actuation = match (config.action_mode, attitude_loop) {
-            (ActionMode::Attitude, Some(inner)) => Actuation::Attitude(inner),
-            (ActionMode::Attitude, None) => {
-                return Err(ConfigError::invalid(
+        let actuation =
+            match (config.action_mode, attitude_loop) {
+                (ActionMode::Attitude, Some(inner)) => Actuation::Attitude(inner),
+                (ActionMode::Attitude, None) => return Err(ConfigError::invalid(
                     "action_mode",
                     "`attitude` needs an attitude loop (quadsmc_controllers provides the MSMC one)",
-                ))
-            }
-            (ActionMode::RotorSpeeds | ActionMode::Wrench, _) => Actuation::Hold,
-        };
+                )),
+                (ActionMode::RotorSpeeds | ActionMode::Wrench, _) => Actuation::Hold,
+            };
         config.sim.actuator.mode = config.action_mode.actuator_mode();
         let sim = Simulator::new(config.sim, config.scenario.clone())?;
         let max_steps = config.max_steps();
