@@ -9,7 +9,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::PyErr;
-use quadsmc_env::{ConfigError, StepError};
+use quadsmc_env::{ConfigError, FieldError, StepError};
 
 pub fn config_error(e: ConfigError) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -21,7 +21,7 @@ pub fn step_error(e: StepError) -> PyErr {
 
 /// `ValueError("invalid `field`: reason")`.
 pub fn invalid(field: &str, reason: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(format!("invalid value for `{field}`: {reason}"))
+    PyValueError::new_err(FieldError::new(field, reason.to_string()).to_string())
 }
 
 /// The message of a panic payload.
