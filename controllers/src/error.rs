@@ -1,5 +1,6 @@
 //! Errors of controller configuration. Every variant names the offending field or value.
 
+use quadsmc_env::error::UnknownName;
 use quadsmc_env::{ConfigError, FieldError};
 use thiserror::Error;
 
@@ -14,15 +15,8 @@ pub enum ControlError {
     #[error(transparent)]
     Invalid(#[from] FieldError),
     /// A name (reaching law, controller, boundary form) that is not known.
-    #[error("unknown {kind} `{name}` (expected one of: {expected})")]
-    Unknown {
-        /// What was named (`controller`, `reaching law`, ...).
-        kind: &'static str,
-        /// The name given.
-        name: String,
-        /// The accepted names, comma-separated.
-        expected: String,
-    },
+    #[error(transparent)]
+    Unknown(#[from] UnknownName),
     /// A flat parameter vector of the wrong length.
     #[error("{what} needs {expected} values, got {got}")]
     Length {
@@ -54,10 +48,6 @@ impl ControlError {
 
     /// An unknown `name` of a `kind` whose accepted names are `expected`.
     pub fn unknown(kind: &'static str, name: impl Into<String>, expected: &[&str]) -> Self {
-        Self::Unknown {
-            kind,
-            name: name.into(),
-            expected: expected.join(", "),
-        }
+        Self::Unknown(UnknownName::new(kind, name, expected))
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! A field outside its valid range is a [`FieldError`] everywhere in the workspace: the env's
 //! [`ConfigError`], the controllers' and the tuner's errors each wrap it in one variant, so the
-//! checks below ([`positive`], [`non_negative`], [`finite`]) serve all three through `?`.
+//! checks below ([`positive`], [`non_negative`], [`finite`]) serve all three through `?`. An
+//! unknown name is an [`UnknownName`] in the env's and the controllers' errors alike.
 
 use thiserror::Error;
 
@@ -32,6 +33,35 @@ impl FieldError {
     }
 }
 
+/// A name (of a scenario, backend, mode, controller, ...) that is not one of the known ones.
+///
+/// ```
+/// use quadsmc_env::error::UnknownName;
+/// let e = UnknownName::new("backend", "ode", &["rapier", "analytic"]);
+/// assert_eq!(e.to_string(), "unknown backend `ode` (expected one of: rapier, analytic)");
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+#[error("unknown {kind} `{name}` (expected one of: {expected})")]
+pub struct UnknownName {
+    /// What was named (`backend`, `action mode`, ...).
+    pub kind: &'static str,
+    /// The name given.
+    pub name: String,
+    /// The accepted names, comma-separated.
+    pub expected: String,
+}
+
+impl UnknownName {
+    /// `name` is not a known `kind`; `expected` lists the known ones.
+    pub fn new(kind: &'static str, name: impl Into<String>, expected: &[&str]) -> Self {
+        Self {
+            kind,
+            name: name.into(),
+            expected: expected.join(", "),
+        }
+    }
+}
+
 /// A configuration (parameters, scenario, environment) that cannot be used.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ConfigError {
@@ -39,15 +69,8 @@ pub enum ConfigError {
     #[error(transparent)]
     Invalid(#[from] FieldError),
     /// A name (scenario, backend, mode, parameter) that is not known.
-    #[error("unknown {kind} `{name}` (expected one of: {expected})")]
-    Unknown {
-        /// What was named (`backend`, `action mode`, ...).
-        kind: &'static str,
-        /// The name given.
-        name: String,
-        /// The accepted names, comma-separated.
-        expected: String,
-    },
+    #[error(transparent)]
+    Unknown(#[from] UnknownName),
     /// A scenario or preset file that could not be read or parsed.
     #[error("cannot read `{path}`: {reason}")]
     File {
@@ -66,11 +89,7 @@ impl ConfigError {
 
     /// An unknown `name` of a `kind` whose accepted names are `expected`.
     pub fn unknown(kind: &'static str, name: impl Into<String>, expected: &[&str]) -> Self {
-        Self::Unknown {
-            kind,
-            name: name.into(),
-            expected: expected.join(", "),
-        }
+        Self::Unknown(UnknownName::new(kind, name, expected))
     }
 }
 
