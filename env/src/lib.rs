@@ -44,10 +44,12 @@ pub use scenario::{ParamVariation, Scenario};
 pub mod sim;
 pub use sim::{SimConfig, Simulator};
 pub mod env;
+// The observation functions by their module's path, so that the crate root does not also
+// re-export the `env::observation` module under the function's name.
+pub use env::observation::{measurement_from_observation, observation, OBS_DIM};
 pub use env::{
-    measurement_from_observation, observation, substeps_for, ActionMode, ActionScale, AttitudeLoop,
-    AttitudeTarget, EndReason, EnvConfig, EpisodeStats, QuadEnv, RewardWeights, StepInfo,
-    StepResult, Termination, ACT_DIM, OBS_DIM,
+    substeps_for, ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig,
+    EpisodeStats, QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
 };
 pub mod vec_env;
 pub use vec_env::VecEnv;

@@ -100,7 +100,7 @@ pub struct StepInfo {
 /// What one step returns.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepResult {
-    /// The observation after the step ([`observation()`](crate::observation())).
+    /// The observation after the step ([`observation`](crate::observation)).
     pub obs: [f32; OBS_DIM],
     /// The step's reward ([`RewardWeights`](crate::RewardWeights)).
     pub reward: f64,
