@@ -32,7 +32,9 @@ pub enum OutputMode {
     Wrench,
     /// `Command::RotorSpeeds` through the nominal mixer, limited to `[0, omega_max]`.
     RotorSpeeds {
+        /// Upper rotor speed ω_max, rad/s.
         omega_max: f64,
+        /// How a wrench that does not fit is cut down.
         allocation: Allocation,
     },
 }
@@ -50,6 +52,7 @@ impl OutputMode {
         }
     }
 
+    /// Checks `omega_max` (field `output.omega_max`).
     pub fn validate(&self) -> Result<(), ControlError> {
         if let OutputMode::RotorSpeeds { omega_max, .. } = self {
             positive("output.omega_max", *omega_max)?;
@@ -77,6 +80,7 @@ pub struct OutputStage {
 }
 
 impl OutputStage {
+    /// The stage for a vehicle with nominal parameters `params`.
     pub fn new(params: &QuadParams, mode: OutputMode) -> Self {
         Self {
             mixer: RotorMixer::new(params),
@@ -84,10 +88,12 @@ impl OutputStage {
         }
     }
 
+    /// The output mode.
     pub fn mode(&self) -> OutputMode {
         self.mode
     }
 
+    /// The nominal mixer.
     pub fn mixer(&self) -> &RotorMixer {
         &self.mixer
     }

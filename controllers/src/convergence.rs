@@ -110,11 +110,17 @@ impl ConvergenceOptions {
 /// set-points for φ, θ), m²·s for the position.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ChannelIse {
+    /// Roll, rad²·s.
     pub phi: f64,
+    /// Pitch, rad²·s.
     pub theta: f64,
+    /// Yaw (unwrapped), rad²·s.
     pub psi: f64,
+    /// x, m²·s.
     pub x: f64,
+    /// y, m²·s.
     pub y: f64,
+    /// z (altitude), m²·s.
     pub z: f64,
 }
 
@@ -146,6 +152,7 @@ pub struct ConvergenceRow {
     pub cf1: f64,
     /// The disturbed-flight cost CF2 (eq 53): the sum of the channels' MSE.
     pub cf2: f64,
+    /// ISE per channel, of the flown part.
     pub ise: ChannelIse,
     /// Whether the flight ran its whole length (it stops early only on a non-finite state).
     pub completed: bool,
@@ -163,6 +170,7 @@ pub struct ConvergenceStudy {
     pub scenario: String,
     /// Control rate, Hz.
     pub control_hz: u32,
+    /// The flights, controllers × backends × physics rates, then the simplified-model rows.
     pub rows: Vec<ConvergenceRow>,
 }
 

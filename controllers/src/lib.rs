@@ -21,6 +21,8 @@
 //! * [`tuning`]: PSO gain tuning; [`tuning::TuneOptions`] is a run's settings by name, what
 //!   every front end builds from.
 
+#![warn(missing_docs)]
+
 pub mod allocation;
 pub mod attitude_loop;
 pub mod cascade;
@@ -54,7 +56,7 @@ pub use model::{ControlModel, CHANNELS};
 pub use pid::{PidController, PidGains};
 pub use presets::SmcGains;
 pub use reaching::{
-    Boundary, Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw,
+    Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw, SmoothSignBoundary,
     SmoothSignLaw,
 };
 pub use runner::{

@@ -42,10 +42,12 @@ impl PaperModel {
         }
     }
 
+    /// `X = [φ, θ, ψ, x, y, z]` (rad, m).
     pub fn outputs(&self) -> [f64; 6] {
         self.x
     }
 
+    /// `X'` (rad/s, m/s).
     pub fn rates(&self) -> [f64; 6] {
         self.v
     }
@@ -111,10 +113,13 @@ pub fn fly_paper_model(
 /// [`fly_paper_model_observed`] before the step.
 #[derive(Clone, Copy, Debug)]
 pub struct PaperInstant<'a> {
+    /// Time since the start, s.
     pub time: f64,
     /// True `X = [φ, θ, ψ, x, y, z]`.
     pub outputs: &'a [f64; 6],
+    /// The scenario's reference at this instant.
     pub reference: &'a RefPoint,
+    /// What the controller commanded at this instant.
     pub output: &'a ControlOutput,
 }
 

@@ -1,7 +1,9 @@
 //! What the front ends (the examples, the Python binding) build from the core: tuning options,
 //! partial gain dicts, the attitude-mode environment, the flight-size guard.
 
-use quadsmc_controllers::tuning::{tune, Boundary, Cost, PsoConfig, TuneOptions, TuningProblem};
+use quadsmc_controllers::tuning::{
+    tune, BoundaryHandling, Cost, PsoConfig, TuneOptions, TuningProblem,
+};
 use quadsmc_controllers::*;
 use quadsmc_env::*;
 
@@ -44,7 +46,7 @@ fn tune_options_apply_fix_and_bounds_in_order() {
         bounds: vec![("k".into(), [0.0, 5.0]), ("k_psi".into(), [1.0, 2.0])],
         lower: 0.5,
         upper: 50.0,
-        boundary: Boundary::Reflect,
+        boundary: BoundaryHandling::Reflect,
         ground: true,
         cost: Some(Cost::Cf2),
         ..TuneOptions::default()
@@ -57,7 +59,7 @@ fn tune_options_apply_fix_and_bounds_in_order() {
     for (d, b) in pso.bounds.iter().enumerate() {
         assert_eq!(*b, if d == k3 { [1.0, 2.0] } else { [0.0, 5.0] });
     }
-    assert_eq!(pso.boundary, Boundary::Reflect);
+    assert_eq!(pso.boundary, BoundaryHandling::Reflect);
     assert!(problem.sim.plant.ground);
     assert_eq!(problem.cost, Cost::Cf2);
 }

@@ -12,19 +12,24 @@
 //!   parameter variation) or loaded from JSON/TOML.
 //! * [`Simulator`]: one physics step at a time, truth and noisy measurement.
 //! * [`QuadEnv`] / [`VecEnv`]: the reinforcement-learning interface, single and vectorised.
+//! * [`error`]: [`ConfigError`], [`StepError`] and the [`FieldError`] every crate shares;
+//!   [`named_enum!`]: the names of the unit enums.
+
+#![warn(missing_docs)]
 
 pub mod actuator;
 pub mod dynamics;
 pub mod error;
 pub mod math;
 pub mod mixer;
+mod named;
 pub mod params;
 pub mod plant;
 pub mod state;
 
 pub use actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
 pub use dynamics::{loads, Loads, PlantInput};
-pub use error::{ConfigError, StepError};
+pub use error::{ConfigError, FieldError, StepError};
 pub use mixer::{RotorMixer, Wrench};
 pub use params::QuadParams;
 pub use plant::{AnalyticPlant, BackendKind, Plant, PlantConfig, RapierPlant, RapierSettings};
@@ -39,10 +44,12 @@ pub use scenario::{ParamVariation, Scenario};
 pub mod sim;
 pub use sim::{control_substeps, SimConfig, SimOptions, Simulator};
 pub mod env;
+// The observation functions by their module's path, so that the crate root does not also
+// re-export the `env::observation` module under the function's name.
+pub use env::observation::{measurement_from_observation, observation, OBS_DIM};
 pub use env::{
-    measurement_from_observation, observation, ActionMode, ActionScale, AttitudeLoop, EndReason,
-    EnvConfig, EpisodeStats, QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
-    OBS_DIM,
+    ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig, EpisodeStats,
+    QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
 };
 pub mod vec_env;
 pub use vec_env::VecEnv;

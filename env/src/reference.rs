@@ -17,28 +17,41 @@ use crate::error::{finite, positive, ConfigError};
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Signal {
     /// `value` for all t.
-    Constant { value: f64 },
+    Constant {
+        /// The value (m or rad).
+        value: f64,
+    },
     /// `from` before `time`, `to` from `time` on (derivatives zero: the step's impulse is not
     /// fed forward).
     Step {
+        /// Time of the step, s.
         #[serde(default)]
         time: f64,
+        /// Value before it (m or rad).
         #[serde(default)]
         from: f64,
+        /// Value from it on.
         to: f64,
     },
     /// `offset + amplitude sin(2π t / period + phase)`.
     Sine {
+        /// Mean value (m or rad).
         #[serde(default)]
         offset: f64,
+        /// Amplitude, in the value's unit.
         amplitude: f64,
+        /// Period, s.
         period: f64,
+        /// Phase, rad.
         #[serde(default)]
         phase: f64,
     },
     /// Linear between `points` `[t, value]` (times increasing), constant outside; the
     /// derivative at a corner is the slope of the segment that starts there.
-    PiecewiseLinear { points: Vec<[f64; 2]> },
+    PiecewiseLinear {
+        /// `[t, value]` pairs, t in s, increasing.
+        points: Vec<[f64; 2]>,
+    },
 }
 
 impl Signal {
@@ -83,11 +96,11 @@ impl Signal {
     /// Checks finiteness, positive periods and increasing, non-empty point lists.
     pub fn validate(&self, field: &str) -> Result<(), ConfigError> {
         match self {
-            Signal::Constant { value } => finite(&format!("{field}.value"), *value),
+            Signal::Constant { value } => Ok(finite(&format!("{field}.value"), *value)?),
             Signal::Step { time, from, to } => {
                 finite(&format!("{field}.time"), *time)?;
                 finite(&format!("{field}.from"), *from)?;
-                finite(&format!("{field}.to"), *to)
+                Ok(finite(&format!("{field}.to"), *to)?)
             }
             Signal::Sine {
                 offset,
@@ -98,7 +111,7 @@ impl Signal {
                 finite(&format!("{field}.offset"), *offset)?;
                 finite(&format!("{field}.amplitude"), *amplitude)?;
                 positive(&format!("{field}.period"), *period)?;
-                finite(&format!("{field}.phase"), *phase)
+                Ok(finite(&format!("{field}.phase"), *phase)?)
             }
             Signal::PiecewiseLinear { points } => {
                 if points.is_empty() {
@@ -127,8 +140,11 @@ impl Signal {
 /// derivatives.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RefPoint {
+    /// Position `[x, y, z]`, m.
     pub position: [f64; 3],
+    /// Velocity, m/s.
     pub velocity: [f64; 3],
+    /// Acceleration, m/s².
     pub acceleration: [f64; 3],
     /// `[ψd, ψd', ψd'']`.
     pub yaw: [f64; 3],
@@ -138,9 +154,13 @@ pub struct RefPoint {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Reference {
+    /// x, m.
     pub x: Signal,
+    /// y, m.
     pub y: Signal,
+    /// z (up), m.
     pub z: Signal,
+    /// Yaw ψ, rad.
     pub yaw: Signal,
 }
 
@@ -156,6 +176,7 @@ impl Reference {
         }
     }
 
+    /// The reference at time `t`, s.
     #[inline]
     pub fn sample(&self, t: f64) -> RefPoint {
         let (x, vx, ax) = self.x.eval(t);
@@ -170,6 +191,7 @@ impl Reference {
         }
     }
 
+    /// Checks the four signals (fields named `reference.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.x.validate("reference.x")?;
         self.y.validate("reference.y")?;

@@ -28,7 +28,9 @@ const CONTACT_HEIGHT: f64 = 5e-3;
 pub struct SimConfig {
     /// Physics step, s (1 ms, the paper's).
     pub physics_dt: f64,
+    /// Backend and ground.
     pub plant: PlantConfig,
+    /// Actuator mode, rotor speed limit and motor lag.
     pub actuator: ActuatorConfig,
     /// The nominal vehicle (Table 1): what controllers assume, and what the plant is before the
     /// scenario's parameter variation.
@@ -47,6 +49,7 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// Checks the physics step, actuator and nominal parameters.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("physics_dt", self.physics_dt)?;
         self.actuator.validate()?;
@@ -115,8 +118,16 @@ impl SimOptions {
     }
 }
 
-/// Physics steps per control step for the two rates: `physics_hz / control_hz`, which must be a
-/// whole number ≥ 1 (the controller acts on physics steps).
+/// Physics steps per control step for rates `physics_hz` and `control_hz`, Hz: both finite and
+/// positive, the physics rate a whole multiple of the control rate (the controller acts on
+/// physics steps). The one place this check is written: the env, the runner and the Python
+/// front ends all call it.
+///
+/// ```
+/// use quadsmc_env::control_substeps;
+/// assert_eq!(control_substeps(1000.0, 100.0), Ok(10));
+/// assert!(control_substeps(1000.0, 300.0).unwrap_err().to_string().contains("whole multiple"));
+/// ```
 pub fn control_substeps(physics_hz: f64, control_hz: f64) -> Result<usize, ConfigError> {
     positive("physics_hz", physics_hz)?;
     positive("control_hz", control_hz)?;
@@ -159,6 +170,7 @@ pub struct Simulator {
 }
 
 impl Simulator {
+    /// A simulator of `scenario` (validated with `config`); call [`reset`](Self::reset) before stepping.
     pub fn new(config: SimConfig, scenario: Scenario) -> Result<Self, ConfigError> {
         config.validate()?;
         scenario.validate()?;
@@ -258,10 +270,12 @@ impl Simulator {
         self.steps as f64 * self.config.physics_dt
     }
 
+    /// Physics steps since the last reset.
     pub fn steps(&self) -> u64 {
         self.steps
     }
 
+    /// Physics step, s.
     pub fn dt(&self) -> f64 {
         self.config.physics_dt
     }
@@ -294,10 +308,12 @@ impl Simulator {
         self.scenario.reference.sample(self.time())
     }
 
+    /// The scenario flown.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
 
+    /// The settings.
     pub fn config(&self) -> &SimConfig {
         &self.config
     }
@@ -312,10 +328,12 @@ impl Simulator {
         &self.plant_params
     }
 
+    /// The actuator and its motor state.
     pub fn actuator(&self) -> &Actuator {
         &self.actuator
     }
 
+    /// The integrating backend.
     pub fn plant(&self) -> &Plant {
         &self.plant
     }

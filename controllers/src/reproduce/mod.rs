@@ -52,7 +52,7 @@ use crate::error::{positive, ControlError};
 use crate::metrics::{FlightMetrics, MetricOptions};
 use crate::paper_model::{fly_paper_model_observed, PaperInstant};
 use crate::presets::SmcGains;
-use crate::reaching::{Boundary, LawKind};
+use crate::reaching::{LawKind, SmoothSignBoundary};
 use crate::runner::{Flight, FlightJob, FlightOptions, Record, StopConditions, StopReason};
 use crate::spec::ControllerSpec;
 
@@ -214,7 +214,7 @@ struct Setup {
     simulator: bool,
     cascade: CascadeOptions,
     stop: StopConditions,
-    boundary: Option<Boundary>,
+    boundary: Option<SmoothSignBoundary>,
     /// Actuation other than the options' (the `ideal` comparison of a `rotors` run).
     actuation: Option<Actuation>,
 }
@@ -588,7 +588,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
                  delta^2 = exp(-1/eps), in the main section's set-up ({}).",
                 main_setup.name
             ),
-            boundary: Some(Boundary::ExpInvEps),
+            boundary: Some(SmoothSignBoundary::ExpInvEps),
             ..main_setup.clone()
         };
         let ideal = Setup {

@@ -33,7 +33,7 @@ pub use cost::{Cost, CostTerm, Metric};
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
 pub use options::TuneOptions;
 pub use pso::{
-    minimize, minimize_batch, Boundary, IterationRecord, Observer, OnIteration, Progress,
+    minimize, minimize_batch, BoundaryHandling, IterationRecord, Observer, OnIteration, Progress,
     PsoConfig, PsoResult,
 };
 pub use space::GainSpace;
@@ -50,13 +50,8 @@ use crate::presets::SmcGains;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TuningError {
     /// A setting outside its valid range.
-    #[error("invalid value for `{field}`: {reason}")]
-    Invalid {
-        /// The setting, as the front ends name it.
-        field: String,
-        /// What is wrong with its value.
-        reason: String,
-    },
+    #[error(transparent)]
+    Invalid(#[from] quadsmc_env::FieldError),
     /// A batch cost function returned the wrong number of costs.
     #[error("the cost function returned {got} costs, expected {expected} (one per particle)")]
     CostCount {
@@ -93,10 +88,7 @@ impl From<quadsmc_env::ConfigError> for TuningError {
 impl TuningError {
     /// An [`TuningError::Invalid`] for `field`.
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self::Invalid {
-            field: field.into(),
-            reason: reason.into(),
-        }
+        Self::Invalid(quadsmc_env::FieldError::new(field, reason))
     }
 }
 

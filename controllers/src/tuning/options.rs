@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
 
-use super::{tune, Boundary, Cost, Observer, PsoConfig, TuningError, TuningProblem, TuningResult};
+use super::{
+    tune, BoundaryHandling, Cost, Observer, PsoConfig, TuningError, TuningProblem, TuningResult,
+};
 use crate::presets::SmcGains;
 use crate::reaching::LawKind;
 
@@ -65,7 +67,7 @@ pub struct TuneOptions {
     /// Largest velocity component as a fraction of each dimension's range (`None`: unlimited).
     pub velocity_clamp: Option<f64>,
     /// What happens to a particle that leaves the box.
-    pub boundary: Boundary,
+    pub boundary: BoundaryHandling,
     /// Gains (or groups) `(name, value)` held fixed instead of searched, applied in order.
     pub fix: Vec<(String, f64)>,
     /// Put the paper's Table 2 gains in the initial swarm (as particle 0).
