@@ -1,8 +1,9 @@
 //! # quadsmc
 //!
-//! The umbrella package of the workspace: its `tests/` are the closed-loop tests and its
-//! `examples/` the runnable jobs (`demo`, `bench`, `reproduce`, `tune`). It re-exports the two
-//! core crates under short names.
+//! The umbrella package of the workspace: its `tests/` are the closed-loop tests (the
+//! controllers flying the simulator) and its `examples/` the runnable jobs (`quickstart`,
+//! `reproduce`, `convergence`, `tune`, `bench`). It re-exports the two core crates under short
+//! names. The crates' own tests are in `env/tests/`, `controllers/tests/` and `python/tests/`.
 
 pub use quadsmc_controllers as controllers;
 pub use quadsmc_env as env;

@@ -1,6 +1,8 @@
 //! The output stage: the controller's wrench `U1..U4` as an ideal wrench or as rotor speeds.
 
-use quadsmc_env::{ActuatorConfig, ActuatorMode, Command, QuadParams, RotorMixer, Wrench};
+use quadsmc_env::{
+    ActionMode, ActuatorConfig, ActuatorMode, Command, EnvConfig, QuadParams, RotorMixer, Wrench,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{positive, ControlError};
@@ -49,6 +51,20 @@ impl OutputMode {
                 omega_max: actuator.omega_max,
                 allocation: Allocation::Prioritised,
             },
+        }
+    }
+
+    /// What a controller acting as a policy of an environment of `config` hands to the
+    /// env's action mapping: prioritised rotor speeds up to the env's `ω_max` in the
+    /// `rotor_speeds` mode, a wrench in the `wrench` and `attitude` modes (the policy's wrench
+    /// is turned into the attitude mode's thrust and set-points by `ActionScale::action`).
+    pub fn for_env(config: &EnvConfig) -> Self {
+        match config.action_mode {
+            ActionMode::RotorSpeeds => OutputMode::RotorSpeeds {
+                omega_max: config.sim.actuator.omega_max,
+                allocation: Allocation::Prioritised,
+            },
+            ActionMode::Wrench | ActionMode::Attitude => OutputMode::Wrench,
         }
     }
 

@@ -14,12 +14,10 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsmc_controllers::{
-    Allocation, ControlOutput, Controller, ControllerSpec, OutputMode, SmcGains,
-};
+use quadsmc_controllers::{ControlOutput, Controller, ControllerSpec, OutputMode, SmcGains};
 use quadsmc_env::{
-    measurement_from_observation, ActionMode, ActionScale, EnvConfig, Measurement, RefPoint,
-    RotorMixer, ACT_DIM, OBS_DIM,
+    measurement_from_observation, ActionScale, EnvConfig, Measurement, RefPoint, RotorMixer,
+    ACT_DIM, OBS_DIM,
 };
 
 use crate::convert::{from_dict, read_action, to_json};
@@ -58,17 +56,6 @@ pub fn controller_spec(
     }
     let patch: serde_json::Map<String, serde_json::Value> = from_dict(g, "gains")?;
     Ok(base.with_gains_patch(patch, nominal)?)
-}
-
-/// What the controller hands to the actuators for an env of `config`.
-pub fn output_mode(config: &EnvConfig) -> OutputMode {
-    match config.action_mode {
-        ActionMode::RotorSpeeds => OutputMode::RotorSpeeds {
-            omega_max: config.sim.actuator.omega_max,
-            allocation: Allocation::Prioritised,
-        },
-        ActionMode::Wrench | ActionMode::Attitude => OutputMode::Wrench,
-    }
 }
 
 /// The measurement and reference behind an observation (see the module documentation and
@@ -114,7 +101,7 @@ impl PyController {
     fn build(spec: ControllerSpec, config: PyEnvConfig) -> Result<Self> {
         let c = &config.inner;
         let template = guard("Controller()", || {
-            Ok(spec.build(&c.sim.nominal, &c.scenario, output_mode(c))?)
+            Ok(spec.build(&c.sim.nominal, &c.scenario, OutputMode::for_env(c))?)
         })?;
         let dt = c.sim.physics_dt * c.substeps as f64;
         Ok(Self {

@@ -76,29 +76,38 @@ pub enum Actuation {
     Rotors,
 }
 
+quadsmc_env::named_enum!(Actuation {
+    Ideal => "ideal",
+    Rotors => "rotors",
+});
+
 impl Actuation {
-    pub const NAMES: [&'static str; 2] = ["ideal", "rotors"];
-
-    pub fn name(&self) -> &'static str {
-        Self::NAMES[*self as usize]
-    }
-
+    /// The actuator mode that realises it.
     fn mode(&self) -> ActuatorMode {
         match self {
             Actuation::Ideal => ActuatorMode::Wrench,
             Actuation::Rotors => ActuatorMode::RotorSpeeds,
         }
     }
+
+    /// The actuation an actuator mode realises (the inverse of [`Self::mode`]).
+    fn of_mode(mode: ActuatorMode) -> Self {
+        match mode {
+            ActuatorMode::Wrench => Actuation::Ideal,
+            ActuatorMode::RotorSpeeds => Actuation::Rotors,
+        }
+    }
 }
 
+/// Any case, surrounding blanks ignored; the actuator modes' names (`wrench`, `rotor_speeds`)
+/// are accepted too.
 impl FromStr for Actuation {
     type Err = ControlError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "ideal" | "wrench" => Ok(Self::Ideal),
-            "rotors" | "rotor_speeds" => Ok(Self::Rotors),
-            _ => Err(ControlError::unknown("actuation", s, &Self::NAMES)),
-        }
+        let n = s.trim().to_ascii_lowercase();
+        Self::from_name(&n)
+            .or_else(|| ActuatorMode::from_name(&n).map(Self::of_mode))
+            .ok_or_else(|| ControlError::unknown("actuation", s, &Self::NAMES))
     }
 }
 
@@ -106,6 +115,7 @@ impl FromStr for Actuation {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReproduceOptions {
+    /// Rigid-body backend of the simulator flights.
     pub backend: BackendKind,
     /// Ground collider on (see the module documentation; off by default).
     pub ground: bool,
@@ -113,6 +123,7 @@ pub struct ReproduceOptions {
     pub scenarios: Vec<String>,
     /// Controller keys out of [`ControllerSpec::NAMES`] (all six by default).
     pub controllers: Vec<String>,
+    /// What drives the rotors: the paper's ideal wrench or speed-limited rotors.
     pub actuation: Actuation,
     /// Seed of the noise stream of scenarios that do not fix one (`noise` fixes 23341).
     pub seed: u64,
@@ -124,6 +135,7 @@ pub struct ReproduceOptions {
     pub variants: bool,
     /// Record the main section's [`Series`].
     pub series: bool,
+    /// How the errors are scored (ISE, MSE, step figures, chattering).
     pub metrics: MetricOptions,
 }
 
@@ -151,6 +163,9 @@ impl Default for ReproduceOptions {
 }
 
 impl ReproduceOptions {
+    /// Checks the options before anything flies: the metric options, a positive `tilt_limit`,
+    /// at least one scenario, known controller keys, and gains only for SMC keys, of their law
+    /// and valid. Scenario names are checked when [`run`] builds the presets.
     pub fn validate(&self) -> Result<(), ControlError> {
         self.metrics.validate()?;
         positive("tilt_limit", self.tilt_limit)?;
@@ -285,12 +300,14 @@ struct Job<'a> {
 /// Everything [`run`] returns: the results and the main section's time series.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Reproduction {
+    /// What `results.json` holds.
     pub results: Results,
     /// One per flight of the main section (empty with `series: false`).
     pub series: Vec<Series>,
 }
 
 impl Reproduction {
+    /// `results.json`'s text (the series are not in it).
     pub fn to_json(&self) -> String {
         self.results.to_json()
     }
@@ -700,4 +717,32 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
         convergence: None,
     };
     Ok(Reproduction { results, series })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn actuation_names_aliases_and_error() {
+        assert_eq!(Actuation::NAMES, ["ideal", "rotors"]);
+        for a in [Actuation::Ideal, Actuation::Rotors] {
+            assert_eq!(a.name().parse::<Actuation>().unwrap(), a);
+            assert_eq!(
+                serde_json::to_string(&a).unwrap(),
+                format!("\"{}\"", a.name())
+            );
+            assert_eq!(Actuation::of_mode(a.mode()), a);
+        }
+        assert_eq!(" Wrench ".parse::<Actuation>().unwrap(), Actuation::Ideal);
+        assert_eq!(
+            "ROTOR_SPEEDS".parse::<Actuation>().unwrap(),
+            Actuation::Rotors
+        );
+        let e = "magic".parse::<Actuation>().unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "unknown actuation `magic` (expected one of: ideal, rotors)"
+        );
+    }
 }

@@ -8,9 +8,13 @@ use super::results::Channels;
 /// A row of Table 3: hover ISE per channel and CF1, disturbed-circle MSE per channel and CF2.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table3Row {
+    /// Hover ISE `[φ, θ, ψ, x, y, z]`, rad²·s (attitude) and m²·s (position).
     pub hover_ise: [f64; 6],
+    /// Hover cost CF1 (eq 52).
     pub cf1: f64,
+    /// Disturbed-circle MSE `[φ, θ, ψ, x, y, z]`, rad² (attitude) and m² (position).
     pub circle_mse: [f64; 6],
+    /// Disturbed-circle cost CF2 (eq 53): the sum of the six MSEs.
     pub cf2: f64,
 }
 
@@ -51,9 +55,13 @@ pub fn yaw_ise_theory(lambda: f64) -> f64 {
 /// per channel with CF1 and the disturbed-circle MSE per channel with CF2.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PaperRow {
+    /// Hover ISE per channel, rad²·s or m²·s.
     pub hover_ise: Channels,
+    /// Hover cost CF1 (eq 52).
     pub cf1: f64,
+    /// Disturbed-circle MSE per channel, rad² or m².
     pub circle_mse: Channels,
+    /// Disturbed-circle cost CF2 (eq 53).
     pub cf2: f64,
 }
 

@@ -15,11 +15,17 @@ use super::paper::PaperRow;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Channels {
+    /// Roll `φ` (rad based).
     pub phi: f64,
+    /// Pitch `θ` (rad based).
     pub theta: f64,
+    /// Yaw `ψ` (rad based).
     pub psi: f64,
+    /// Position `x` (m based).
     pub x: f64,
+    /// Position `y` (m based).
     pub y: f64,
+    /// Altitude `z` (m based).
     pub z: f64,
 }
 
@@ -38,6 +44,7 @@ impl From<[f64; 6]> for Channels {
 }
 
 impl Channels {
+    /// `[φ, θ, ψ, x, y, z]`: the inverse of `From<[f64; 6]>`.
     pub fn to_array(&self) -> [f64; 6] {
         [self.phi, self.theta, self.psi, self.x, self.y, self.z]
     }
@@ -46,9 +53,13 @@ impl Channels {
 /// `∫ U_i² dt` of the four applied controls (N²·s, N²·s, N²·s, N²·m²·s).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Controls {
+    /// `∫ U1² dt` of the total thrust, N²·s.
     pub u1: f64,
+    /// `∫ U2² dt` of the roll thrust difference, N²·s.
     pub u2: f64,
+    /// `∫ U3² dt` of the pitch thrust difference, N²·s.
     pub u3: f64,
+    /// `∫ U4² dt` of the yaw moment, N²·m²·s.
     pub u4: f64,
 }
 
@@ -64,6 +75,7 @@ impl<T> Default for OrderedMap<T> {
 }
 
 impl<T> OrderedMap<T> {
+    /// The value of `key`, if present.
     pub fn get(&self, key: &str) -> Option<&T> {
         self.0.iter().find(|(k, _)| k == key).map(|(_, v)| v)
     }
@@ -83,18 +95,22 @@ impl<T> OrderedMap<T> {
         &mut self.0[i].1
     }
 
+    /// The keys, in insertion order.
     pub fn keys(&self) -> impl Iterator<Item = &str> {
         self.0.iter().map(|(k, _)| k.as_str())
     }
 
+    /// The values, in insertion order.
     pub fn values(&self) -> impl Iterator<Item = &T> {
         self.0.iter().map(|(_, v)| v)
     }
 
+    /// The number of entries.
     pub fn len(&self) -> usize {
         self.0.len()
     }
 
+    /// No entry at all.
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
@@ -173,6 +189,9 @@ pub struct FlightResult {
 }
 
 impl FlightResult {
+    /// The result of a flight scored as `m`, stopped for `stop` (`None`: not stopped) after
+    /// `time_flown` s, with the largest tilt `max_tilt` rad; `min_thrust` and `max_setpoint`
+    /// are left for the caller (`None` and 0).
     pub fn new(
         m: &FlightMetrics,
         stop: Option<StopReason>,
@@ -216,6 +235,7 @@ pub type ScenarioTable = OrderedMap<OrderedMap<FlightResult>>;
 pub struct VariantSection {
     /// What differs from the paper's literal set-up, in a sentence.
     pub description: String,
+    /// Its flights, per scenario and controller key.
     pub scenarios: ScenarioTable,
 }
 
@@ -224,19 +244,25 @@ pub struct VariantSection {
 pub struct Meta {
     /// The name of the set-up of the main section (`scenarios`).
     pub main: String,
+    /// What that set-up is, in a sentence.
     pub main_description: String,
     /// Why that variant is the main one.
     pub main_reason: String,
+    /// Rigid-body backend of the simulator flights (`rapier`, ...).
     pub backend: String,
     /// Ground collider on.
     pub ground: bool,
     /// `ideal` (the wrench as commanded) or `rotors` (rotor speeds clamped to `[0, ω_max]`).
     pub actuation: String,
+    /// Physics rate of the simulator, Hz.
     pub physics_hz: f64,
+    /// Rate of the controllers, Hz (here every physics step).
     pub control_hz: f64,
     /// `table2` or `tuned`, per controller key.
     pub gains_source: OrderedMap<String>,
+    /// Seed of the noise stream of scenarios that do not fix one.
     pub seed: u64,
+    /// The quadsmc-controllers version that flew them.
     pub version: String,
     /// Wall time of the flights, s.
     pub wall_time_s: f64,
@@ -262,9 +288,12 @@ pub struct Meta {
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Results {
+    /// How the flights were run.
     pub meta: Meta,
     /// The main section: every flight of the variant named by `meta.main`.
     pub scenarios: ScenarioTable,
+    /// The other sections (candidates flown before the main one, `literal_no_stop`,
+    /// `simplified`, `exp_inv_eps`, `ideal`), by name.
     pub variants: OrderedMap<VariantSection>,
     /// Table 3 as published.
     pub paper: OrderedMap<PaperRow>,
@@ -287,10 +316,13 @@ pub struct Results {
 /// chattering, if any, shows.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Series {
+    /// Scenario preset name.
     pub scenario: String,
     /// Controller key (`smc`, ..., `se3`).
     pub controller: String,
+    /// Sampling interval, s.
     pub dt: f64,
+    /// Sample times, s.
     pub t: Vec<f64>,
     /// True `[φ, θ, ψ, x, y, z]` (continuous yaw).
     pub outputs: [Vec<f64>; 6],
@@ -300,6 +332,8 @@ pub struct Series {
     pub wrench: [Vec<f64>; 4],
     /// Rotor speeds behind it, rad/s (means likewise).
     pub rotor_speeds: [Vec<f64>; 4],
+    /// Times of the zoom window, s, one per physics step.
     pub zoom_t: Vec<f64>,
+    /// Applied `[U1, U2, U3, U4]` at each `zoom_t`, N and N·m.
     pub zoom_wrench: [Vec<f64>; 4],
 }

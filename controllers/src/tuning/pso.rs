@@ -108,7 +108,7 @@ pub struct PsoConfig {
     /// mostly throw particles against the box in the first move).
     #[serde(default)]
     pub initial_velocity: f64,
-    /// What happens at the box's walls (default [`Boundary::Absorb`]).
+    /// What happens at the box's walls (default [`BoundaryHandling::Absorb`]).
     #[serde(default)]
     pub boundary: BoundaryHandling,
     /// Seed of the one random generator.
