@@ -28,7 +28,16 @@ pub struct StopConditions {
     pub max_tilt: Option<f64>,
     /// Largest downward speed at ground contact, m/s.
     pub max_impact_speed: Option<f64>,
+    /// Largest body rate `|Ω|`, rad/s. A flight past [`RUNAWAY_BODY_RATE`] has left physics
+    /// behind (its rates grow without bound until the integrator overflows), so a flight
+    /// without this bound that "completes" may have run away on the way.
+    pub max_body_rate: Option<f64>,
 }
+
+/// A body rate no flight that stays physical reaches, rad/s (about 95 000 rpm of the whole
+/// airframe): the converged flights of the reproduction peak at 250–600 rad/s, the runaways of
+/// the literal cascade pass 10³ rad/s within 0.1 s of losing the attitude and 10⁶⁰ soon after.
+pub const RUNAWAY_BODY_RATE: f64 = 1e4;
 
 impl StopConditions {
     /// None but non-finite: the paper flies without limits.
@@ -44,6 +53,17 @@ impl StopConditions {
             max_abs_error: Some([PI, PI, 4.0 * PI, 10.0, 10.0, 10.0]),
             max_tilt: Some(PI / 2.0),
             max_impact_speed: Some(3.0),
+            max_body_rate: None,
+        }
+    }
+
+    /// Only a runaway stops the flight: a non-finite state or a body rate past
+    /// [`RUNAWAY_BODY_RATE`]. For flying past the tuner's bounds without counting a flight whose
+    /// state ran off to 10⁶⁰ rad/s as completed.
+    pub fn runaway() -> Self {
+        Self {
+            max_body_rate: Some(RUNAWAY_BODY_RATE),
+            ..Self::none()
         }
     }
 }
@@ -70,6 +90,11 @@ pub enum StopReason {
     GroundImpact {
         /// The downward speed, m/s.
         speed: f64,
+    },
+    /// The body rate passed the bound ([`StopConditions::max_body_rate`]).
+    BodyRate {
+        /// `|Ω|` then, rad/s.
+        rate: f64,
     },
 }
 
@@ -306,6 +331,14 @@ pub fn fly(
             let tilt = sim.state().tilt();
             if tilt > max_tilt {
                 reason = Some(StopReason::Tilt { tilt });
+                break;
+            }
+        }
+        if let Some(max_rate) = stop.max_body_rate {
+            let [p, q, r] = truth.body_rates;
+            let rate = (p * p + q * q + r * r).sqrt();
+            if rate > max_rate {
+                reason = Some(StopReason::BodyRate { rate });
                 break;
             }
         }

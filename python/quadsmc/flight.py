@@ -111,7 +111,8 @@ def fly(
         duration: seconds (default: the scenario's). seed: the noise seed (0).
         record_every: keep full samples every this many physics steps.
         stop: ``None``/``"none"`` (fly to the end unless non-finite), ``"divergence"`` (the
-            tuner's bounds) or a dict ``{"max_abs_error": [6], "max_tilt", "max_impact_speed"}``.
+            tuner's bounds), ``"runaway"`` (non-finite or a body rate past 1e4 rad/s) or a dict
+            ``{"max_abs_error": [6], "max_tilt", "max_impact_speed", "max_body_rate"}``.
         metrics: ``"full"`` (default), ``"cheap"`` (no chattering figures) or ``"none"``.
 
     Raises ``ValueError`` / ``TypeError`` naming a bad argument.

@@ -395,6 +395,8 @@ def _stop_text(r: dict[str, Any]) -> str:
         why = f"tilt {math.degrees(s['tilt']):.0f}°"
     elif why == "error_bound":
         why = f"|e_{s['channel']}| {fmt(abs(s['value']))}"
+    elif why == "body_rate":
+        why = f"runaway, |Ω| {fmt(s['rate'])} rad/s"
     return f"stop {fmt(r['time_flown'])} s: {why}"
 
 

@@ -110,8 +110,9 @@ fn stop_conditions(stop: Option<&Bound<'_, PyAny>>) -> Result<StopConditions> {
         return match name.as_str() {
             "none" => Ok(StopConditions::none()),
             "divergence" => Ok(StopConditions::divergence()),
+            "runaway" => Ok(StopConditions::runaway()),
             _ => Err(Error::value(format!(
-                "unknown stop `{name}` (expected \"none\", \"divergence\" or a dict with max_abs_error, max_tilt, max_impact_speed)"
+                "unknown stop `{name}` (expected \"none\", \"divergence\", \"runaway\" or a dict with max_abs_error, max_tilt, max_impact_speed, max_body_rate)"
             ))),
         };
     }

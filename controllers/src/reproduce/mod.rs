@@ -15,8 +15,11 @@
 //!   decoupled attitude model no longer describes the vehicle; an error past π rad (ψ: 4π) or
 //!   10 m). The main section is the first candidate whose every flight completes; the
 //!   candidates flown before it stay in `variants`.
-//! * `literal_no_stop`: the flights the literal cascade stopped, flown again with only the
-//!   non-finite stop, to show what happens past the stop.
+//! * `literal_no_stop`: the flights the literal cascade stopped, flown again without the tilt
+//!   and error bounds, stopped only by a runaway ([`StopConditions::runaway`]: a non-finite
+//!   state or a body rate past [`crate::runner::RUNAWAY_BODY_RATE`]), to show what happens past
+//!   the stop. Without the body-rate bound a runaway may overflow one integrator (NaN) and not
+//!   another (rapier's state came back finite from 10⁶⁷ rad/s) and count as completed.
 //! * `simplified`: the literal cascade on the paper's simplified model
 //!   ([`crate::paper_model`]), every scenario: the project's own independent check of the
 //!   controllers, and the measurement of what the rigid body adds.
@@ -582,10 +585,11 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
     if opts.variants {
         let no_stop = Setup {
             name: "literal_no_stop",
-            description: "The literal cascade's stopped flights flown again with only the \
-                          non-finite stop (no tilt or error bound): what happens past the stop."
+            description: "The literal cascade's stopped flights flown again without the tilt \
+                          and error bounds, stopped only by a runaway (a non-finite state or a \
+                          body rate past 1e4 rad/s): what happens past the stop."
                 .into(),
-            stop: StopConditions::none(),
+            stop: StopConditions::runaway(),
             ..candidate("literal", opts.tilt_limit)
         };
         let simplified = Setup {
