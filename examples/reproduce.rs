@@ -39,6 +39,9 @@ struct Args {
     /// Write results.json here.
     #[arg(long)]
     json: Option<std::path::PathBuf>,
+    /// Skip the convergence study (hover at 1, 2, 4, 10 kHz physics on both backends).
+    #[arg(long)]
+    no_convergence: bool,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -49,6 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ground: args.ground,
         tilt_limit: args.tilt_limit,
         variants: !args.no_variants,
+        convergence: !args.no_convergence,
         seed: args.seed,
         series: false,
         ..Default::default()

@@ -7,6 +7,8 @@ use quadsmc_controllers::*;
 fn opts(scenarios: &[&str]) -> ReproduceOptions {
     ReproduceOptions {
         scenarios: scenarios.iter().map(|s| s.to_string()).collect(),
+        // The study has its own tests (controllers/tests/convergence.rs, python/tests).
+        convergence: false,
         ..Default::default()
     }
 }

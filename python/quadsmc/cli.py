@@ -138,6 +138,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         seed=args.seed,
         gains=gains,
         tilt_limit=args.tilt_limit,
+        convergence=not args.no_convergence,
         variants=not args.no_variants,
         progress=not args.quiet,
     )
@@ -262,6 +263,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="set-point clamp of the tilt-limited candidates, rad")
     r.add_argument("--no-variants", action="store_true",
                    help="only the main section (no simplified model, no boundary variant)")
+    r.add_argument("--no-convergence", action="store_true",
+                   help="skip the study of hover at 1-10 kHz physics on both backends")
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
     r.add_argument("--particles", type=int, default=200, help="with --tune")

@@ -128,13 +128,14 @@ def reproduce(
     gains: Optional[Mapping[str, Mapping[str, Any]]] = None,
     tilt_limit: float = 0.6,
     variants: bool = True,
-    convergence: Optional[Mapping[str, Any]] = None,
+    convergence: bool = True,
     progress: bool = True,
 ) -> Reproduction:
     """Flies the comparison and writes ``results.json``, ``series.npz``, ``fig/*.png`` and
     ``report.md`` into ``out`` (created if missing). ``gains`` replaces Table 2's gains per
-    controller key (e.g. PSO-tuned presets); ``convergence`` (the schema in the module
-    docstring) is stored in ``results.json`` and rendered in the report."""
+    controller key (e.g. PSO-tuned presets); ``convergence`` adds the backend × physics-rate
+    study of the hover flights (the schema in the module docstring), stored in
+    ``results.json`` and rendered in the report."""
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -150,6 +151,7 @@ def reproduce(
             gains=None if gains is None else {k: json.dumps(v) for k, v in gains.items()},
             tilt_limit=tilt_limit,
             variants=variants,
+            convergence=convergence,
         )
 
     if progress:
@@ -158,8 +160,6 @@ def reproduce(
         results, series, summary = _with_spinner(fly, "flying the paper's scenarios")
     else:
         results, series, summary = fly()
-    if convergence is not None:
-        results["convergence"] = dict(convergence)
     (out / "results.json").write_text(json.dumps(results, indent=1))
     arrays: dict[str, Any] = {
         f"{s['scenario']}/{s['controller']}/{k}": np.asarray(v)
@@ -669,8 +669,11 @@ def _why_literal(results: dict[str, Any]) -> str:
             if ns:
                 nd, nn, _ = _completion(ns)
                 out.append(f"; without that stop {nd} of {nn} of these rigid-body flights roll "
-                           "through and finish, the others end on a non-finite number (a NaN "
-                           "whose origin is traced separately)")
+                           "through and finish, the others run away: the body rates pass "
+                           "10⁴ rad/s within a few hundredths of a second, and, flown further, "
+                           "grow until the plant's integrator overflows (the first non-finite "
+                           "number is the plant's state, never the controller's command: "
+                           "`tests/nonfinite.rs`)")
             out.append(". The main section's clamp keeps every set-point within the limit and "
                        "every flight finishes.\n")
     return "".join(out)

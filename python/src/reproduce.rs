@@ -46,6 +46,7 @@ fn series_dict<'py>(py: Python<'py>, s: Series) -> Result<Bound<'py, PyDict>> {
     tilt_limit = 0.6,
     variants = true,
     series = true,
+    convergence = true,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn reproduce<'py>(
@@ -60,6 +61,7 @@ pub fn reproduce<'py>(
     tilt_limit: f64,
     variants: bool,
     series: bool,
+    convergence: bool,
 ) -> Result<(Bound<'py, PyAny>, Vec<Bound<'py, PyDict>>, String)> {
     let mut opts = ReproduceOptions {
         backend: backend.parse()?,
@@ -69,6 +71,7 @@ pub fn reproduce<'py>(
         tilt_limit,
         variants,
         series,
+        convergence,
         ..Default::default()
     };
     if let Some(s) = scenarios {

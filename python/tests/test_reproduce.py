@@ -24,7 +24,7 @@ CHANNEL_KEYS = ("ise", "mse", "iae", "overshoot", "settling_time")
 @pytest.fixture(scope="module")
 def rep(tmp_path_factory: pytest.TempPathFactory) -> report.Reproduction:
     out = tmp_path_factory.mktemp("repro")
-    return report.reproduce(out, scenarios=SCENARIOS, progress=False)
+    return report.reproduce(out, scenarios=SCENARIOS, progress=False, convergence=False)
 
 
 def check_flight(r: dict[str, Any]) -> None:
@@ -175,6 +175,23 @@ def test_rankings_and_pi(rep: report.Reproduction) -> None:
         assert cells[1] == report.fmt(pi)
         if key in paper:
             assert cells[2] == report.fmt((1 - paper["msmc"]["cf1"] / paper[key]["cf1"]) * 100)
+
+
+def test_convergence_study_in_results(tmp_path: Path) -> None:
+    rep = report.reproduce(tmp_path, scenarios=["hover"], controllers=["ssf-smc"],
+                           variants=False, progress=False)
+    conv = rep.results["convergence"]
+    assert conv["scenario"] == "hover" and conv["control_hz"] == 1000
+    rows = {(r["controller"], r["backend"], r["physics_hz"]): r for r in conv["rows"]}
+    for backend in ("rapier", "analytic"):
+        for hz in (1000, 2000, 4000, 10000):
+            r = rows[("ssf-smc", backend, hz)]
+            assert r["completed"] and math.isfinite(r["cf1"]), (backend, hz)
+    # The hover flight of the main section is the 1 kHz rapier row of the study, bit for bit.
+    assert rows[("ssf-smc", "rapier", 1000)]["cf1"] == rep.results["scenarios"]["hover"][
+        "ssf-smc"]["cf1"] or rep.results["meta"]["main"] != "literal"
+    rows_md = md_rows((tmp_path / "report.md").read_text(), "## Convergence in the time step")
+    assert len(rows_md) == 1 + len(conv["rows"])
 
 
 def test_convergence_is_rendered(tmp_path: Path, rep: report.Reproduction) -> None:

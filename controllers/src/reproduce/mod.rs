@@ -51,6 +51,7 @@ use std::time::Instant;
 
 use crate::allocation::OutputMode;
 use crate::cascade::{CascadeOptions, Eq27Yaw, ThrustMode};
+use crate::convergence::ConvergenceOptions;
 use crate::error::{positive, ControlError};
 use crate::metrics::{FlightMetrics, MetricOptions};
 use crate::paper_model::{fly_paper_model_observed, PaperInstant};
@@ -138,6 +139,9 @@ pub struct ReproduceOptions {
     pub variants: bool,
     /// Record the main section's [`Series`].
     pub series: bool,
+    /// Add the convergence study ([`crate::convergence`]): the controllers' hover flown at
+    /// 1, 2, 4 and 10 kHz physics on both backends, controller at 1 kHz.
+    pub convergence: bool,
     /// How the errors are scored (ISE, MSE, step figures, chattering).
     pub metrics: MetricOptions,
 }
@@ -160,6 +164,7 @@ impl Default for ReproduceOptions {
             tilt_limit: 0.6,
             variants: true,
             series: true,
+            convergence: true,
             metrics: MetricOptions::default(),
         }
     }
@@ -697,6 +702,15 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
             .map(|(k, l)| (k.to_string(), PAPER_TABLE3[l as usize].into()))
             .collect(),
     );
+    let convergence = if opts.convergence {
+        Some(crate::convergence::study(&ConvergenceOptions {
+            controllers: opts.controllers.clone(),
+            seed: opts.seed,
+            ..ConvergenceOptions::default()
+        })?)
+    } else {
+        None
+    };
     let results = Results {
         meta: Meta {
             main: main_setup.name.to_string(),
@@ -718,7 +732,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
         paper,
         gains,
         table2,
-        convergence: None,
+        convergence,
     };
     Ok(Reproduction { results, series })
 }

@@ -302,10 +302,10 @@ pub struct Results {
     /// Table 2's gains of the controllers flown with other (tuned) gains; absent otherwise.
     #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
     pub table2: OrderedMap<crate::presets::SmcGains>,
-    /// Optional: `{"scenario", "control_hz", "rows": [{"controller", "backend", "physics_hz",
-    /// "cf1", "ise": {...}, "completed"}]}` (a backend × physics-rate study).
+    /// The backend × physics-rate study of the hover flights ([`crate::convergence`]), when
+    /// asked for (`ReproduceOptions::convergence`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub convergence: Option<serde_json::Value>,
+    pub convergence: Option<crate::convergence::ConvergenceStudy>,
 }
 
 /// The time series of one flight of the main section, for the figures.
