@@ -21,8 +21,11 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod cmaes;
 pub mod cost;
+pub mod demand;
 pub mod fitness;
+pub mod method;
 pub mod pso;
 pub mod space;
 
@@ -33,6 +36,8 @@ pub use pso::{
     PsoConfig, PsoResult,
 };
 pub use space::GainSpace;
+pub use demand::ActuatorDemand;
+pub use method::{tune_with, TuneMethod};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -208,6 +213,17 @@ pub fn tune<O: Observer>(
             failed: Some(failed),
         })
     })?;
+    finish(problem, result, threads, last_infeasible)
+}
+
+/// The end of every tuning run: the best position's gains, flown once more with every metric.
+/// `last_infeasible` explains an all-infeasible run.
+pub(crate) fn finish(
+    problem: &TuningProblem,
+    result: PsoResult,
+    threads: usize,
+    last_infeasible: Option<String>,
+) -> Result<TuningResult, TuningError> {
     let gains =
         problem
             .space
