@@ -11,7 +11,9 @@
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use quadsmc_controllers::tuning::{tune, Boundary, Cost, Observer, Progress, TuningProblem};
+use quadsmc_controllers::tuning::{
+    tune_with, ActuatorDemand, Boundary, Cost, Observer, Progress, TuneMethod, TuningProblem,
+};
 use quadsmc_controllers::{LawKind, SmcGains};
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
 use std::ops::ControlFlow;
@@ -88,6 +90,11 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Search method: paper (the paper's PSO, default), auto (the best cold-start search),
+    /// log-pso, feasible-pso, staged, restarts, cmaes. Every method spends at most
+    /// particles x iterations flights.
+    #[arg(long, default_value = "paper")]
+    method: String,
 }
 
 struct Bar {
@@ -120,6 +127,7 @@ fn main() {
 
 fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     let law: LawKind = args.controller.parse()?;
+    let method: TuneMethod = args.method.parse()?;
     let backend: BackendKind = args.backend.parse()?;
     let scenario = Scenario::load(&args.scenario)?;
     let mut problem = TuningProblem::paper(law, scenario, backend);
@@ -183,7 +191,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         .progress_chars("=> "),
     );
     println!(
-        "tuning {} on {} ({} backend, cost {}): {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
+        "tuning {} on {} ({} backend, cost {}) with method {method}: {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
         law.controller_name(),
         problem.scenario.name,
         backend.name(),
@@ -199,7 +207,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         bar,
         particles: pso.particles,
     };
-    let result = pool.install(|| tune(&problem, &pso, &mut observer))?;
+    let result = pool.install(|| tune_with(&problem, &pso, method, &mut observer))?;
     observer.bar.finish_and_clear();
 
     let out = args.out.unwrap_or_else(|| {
@@ -232,6 +240,14 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(m) = &result.best_metrics {
         println!("  ISE {:.4?}  CF1 {:.4}  CF2 {:.4}", m.ise(), m.cf1, m.cf2);
     }
+    let demand = ActuatorDemand::of_gains(&problem, g)?;
+    println!(
+        "  rotors: peak {:.0} rad/s, RMS {:.0?} rad/s, at or above omega_max = {:.0} rad/s for {:.1} % of the flight",
+        demand.rotor_peak,
+        demand.rotor_rms,
+        demand.omega_max,
+        100.0 * demand.saturation_share
+    );
     println!(
         "gains: {}\nreport: {}",
         out.display(),

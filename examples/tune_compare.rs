@@ -27,7 +27,10 @@ struct Args {
     #[arg(long, default_value = "smc,s-smc,ssf-smc,msmc")]
     controllers: String,
     /// Methods, comma-separated (paper, auto, log-pso, feasible-pso, staged, restarts, cmaes).
-    #[arg(long, default_value = "paper,log-pso,feasible-pso,staged,restarts,cmaes")]
+    #[arg(
+        long,
+        default_value = "paper,log-pso,feasible-pso,staged,restarts,cmaes"
+    )]
     methods: String,
     /// Seeds, comma-separated.
     #[arg(long, default_value = "0,1,2")]
@@ -40,6 +43,9 @@ struct Args {
     scenario: String,
     #[arg(long, default_value = "analytic")]
     backend: String,
+    /// wrench (ideal U1..U4, the paper's) or rotor_speeds (rotors clamped to omega_max).
+    #[arg(long, default_value = "wrench")]
+    actuator: String,
     /// Worker threads (0: one per core).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -72,6 +78,7 @@ fn main() {
 
 fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     let backend: BackendKind = args.backend.parse()?;
+    let actuator: ActuatorMode = args.actuator.parse()?;
     let scenario = Scenario::load(&args.scenario)?;
     let laws: Vec<LawKind> = list(&args.controllers)
         .iter()
@@ -105,7 +112,8 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     println!("| controller | method | Table 2 CF1 | best CF1 (seeds) | median | flights to 2x Table 2 | wall s |");
     println!("|---|---|---|---|---|---|---|");
     for &law in &laws {
-        let problem = TuningProblem::paper(law, scenario.clone(), backend);
+        let mut problem = TuningProblem::paper(law, scenario.clone(), backend);
+        problem.sim.actuator.mode = actuator;
         let reference = problem.evaluate_gains(&SmcGains::paper(law)).cost;
         for &method in &methods {
             let mut rows = Vec::new();
@@ -120,7 +128,16 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
                     .iter()
                     .find(|h| h.best_cost <= 2.0 * reference)
                     .map(|h| h.evaluations);
-                let line = record(&problem, law, method, seed, reference, reach, &r, args.rotor_check)?;
+                let line = record(
+                    &problem,
+                    law,
+                    method,
+                    seed,
+                    reference,
+                    reach,
+                    &r,
+                    args.rotor_check,
+                )?;
                 writeln!(log, "{line}")?;
                 log.flush()?;
                 rows.push((r.best_cost, reach, r.pso.wall_time_s));
@@ -186,6 +203,7 @@ fn record(
     Ok(serde_json::json!({
         "controller": law.controller_name(),
         "method": method.name(),
+        "actuator": problem.sim.actuator.mode,
         "seed": seed,
         "reference_cf1": reference,
         "best_cost": r.best_cost,
@@ -205,7 +223,10 @@ fn record(
 fn diagnose(problem: &TuningProblem, draws: usize) {
     let law = problem.space.law();
     let n = problem.dims();
-    let paper = problem.space.position(&SmcGains::paper(law)).expect("same law");
+    let paper = problem
+        .space
+        .position(&SmcGains::paper(law))
+        .expect("same law");
     let names = problem.space.names();
     let attitude: Vec<bool> = names
         .iter()
@@ -220,10 +241,23 @@ fn diagnose(problem: &TuningProblem, draws: usize) {
     let cases: [(&str, Draw, Option<bool>); 4] = [
         ("uniform [0,500], all gains", &uniform, None),
         ("log-uniform [1e-5,500], all gains", &log_uniform, None),
-        ("uniform attitude gains, position at Table 2", &uniform, Some(true)),
-        ("uniform position gains, attitude at Table 2", &uniform, Some(false)),
+        (
+            "uniform attitude gains, position at Table 2",
+            &uniform,
+            Some(true),
+        ),
+        (
+            "uniform position gains, attitude at Table 2",
+            &uniform,
+            Some(false),
+        ),
     ];
-    println!("## {} ({} gains), {} draws each", law.controller_name(), n, draws);
+    println!(
+        "## {} ({} gains), {} draws each",
+        law.controller_name(),
+        n,
+        draws
+    );
     for (label, draw, only) in cases {
         let xs: Vec<Vec<f64>> = (0..draws)
             .map(|_| {

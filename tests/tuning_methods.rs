@@ -37,7 +37,12 @@ fn bits(r: &TuningResult) -> Vec<u64> {
 }
 
 /// SSF-SMC hover on the analytic backend with the paper's box `[0, 500]`, shortened flights.
-fn cold(duration: f64, particles: usize, iterations: usize, seed: u64) -> (TuningProblem, PsoConfig) {
+fn cold(
+    duration: f64,
+    particles: usize,
+    iterations: usize,
+    seed: u64,
+) -> (TuningProblem, PsoConfig) {
     let mut problem = TuningProblem::paper(
         LawKind::SmoothSign,
         Scenario::preset("hover").unwrap(),
@@ -98,11 +103,20 @@ fn every_method_is_the_same_on_one_and_two_threads_and_keeps_its_budget() {
             .unwrap();
         assert_eq!((one.threads, two.threads), (1, 2));
         assert_eq!(bits(&one), bits(&two), "{method}");
-        assert!(one.pso.evaluations <= 50, "{method}: {}", one.pso.evaluations);
+        assert!(
+            one.pso.evaluations <= 50,
+            "{method}: {}",
+            one.pso.evaluations
+        );
         assert!(!one.pso.history.is_empty(), "{method}");
         // A different seed searches differently.
-        let other = tune_with(&problem, &problem.pso_config(10).with_budget(10, 5), method, &mut ())
-            .unwrap();
+        let other = tune_with(
+            &problem,
+            &problem.pso_config(10).with_budget(10, 5),
+            method,
+            &mut (),
+        )
+        .unwrap();
         assert_ne!(bits(&one), bits(&other), "{method}");
     }
 }
@@ -148,7 +162,10 @@ fn actuator_demand_of_table_2_with_rotors_and_ideal_actuation() {
     problem.sim.actuator.mode = ActuatorMode::RotorSpeeds;
     let rotors = ActuatorDemand::of_gains(&problem, &gains).unwrap();
     assert!((ideal.duration - 3.0).abs() < 1e-9, "{ideal:?}");
-    assert!(rotors.duration > 0.0 && rotors.duration <= 3.0 + 1e-9, "{rotors:?}");
+    assert!(
+        rotors.duration > 0.0 && rotors.duration <= 3.0 + 1e-9,
+        "{rotors:?}"
+    );
     for d in [&ideal, &rotors] {
         assert!((0.0..=1.0).contains(&d.saturation_share), "{d:?}");
         assert!(d.rotor_rms.iter().all(|w| *w > 0.0 && *w <= d.rotor_peak));

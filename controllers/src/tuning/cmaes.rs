@@ -244,6 +244,8 @@ fn identity(n: usize) -> Vec<Vec<f64>> {
 }
 
 /// Eigenvalues and eigenvectors (columns) of a symmetric matrix by cyclic Jacobi rotations.
+// Index loops: a rotation touches rows and columns p and q of the same matrix.
+#[allow(clippy::needless_range_loop)]
 fn jacobi_eigen(m: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
     let n = m.len();
     let mut a: Vec<Vec<f64>> = m.to_vec();

@@ -174,7 +174,15 @@ pub fn tune_with<O: Observer>(
             for r in 0..runs as u64 {
                 let left = budget - tracker.evaluations;
                 let seed = pso.seed.wrapping_mul(1000).wrapping_add(r);
-                log_pso(&mut tracker, problem, &sub, &full, &x0, left / (runs - r as usize), seed)?;
+                log_pso(
+                    &mut tracker,
+                    problem,
+                    &sub,
+                    &full,
+                    &x0,
+                    left / (runs - r as usize),
+                    seed,
+                )?;
             }
         }
         TuneMethod::Cmaes => {
@@ -188,7 +196,7 @@ pub fn tune_with<O: Observer>(
                 seed: pso.seed,
             };
             cmaes::minimize_unit(&config, |us| {
-                let xs: Vec<Vec<f64>> = us.iter().map(|u| scale.from_unit(u)).collect();
+                let xs: Vec<Vec<f64>> = us.iter().map(|u| scale.gains_at_unit(u)).collect();
                 Ok(tracker
                     .evaluate(problem, &xs, true)?
                     .map(|e| e.into_iter().map(|e| e.cost).collect()))
@@ -217,16 +225,20 @@ impl LogBox {
     }
 
     fn bounds(&self) -> Vec<[f64; 2]> {
-        self.lo.iter().zip(&self.hi).map(|(l, h)| [*l, *h]).collect()
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(l, h)| [*l, *h])
+            .collect()
     }
 
     /// Gains from log coordinates.
-    fn from_log(&self, y: &[f64]) -> Vec<f64> {
+    fn gains_at_log(&self, y: &[f64]) -> Vec<f64> {
         y.iter().map(|v| v.exp()).collect()
     }
 
     /// Gains from the unit box's coordinates.
-    fn from_unit(&self, u: &[f64]) -> Vec<f64> {
+    fn gains_at_unit(&self, u: &[f64]) -> Vec<f64> {
         u.iter()
             .enumerate()
             .map(|(d, v)| (self.lo[d] + v * (self.hi[d] - self.lo[d])).exp())
@@ -368,7 +380,18 @@ fn log_pso<O: Observer>(
     budget: usize,
     seed: u64,
 ) -> Result<Option<Vec<f64>>, TuningError> {
-    sub_pso(tracker, stage, pso, dims, x0, budget, seed, true, Vec::new(), true)
+    sub_pso(
+        tracker,
+        stage,
+        pso,
+        dims,
+        x0,
+        budget,
+        seed,
+        true,
+        Vec::new(),
+        true,
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -399,7 +422,11 @@ fn sub_pso<O: Observer>(
     };
     let stop = AtomicBool::new(false);
     let embed = |y: &[f64]| {
-        let g = if log { logbox.from_log(y) } else { y.to_vec() };
+        let g = if log {
+            logbox.gains_at_log(y)
+        } else {
+            y.to_vec()
+        };
         let mut x = x0.to_vec();
         for (&d, v) in dims.iter().zip(g) {
             x[d] = v;
@@ -480,7 +507,9 @@ fn feasible_pso<O: Observer>(
     let dims: Vec<usize> = (0..problem.dims()).collect();
     let x0 = vec![0.0; problem.dims()];
     let seed = pso.seed.wrapping_add(1);
-    sub_pso(tracker, problem, pso, &dims, &x0, left, seed, false, initial, true)?;
+    sub_pso(
+        tracker, problem, pso, &dims, &x0, left, seed, false, initial, true,
+    )?;
     Ok(())
 }
 
@@ -497,8 +526,12 @@ fn staged<O: Observer>(
     let budget = tracker.budget;
     let names = problem.space.names();
     let is_attitude = |n: &String| ["phi", "theta", "psi"].iter().any(|c| n.ends_with(c));
-    let attitude: Vec<usize> = (0..names.len()).filter(|&d| is_attitude(&names[d])).collect();
-    let position: Vec<usize> = (0..names.len()).filter(|&d| !is_attitude(&names[d])).collect();
+    let attitude: Vec<usize> = (0..names.len())
+        .filter(|&d| is_attitude(&names[d]))
+        .collect();
+    let position: Vec<usize> = (0..names.len())
+        .filter(|&d| !is_attitude(&names[d]))
+        .collect();
     let x0: Vec<f64> = pso
         .bounds
         .iter()
@@ -510,7 +543,16 @@ fn staged<O: Observer>(
     if !attitude.is_empty() {
         let b1 = budget * 4 / 10;
         if let Some(best) = sub_pso(
-            tracker, &stage1, pso, &attitude, &x, b1, pso.seed, true, Vec::new(), false,
+            tracker,
+            &stage1,
+            pso,
+            &attitude,
+            &x,
+            b1,
+            pso.seed,
+            true,
+            Vec::new(),
+            false,
         )? {
             x = best;
         }
@@ -518,9 +560,18 @@ fn staged<O: Observer>(
     if !position.is_empty() {
         let b2 = budget * 3 / 10;
         let seed = pso.seed.wrapping_add(1);
-        if let Some(best) =
-            sub_pso(tracker, problem, pso, &position, &x, b2, seed, true, Vec::new(), true)?
-        {
+        if let Some(best) = sub_pso(
+            tracker,
+            problem,
+            pso,
+            &position,
+            &x,
+            b2,
+            seed,
+            true,
+            Vec::new(),
+            true,
+        )? {
             x = best;
         }
     }
@@ -533,7 +584,18 @@ fn staged<O: Observer>(
         .collect();
     let left = budget - tracker.evaluations;
     let seed = pso.seed.wrapping_add(2);
-    sub_pso(tracker, problem, pso, &all, &x, left, seed, true, vec![start], true)?;
+    sub_pso(
+        tracker,
+        problem,
+        pso,
+        &all,
+        &x,
+        left,
+        seed,
+        true,
+        vec![start],
+        true,
+    )?;
     Ok(())
 }
 
@@ -559,8 +621,8 @@ mod tests {
     #[test]
     fn log_box_maps_the_floor_and_the_top() {
         let b = LogBox::new(&[[0.0, 500.0]]);
-        let g = b.from_unit(&[0.0]);
+        let g = b.gains_at_unit(&[0.0]);
         assert!((g[0] - LOG_FLOOR).abs() < 1e-18);
-        assert!((b.from_unit(&[1.0])[0] - 500.0).abs() < 1e-9);
+        assert!((b.gains_at_unit(&[1.0])[0] - 500.0).abs() < 1e-9);
     }
 }

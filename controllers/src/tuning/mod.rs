@@ -30,14 +30,14 @@ pub mod pso;
 pub mod space;
 
 pub use cost::{Cost, CostTerm, Metric};
+pub use demand::ActuatorDemand;
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
+pub use method::{tune_with, TuneMethod};
 pub use pso::{
     minimize, minimize_batch, Boundary, IterationRecord, Observer, OnIteration, Progress,
     PsoConfig, PsoResult,
 };
 pub use space::GainSpace;
-pub use demand::ActuatorDemand;
-pub use method::{tune_with, TuneMethod};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
