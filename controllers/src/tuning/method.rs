@@ -25,7 +25,7 @@ use std::time::Instant;
 
 use super::cmaes::{self, CmaesConfig};
 use super::pso::{self, Batch, IterationRecord, Observer, Progress, PsoConfig, PsoResult};
-use super::{finish, tune, Evaluation, Outcome, TuningError, TuningProblem, TuningResult};
+use super::{check, finish, tune, Evaluation, Outcome, TuningError, TuningProblem, TuningResult};
 
 /// How gains are searched. See the [module docs](self) for what each does.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -130,18 +130,7 @@ pub fn tune_with<O: Observer>(
     if method == TuneMethod::Paper {
         return tune(problem, pso, observer);
     }
-    problem.validate()?;
-    pso.validate()?;
-    if pso.dims() != problem.dims() {
-        return Err(TuningError::invalid(
-            "bounds",
-            format!(
-                "the PSO has {} dimensions, the gain space searches {}",
-                pso.dims(),
-                problem.dims()
-            ),
-        ));
-    }
+    check(problem, pso)?;
     if let Some((d, _)) = pso
         .bounds
         .iter()
@@ -160,7 +149,11 @@ pub fn tune_with<O: Observer>(
     match method.resolved() {
         TuneMethod::LogPso => {
             let x0 = vec![0.0; problem.dims()];
-            log_pso(&mut tracker, problem, pso, &full, &x0, budget, pso.seed)?;
+            sub_pso(
+                &mut tracker,
+                pso,
+                Stage::log(problem, &full, &x0, budget, pso.seed),
+            )?;
         }
         TuneMethod::FeasiblePso => feasible_pso(&mut tracker, problem, pso)?,
         TuneMethod::Staged => staged(&mut tracker, problem, pso)?,
@@ -174,15 +167,8 @@ pub fn tune_with<O: Observer>(
             for r in 0..runs as u64 {
                 let left = budget - tracker.evaluations;
                 let seed = pso.seed.wrapping_mul(1000).wrapping_add(r);
-                log_pso(
-                    &mut tracker,
-                    problem,
-                    &sub,
-                    &full,
-                    &x0,
-                    left / (runs - r as usize),
-                    seed,
-                )?;
+                let stage = Stage::log(problem, &full, &x0, left / (runs - r as usize), seed);
+                sub_pso(&mut tracker, &sub, stage)?;
             }
         }
         TuneMethod::Cmaes => {
@@ -368,45 +354,63 @@ impl Observer for StopFlag<'_> {
     }
 }
 
-/// Runs the PSO of `pso` (coefficients, particles; iterations from `budget`) in the log box
-/// over the dimensions `dims` of the main problem, the others held at `x0` (gain units);
-/// flights on `stage`. Returns the best full position of this run (gain units).
-fn log_pso<O: Observer>(
-    tracker: &mut Tracker<'_, O>,
-    stage: &TuningProblem,
-    pso: &PsoConfig,
-    dims: &[usize],
-    x0: &[f64],
+/// One PSO run inside a method: which dimensions of the main problem it searches (the others
+/// held at `x0`, gain units), on which problem (cost), with how many flights.
+struct Stage<'s> {
+    /// The problem flown (the main one, or one with a stage cost).
+    problem: &'s TuningProblem,
+    dims: &'s [usize],
+    x0: &'s [f64],
+    /// Flights for this run; iterations are `budget / particles`.
     budget: usize,
     seed: u64,
+    /// Search `ln(gain)` instead of the gain.
+    log: bool,
+    /// Warm-start positions, in the run's coordinates (log or linear).
+    initial: Vec<Vec<f64>>,
+    /// Whether the stage's cost is the main problem's (updates the best).
+    counts: bool,
+}
+
+impl<'s> Stage<'s> {
+    /// A log-scaled run on the main problem's cost, no warm start.
+    fn log(
+        problem: &'s TuningProblem,
+        dims: &'s [usize],
+        x0: &'s [f64],
+        budget: usize,
+        seed: u64,
+    ) -> Self {
+        Self {
+            problem,
+            dims,
+            x0,
+            budget,
+            seed,
+            log: true,
+            initial: Vec::new(),
+            counts: true,
+        }
+    }
+}
+
+/// Runs the PSO of `pso` (coefficients, particles) as `stage` says. Returns the best full
+/// position of this run (gain units), if it flew anything.
+fn sub_pso<O: Observer>(
+    tracker: &mut Tracker<'_, O>,
+    pso: &PsoConfig,
+    stage: Stage<'_>,
 ) -> Result<Option<Vec<f64>>, TuningError> {
-    sub_pso(
-        tracker,
-        stage,
-        pso,
+    let Stage {
+        problem: stage,
         dims,
         x0,
         budget,
         seed,
-        true,
-        Vec::new(),
-        true,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn sub_pso<O: Observer>(
-    tracker: &mut Tracker<'_, O>,
-    stage: &TuningProblem,
-    pso: &PsoConfig,
-    dims: &[usize],
-    x0: &[f64],
-    budget: usize,
-    seed: u64,
-    log: bool,
-    initial: Vec<Vec<f64>>,
-    counts: bool,
-) -> Result<Option<Vec<f64>>, TuningError> {
+        log,
+        initial,
+        counts,
+    } = stage;
     let iterations = budget / pso.particles;
     if iterations == 0 {
         return Ok(None);
@@ -507,9 +511,12 @@ fn feasible_pso<O: Observer>(
     let dims: Vec<usize> = (0..problem.dims()).collect();
     let x0 = vec![0.0; problem.dims()];
     let seed = pso.seed.wrapping_add(1);
-    sub_pso(
-        tracker, problem, pso, &dims, &x0, left, seed, false, initial, true,
-    )?;
+    let stage = Stage {
+        log: false,
+        initial,
+        ..Stage::log(problem, &dims, &x0, left, seed)
+    };
+    sub_pso(tracker, pso, stage)?;
     Ok(())
 }
 
@@ -542,36 +549,18 @@ fn staged<O: Observer>(
     let mut x = x0.clone();
     if !attitude.is_empty() {
         let b1 = budget * 4 / 10;
-        if let Some(best) = sub_pso(
-            tracker,
-            &stage1,
-            pso,
-            &attitude,
-            &x,
-            b1,
-            pso.seed,
-            true,
-            Vec::new(),
-            false,
-        )? {
+        let stage = Stage {
+            counts: false,
+            ..Stage::log(&stage1, &attitude, &x, b1, pso.seed)
+        };
+        if let Some(best) = sub_pso(tracker, pso, stage)? {
             x = best;
         }
     }
     if !position.is_empty() {
         let b2 = budget * 3 / 10;
         let seed = pso.seed.wrapping_add(1);
-        if let Some(best) = sub_pso(
-            tracker,
-            problem,
-            pso,
-            &position,
-            &x,
-            b2,
-            seed,
-            true,
-            Vec::new(),
-            true,
-        )? {
+        if let Some(best) = sub_pso(tracker, pso, Stage::log(problem, &position, &x, b2, seed))? {
             x = best;
         }
     }
@@ -584,18 +573,11 @@ fn staged<O: Observer>(
         .collect();
     let left = budget - tracker.evaluations;
     let seed = pso.seed.wrapping_add(2);
-    sub_pso(
-        tracker,
-        problem,
-        pso,
-        &all,
-        &x,
-        left,
-        seed,
-        true,
-        vec![start],
-        true,
-    )?;
+    let stage = Stage {
+        initial: vec![start],
+        ..Stage::log(problem, &all, &x, left, seed)
+    };
+    sub_pso(tracker, pso, stage)?;
     Ok(())
 }
 

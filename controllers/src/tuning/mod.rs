@@ -183,19 +183,7 @@ pub fn tune<O: Observer>(
     pso: &PsoConfig,
     observer: &mut O,
 ) -> Result<TuningResult, TuningError> {
-    problem.validate()?;
-    pso.validate()?;
-    if pso.dims() != problem.dims() {
-        return Err(TuningError::invalid(
-            "bounds",
-            format!(
-                "the PSO has {} dimensions, the gain space searches {} ({})",
-                pso.dims(),
-                problem.dims(),
-                problem.space.names().join(", ")
-            ),
-        ));
-    }
+    check(problem, pso)?;
     let threads = rayon::current_num_threads();
     let mut last_infeasible = None;
     let result = pso::run(pso, observer, |positions, obs| {
@@ -214,6 +202,24 @@ pub fn tune<O: Observer>(
         })
     })?;
     finish(problem, result, threads, last_infeasible)
+}
+
+/// Validates a problem and PSO settings together (the PSO's dimensions must be the problem's).
+pub(crate) fn check(problem: &TuningProblem, pso: &PsoConfig) -> Result<(), TuningError> {
+    problem.validate()?;
+    pso.validate()?;
+    if pso.dims() != problem.dims() {
+        return Err(TuningError::invalid(
+            "bounds",
+            format!(
+                "the PSO has {} dimensions, the gain space searches {} ({})",
+                pso.dims(),
+                problem.dims(),
+                problem.space.names().join(", ")
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The end of every tuning run: the best position's gains, flown once more with every metric.
