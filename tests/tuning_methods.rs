@@ -57,12 +57,23 @@ fn cold(
 
 #[test]
 fn cold_start_search_beats_the_paper_pso_on_the_paper_box() {
-    // 24 × 8 = 192 flights in the paper's box: the paper's PSO does not find one finished
-    // flight (uniform draws finish in < 0.2 % of cases, docs/TUNING.md), the log-scaled
-    // CMA-ES (`auto`) does, and a good one.
+    // 24 × 8 = 192 flights in the paper's box (uniform draws finish in < 0.2 % of cases,
+    // docs/TUNING.md); the log-scaled CMA-ES (`auto`) starts among flyable gains.
     let (problem, pso) = cold(5.0, 24, 8, 3);
     let paper = tune(&problem, &pso, &mut ()).unwrap();
     let auto = tune_with(&problem, &pso, TuneMethod::Auto, &mut ()).unwrap();
+    let table2 = problem
+        .evaluate_gains(&SmcGains::paper(LawKind::SmoothSign))
+        .cost;
+    // The task is one the paper's PSO fails: after 192 flights it is more than 10× above Table 2
+    // (CF1 94 against 3.67 here); `auto` from the same seed gets at least twice as close (14.7).
+    assert!(paper.best_cost > 10.0 * table2, "paper {}", paper.best_cost);
+    assert!(
+        auto.best_cost < 0.5 * paper.best_cost,
+        "auto {} vs paper {}",
+        auto.best_cost,
+        paper.best_cost
+    );
     assert!(auto.pso.evaluations <= 192, "{}", auto.pso.evaluations);
     assert!(
         matches!(auto.best.outcome, Outcome::Finished { .. }),
