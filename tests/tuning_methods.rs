@@ -2,8 +2,7 @@
 //! method is bit-identical across thread counts, `paper` is exactly `tune`, bad names are named.
 
 use quadsmc_controllers::tuning::{
-    tune, tune_with, ActuatorDemand, IterationRecord, Outcome, PsoConfig, TuneMethod,
-    TuningProblem, TuningResult,
+    tune, tune_with, ActuatorDemand, Outcome, PsoConfig, TuneMethod, TuningProblem, TuningResult,
 };
 use quadsmc_controllers::{LawKind, SmcGains};
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
@@ -15,25 +14,10 @@ fn pool(threads: usize) -> rayon::ThreadPool {
         .unwrap()
 }
 
-fn bits(r: &TuningResult) -> Vec<u64> {
-    let mut out: Vec<u64> = r.gains.to_vector().iter().map(|v| v.to_bits()).collect();
-    out.push(r.best_cost.to_bits());
-    out.push(r.pso.evaluations as u64);
-    for IterationRecord {
-        evaluations,
-        best_cost,
-        best_position,
-        iteration_best,
-        iteration_median,
-        failed,
-        ..
-    } in &r.pso.history
-    {
-        out.extend([*evaluations as u64, *failed as u64, best_cost.to_bits()]);
-        out.extend(best_position.iter().map(|v| v.to_bits()));
-        out.extend([iteration_best.to_bits(), iteration_median.to_bits()]);
-    }
-    out
+/// The whole deterministic output: gains, best cost, evaluations and history. serde_json writes
+/// the shortest representation that parses back to the same f64, so equal text is equal bits.
+fn bits(r: &TuningResult) -> String {
+    serde_json::to_string(&(&r.gains, r.best_cost, r.pso.evaluations, &r.pso.history)).unwrap()
 }
 
 /// SSF-SMC hover on the analytic backend with the paper's box `[0, 500]`, shortened flights.
