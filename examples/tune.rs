@@ -11,7 +11,7 @@
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use quadsmc_controllers::tuning::{Observer, Progress, TuneOptions};
+use quadsmc_controllers::tuning::{ActuatorDemand, Observer, Progress, TuneOptions};
 use quadsmc_controllers::LawKind;
 use quadsmc_env::Scenario;
 use std::ops::ControlFlow;
@@ -93,6 +93,11 @@ struct Args {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Search method: paper (the paper's PSO, default), auto (the best cold-start search),
+    /// log-pso, feasible-pso, staged, restarts, cmaes. Every method spends at most
+    /// particles x iterations flights.
+    #[arg(long, default_value = "paper")]
+    method: String,
 }
 
 impl Args {
@@ -144,6 +149,7 @@ impl Args {
             o.fix.push((name.trim().to_string(), value));
         }
         o.warm_start = self.warm_start;
+        o.method = self.method.parse()?;
         o.threads = self.threads;
         Ok(o)
     }
@@ -194,11 +200,12 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         .progress_chars("=> "),
     );
     println!(
-        "tuning {} on {} ({} backend, cost {}): {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
+        "tuning {} on {} ({} backend, cost {}) with method {}: {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
         law.controller_name(),
         problem.scenario.name,
         opts.backend.name(),
         problem.cost,
+        opts.method.name(),
         problem.dims(),
         problem.space.names().join(" "),
         pso.particles,
@@ -243,6 +250,14 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(m) = &result.best_metrics {
         println!("  ISE {:.4?}  CF1 {:.4}  CF2 {:.4}", m.ise(), m.cf1, m.cf2);
     }
+    let demand = ActuatorDemand::of_gains(&problem, g)?;
+    println!(
+        "  rotors: peak {:.0} rad/s, RMS {:.0?} rad/s, at or above omega_max = {:.0} rad/s for {:.1} % of the flight",
+        demand.rotor_peak,
+        demand.rotor_rms,
+        demand.omega_max,
+        100.0 * demand.saturation_share
+    );
     println!(
         "gains: {}\nreport: {}",
         out.display(),

@@ -219,6 +219,7 @@ def tune(
     boundary: str = "absorb",
     fix: Mapping[str, float] | None = None,
     warm_start: bool = False,
+    method: str = "paper",
     threads: int | None = None,
     callback: Callable[[str, dict[str, float]], object] | None = None,
 ) -> dict[str, Any]: ...

@@ -185,6 +185,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         fix=fix or None,
         bound=bound or None,
         warm_start=args.warm_start,
+        method=args.method,
         threads=args.threads,
         progress=not args.quiet,
         **{k: v for k, v in (("lower", args.lower), ("upper", args.upper)) if v is not None},
@@ -294,6 +295,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="pin a gain (or a group: lambda, k, r); repeatable")
     t.add_argument("--warm-start", action="store_true", help="seed the swarm with Table 2")
+    t.add_argument("--method", default="paper",
+                   help="search: paper (the paper's PSO, default), auto (best cold start: "
+                        "CMA-ES on log-scaled gains), log-pso, feasible-pso, staged, restarts, "
+                        "cmaes")
     t.add_argument("--threads", type=int, default=None)
     t.add_argument("--out", default=None, help="write the best gains (.json preset) here")
     t.add_argument("--report", default=None, help="write the full report (.json) here")

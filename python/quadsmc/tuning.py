@@ -34,6 +34,7 @@ def tune(
     fix: Optional[dict[str, float]] = None,
     bound: Optional[dict[str, tuple[float, float]]] = None,
     warm_start: bool = False,
+    method: str = "paper",
     threads: Optional[int] = None,
     progress: bool = True,
     callback: Optional[Callable[[str, dict[str, float]], None]] = None,
@@ -50,7 +51,12 @@ def tune(
     model). ``pso`` takes ``lower``, ``upper``, ``inertia``, ``cognitive``, ``social``,
     ``velocity_clamp``, ``boundary``. The defaults and errors are those of
     ``quadsmc_controllers::tuning::TuneOptions`` (also behind ``cargo run --example tune``).
-    Deterministic for a seed, whatever the thread count.
+    ``method`` is the search: ``"paper"`` (the paper's PSO, default), ``"auto"`` (the best
+    cold-start search, CMA-ES in a log-scaled box), ``"log-pso"``, ``"feasible-pso"``,
+    ``"staged"``, ``"restarts"``, ``"cmaes"`` (docs/TUNING.md); the report's ``method`` and
+    ``demand`` (peak and RMS rotor speeds, share of time at ω_max of the best gains) say what
+    was run and what the gains ask of the rotors. Deterministic for a seed, whatever the
+    thread count.
     """
     particles = 200 if particles is None else particles
     iterations = 50 if iterations is None else iterations
@@ -84,6 +90,7 @@ def tune(
             fix=fix,
             bound=bound,
             warm_start=warm_start,
+            method=method,
             threads=threads,
             callback=on_event if (bar is not None or callback is not None) else None,
             **pso,

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::check_flight_size;
-use quadsmc_controllers::tuning::{Cost, Observer, Progress, TuneOptions};
+use quadsmc_controllers::tuning::{ActuatorDemand, Cost, Observer, Progress, TuneOptions};
 
 use crate::convert::{scenario_from_py, to_py, type_error};
 use crate::error::{detached, Result};
@@ -138,6 +138,7 @@ fn named<'py>(
     boundary = "absorb",
     fix = None,
     warm_start = false,
+    method = "paper",
     threads = None,
     callback = None,
 ))]
@@ -164,6 +165,7 @@ pub fn tune<'py>(
     boundary: &str,
     fix: Option<&Bound<'py, PyAny>>,
     warm_start: bool,
+    method: &str,
     threads: Option<usize>,
     callback: Option<Py<PyAny>>,
 ) -> Result<Bound<'py, PyAny>> {
@@ -201,6 +203,7 @@ pub fn tune<'py>(
             })
             .collect::<Result<_>>()?,
         warm_start,
+        method: method.parse()?,
         threads,
     };
     let scenario = match scenario {
@@ -225,5 +228,11 @@ pub fn tune<'py>(
         return Err(e.into());
     }
     let result = result??;
-    to_py(py, &result.report(&problem, &pso))
+    let demand = detached(py, "tune()", || {
+        Ok(ActuatorDemand::of_gains(&problem, &result.gains)?)
+    })?;
+    let report = to_py(py, &result.report(&problem, &pso))?;
+    report.set_item("method", opts.method.name())?;
+    report.set_item("demand", to_py(py, &demand)?)?;
+    Ok(report)
 }

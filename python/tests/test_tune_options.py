@@ -41,3 +41,22 @@ def test_cli_takes_bound_and_ground(tmp_path, capsys):
     assert r["pso"]["bounds"][6:] == [[0.0, 20.0]] * 6
     assert main(["tune", "--bound", "lambda=1", "--quiet"]) != 0
     assert "--bound expects NAME=LO:HI" in capsys.readouterr().err
+
+
+def test_method_from_python_and_cli(tmp_path):
+    """`method` reaches the core: a cold-start method searches differently from the paper's
+    PSO on the same seed and budget, and the report says which method ran and what the best
+    gains ask of the rotors; a bad name is a ValueError listing the names."""
+    common = dict(particles=6, iterations=2, seed=1, duration=2.0, progress=False)
+    paper = tuning.tune("ssf-smc", "hover", **common)
+    auto = tuning.tune("ssf-smc", "hover", method="auto", **common)
+    assert paper["method"] == "paper" and auto["method"] == "auto"
+    assert auto["best_position"] != paper["best_position"]
+    for rep in (paper, auto):
+        d = rep["demand"]
+        assert d["rotor_peak"] >= d["rotor_rms"] >= 0.0 and 0.0 <= d["saturation_share"] <= 1.0
+    with pytest.raises(ValueError, match="log-pso"):
+        tuning.tune("ssf-smc", "hover", method="annealing", **common)
+    out = tmp_path / "g.json"
+    assert main(["tune", "--controller", "ssf-smc", "--particles", "4", "--iterations", "1",
+                 "--method", "log-pso", "--out", str(out), "--quiet"]) == 0

@@ -23,14 +23,19 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod cmaes;
 pub mod cost;
+pub mod demand;
 pub mod fitness;
+pub mod method;
 pub mod options;
 pub mod pso;
 pub mod space;
 
 pub use cost::{Cost, CostTerm, Metric};
+pub use demand::ActuatorDemand;
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
+pub use method::{tune_with, TuneMethod};
 pub use options::TuneOptions;
 pub use pso::{
     minimize, minimize_batch, BoundaryHandling, IterationRecord, Observer, OnIteration, Progress,
@@ -211,19 +216,7 @@ pub fn tune<O: Observer>(
     pso: &PsoConfig,
     observer: &mut O,
 ) -> Result<TuningResult, TuningError> {
-    problem.validate()?;
-    pso.validate()?;
-    if pso.dims() != problem.dims() {
-        return Err(TuningError::invalid(
-            "bounds",
-            format!(
-                "the PSO has {} dimensions, the gain space searches {} ({})",
-                pso.dims(),
-                problem.dims(),
-                problem.space.names().join(", ")
-            ),
-        ));
-    }
+    check(problem, pso)?;
     let threads = rayon::current_num_threads();
     let mut last_infeasible = None;
     let result = pso::run(pso, observer, |positions, obs| {
@@ -241,6 +234,35 @@ pub fn tune<O: Observer>(
             failed: Some(failed),
         })
     })?;
+    finish(problem, result, threads, last_infeasible)
+}
+
+/// Validates a problem and PSO settings together (the PSO's dimensions must be the problem's).
+pub(crate) fn check(problem: &TuningProblem, pso: &PsoConfig) -> Result<(), TuningError> {
+    problem.validate()?;
+    pso.validate()?;
+    if pso.dims() != problem.dims() {
+        return Err(TuningError::invalid(
+            "bounds",
+            format!(
+                "the PSO has {} dimensions, the gain space searches {} ({})",
+                pso.dims(),
+                problem.dims(),
+                problem.space.names().join(", ")
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The end of every tuning run: the best position's gains, flown once more with every metric.
+/// `last_infeasible` explains an all-infeasible run.
+pub(crate) fn finish(
+    problem: &TuningProblem,
+    result: PsoResult,
+    threads: usize,
+    last_infeasible: Option<String>,
+) -> Result<TuningResult, TuningError> {
     let gains =
         problem
             .space

@@ -8,7 +8,8 @@ use serde::{Deserialize, Serialize};
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
 
 use super::{
-    tune, BoundaryHandling, Cost, Observer, PsoConfig, TuningError, TuningProblem, TuningResult,
+    tune_with, BoundaryHandling, Cost, Observer, PsoConfig, TuneMethod, TuningError, TuningProblem,
+    TuningResult,
 };
 use crate::presets::SmcGains;
 use crate::reaching::LawKind;
@@ -72,6 +73,9 @@ pub struct TuneOptions {
     pub fix: Vec<(String, f64)>,
     /// Put the paper's Table 2 gains in the initial swarm (as particle 0).
     pub warm_start: bool,
+    /// How the gains are searched: the paper's PSO (default) or a cold-start method
+    /// ([`TuneMethod`]); every method spends at most `particles × iterations` flights.
+    pub method: TuneMethod,
     /// Worker threads of the swarm evaluation (`None`: the current rayon pool, one thread per
     /// core unless the caller installed another). The result does not depend on it.
     pub threads: Option<usize>,
@@ -100,6 +104,7 @@ impl Default for TuneOptions {
             boundary: pso.boundary,
             fix: Vec::new(),
             warm_start: false,
+            method: TuneMethod::Paper,
             threads: None,
         }
     }
@@ -167,8 +172,8 @@ impl TuneOptions {
         observer: &mut O,
     ) -> Result<TuningResult, TuningError> {
         match self.pool()? {
-            Some(pool) => pool.install(|| tune(problem, pso, observer)),
-            None => tune(problem, pso, observer),
+            Some(pool) => pool.install(|| tune_with(problem, pso, self.method, observer)),
+            None => tune_with(problem, pso, self.method, observer),
         }
     }
 }
