@@ -21,15 +21,15 @@
 //! println!("{}", serde_json::to_string_pretty(&s).unwrap());
 //! ```
 
-use quadsmc_env::{BackendKind, NoiseStream, RotorMixer, Scenario, SimConfig};
+use quadsmc_env::{BackendKind, Scenario, SimConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::allocation::OutputMode;
 use crate::error::ControlError;
-use crate::metrics::{FlightMetrics, MetricOptions};
-use crate::paper_model::PaperModel;
-use crate::runner::{FlightJob, FlightOptions, Record, Signals, StopConditions};
+use crate::metrics::{Channels, FlightMetrics, MetricOptions};
+use crate::paper_model::{fly_paper_model_observed, PaperInstant};
+use crate::runner::{FlightJob, FlightOptions, Record, StopConditions};
 use crate::spec::ControllerSpec;
 
 /// The backend name of the simplified-model reference rows.
@@ -106,38 +106,6 @@ impl ConvergenceOptions {
     }
 }
 
-/// Integral squared error per channel: rad²·s for the angles (against the commanded attitude
-/// set-points for φ, θ), m²·s for the position.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ChannelIse {
-    /// Roll, rad²·s.
-    pub phi: f64,
-    /// Pitch, rad²·s.
-    pub theta: f64,
-    /// Yaw (unwrapped), rad²·s.
-    pub psi: f64,
-    /// x, m²·s.
-    pub x: f64,
-    /// y, m²·s.
-    pub y: f64,
-    /// z (altitude), m²·s.
-    pub z: f64,
-}
-
-impl ChannelIse {
-    fn of(m: &FlightMetrics) -> Self {
-        let c = &m.channels;
-        Self {
-            phi: c[0].ise,
-            theta: c[1].ise,
-            psi: c[2].ise,
-            x: c[3].ise,
-            y: c[4].ise,
-            z: c[5].ise,
-        }
-    }
-}
-
 /// One flight of the study.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConvergenceRow {
@@ -152,8 +120,9 @@ pub struct ConvergenceRow {
     pub cf1: f64,
     /// The disturbed-flight cost CF2 (eq 53): the sum of the channels' MSE.
     pub cf2: f64,
-    /// ISE per channel, of the flown part.
-    pub ise: ChannelIse,
+    /// ISE per channel, of the flown part: rad²·s for the angles (against the commanded
+    /// attitude set-points for φ, θ), m²·s for the position.
+    pub ise: Channels,
     /// Whether the flight ran its whole length (it stops early only on a non-finite state).
     pub completed: bool,
     /// Seconds flown.
@@ -302,7 +271,7 @@ pub fn study(opts: &ConvergenceOptions) -> Result<ConvergenceStudy, ControlError
             physics_hz,
             cf1: m.cf1,
             cf2: m.cf2,
-            ise: ChannelIse::of(&m),
+            ise: Channels::from(m.channels.map(|c| c.ise)),
             completed,
             time_flown,
             max_body_rate,
@@ -335,67 +304,22 @@ fn paper_model_row(
     scenario: &Scenario,
     opts: &ConvergenceOptions,
 ) -> Result<ConvergenceRow, ControlError> {
-    if scenario.initial_position != [0.0; 3] || scenario.initial_yaw != 0.0 {
-        // `PaperModel::new` starts at the origin, level: a different start cannot be set from
-        // outside its module.
-        return Err(ControlError::invalid(
-            "paper_model",
-            "the simplified-model rows need a scenario that starts at the origin with zero yaw",
-        ));
-    }
     let nominal = SimConfig::default().nominal;
-    let params = scenario.params.apply(&nominal)?;
     let mut controller = spec.build(&nominal, scenario, OutputMode::Wrench)?;
-    controller.reset();
-    let mut plant = PaperModel::new(&params);
-    let mixer = RotorMixer::new(&params);
-    let mut noise = scenario.noise.map(|spec| NoiseStream::new(spec, opts.seed));
     let dt = 1.0 / opts.control_hz as f64;
-    let n = (scenario.duration / dt).round() as usize;
-    let mut s = Signals {
+    let mut max_body_rate = 0.0f64;
+    let s = fly_paper_model_observed(
+        controller.as_mut(),
+        scenario,
+        &nominal,
         dt,
-        ..Default::default()
-    };
-    let (mut max_body_rate, mut completed) = (0.0f64, true);
-    for k in 0..n {
-        let t = k as f64 * dt;
-        let truth = plant.measurement(t);
-        let mut m = truth;
-        if let Some(noise) = &mut noise {
-            let e = noise.sample(t);
-            for i in 0..3 {
-                m.euler[i] += e[i];
-                m.position[i] += e[i + 3];
-            }
-        }
-        let r = scenario.reference.sample(t);
-        let o = controller.control(&m, &r, dt);
-        let x = truth.outputs();
-        let target = [
-            o.setpoint[0],
-            o.setpoint[1],
-            r.yaw[0],
-            r.position[0],
-            r.position[1],
-            r.position[2],
-        ];
-        if !x.iter().chain(&o.wrench).all(|v| v.is_finite()) {
-            completed = false;
-            break;
-        }
-        let [p, q, rr] = truth.body_rates;
-        max_body_rate = max_body_rate.max((p * p + q * q + rr * rr).sqrt());
-        for (i, e) in s.errors.iter_mut().enumerate() {
-            e.push(x[i] - target[i]);
-        }
-        let w = mixer.rotor_speeds(o.wrench, f64::INFINITY);
-        for (i, speed) in w.into_iter().enumerate() {
-            s.wrench[i].push(o.wrench[i]);
-            s.rotor_speeds[i].push(speed);
-        }
-        let d = scenario.disturbance.map_or([0.0; 6], |d| d.at(t));
-        plant.step(o.wrench, d, dt);
-    }
+        opts.seed,
+        &mut |i: PaperInstant<'_>| {
+            let [p, q, r] = i.body_rates;
+            max_body_rate = max_body_rate.max((p * p + q * q + r * r).sqrt());
+        },
+    )?;
+    let completed = s.len() == (scenario.duration / dt).round() as usize;
     let m = FlightMetrics::compute(&s.errors, &s.wrench, &s.rotor_speeds, dt, &metric_options());
     Ok(ConvergenceRow {
         controller: name.to_string(),
@@ -403,7 +327,7 @@ fn paper_model_row(
         physics_hz: opts.control_hz,
         cf1: m.cf1,
         cf2: m.cf2,
-        ise: ChannelIse::of(&m),
+        ise: Channels::from(m.channels.map(|c| c.ise)),
         completed,
         time_flown: s.len() as f64 * dt,
         max_body_rate,

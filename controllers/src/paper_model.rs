@@ -106,7 +106,7 @@ pub fn fly_paper_model(
     nominal: &QuadParams,
     dt: f64,
 ) -> Result<Signals, ControlError> {
-    fly_paper_model_observed(controller, scenario, nominal, dt, &mut |_| {})
+    fly_paper_model_observed(controller, scenario, nominal, dt, 0, &mut |_| {})
 }
 
 /// One instant of a flight on the simplified model, handed to the observer of
@@ -117,19 +117,23 @@ pub struct PaperInstant<'a> {
     pub time: f64,
     /// True `X = [φ, θ, ψ, x, y, z]`.
     pub outputs: &'a [f64; 6],
+    /// True body rates `Ω`, rad/s.
+    pub body_rates: [f64; 3],
     /// The scenario's reference at this instant.
     pub reference: &'a RefPoint,
     /// What the controller commanded at this instant.
     pub output: &'a ControlOutput,
 }
 
-/// [`fly_paper_model`] that also shows every instant to `observe` (e.g. to record the
-/// attitude or the tilt `acos(cos φ cos θ)` the flight reaches).
+/// [`fly_paper_model`] with the noise stream seeded by `seed` (scenarios that fix their own
+/// seed keep it), showing every instant to `observe` (e.g. to record the attitude or the tilt
+/// `acos(cos φ cos θ)` the flight reaches).
 pub fn fly_paper_model_observed(
     controller: &mut dyn Controller,
     scenario: &Scenario,
     nominal: &QuadParams,
     dt: f64,
+    seed: u64,
     observe: &mut dyn FnMut(PaperInstant<'_>),
 ) -> Result<Signals, ControlError> {
     crate::error::positive("dt", dt)?;
@@ -137,7 +141,7 @@ pub fn fly_paper_model_observed(
     let mut plant = PaperModel::new(&params);
     plant.x[3..].copy_from_slice(&scenario.initial_position);
     plant.x[2] = scenario.initial_yaw;
-    let mut noise = scenario.noise.map(|spec| NoiseStream::new(spec, 0));
+    let mut noise = scenario.noise.map(|spec| NoiseStream::new(spec, seed));
     controller.reset();
     let n = (scenario.duration / dt).round() as usize;
     let mut s = Signals {
@@ -172,6 +176,7 @@ pub fn fly_paper_model_observed(
         observe(PaperInstant {
             time: t,
             outputs: &x,
+            body_rates: truth.body_rates,
             reference: &r,
             output: &o,
         });

@@ -448,6 +448,7 @@ fn fly_job(
             job.scenario,
             &sim.nominal,
             sim.physics_dt,
+            opts.seed,
             &mut |i: PaperInstant<'_>| {
                 max_tilt = max_tilt.max(tilt_of(i.outputs[0], i.outputs[1]));
                 let sp = i.output.setpoint;

@@ -10,45 +10,7 @@ use crate::metrics::FlightMetrics;
 use crate::runner::StopReason;
 
 use super::paper::PaperRow;
-
-/// One number per channel `φ, θ, ψ, x, y, z` (rad or m based, as the metric).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Channels {
-    /// Roll `φ` (rad based).
-    pub phi: f64,
-    /// Pitch `θ` (rad based).
-    pub theta: f64,
-    /// Yaw `ψ` (rad based).
-    pub psi: f64,
-    /// Position `x` (m based).
-    pub x: f64,
-    /// Position `y` (m based).
-    pub y: f64,
-    /// Altitude `z` (m based).
-    pub z: f64,
-}
-
-impl From<[f64; 6]> for Channels {
-    fn from(v: [f64; 6]) -> Self {
-        let [phi, theta, psi, x, y, z] = v;
-        Self {
-            phi,
-            theta,
-            psi,
-            x,
-            y,
-            z,
-        }
-    }
-}
-
-impl Channels {
-    /// `[φ, θ, ψ, x, y, z]`: the inverse of `From<[f64; 6]>`.
-    pub fn to_array(&self) -> [f64; 6] {
-        [self.phi, self.theta, self.psi, self.x, self.y, self.z]
-    }
-}
+pub use crate::metrics::Channels;
 
 /// `∫ U_i² dt` of the four applied controls (N²·s, N²·s, N²·s, N²·m²·s).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
