@@ -54,7 +54,9 @@ def test_method_from_python_and_cli(tmp_path):
     assert auto["best_position"] != paper["best_position"]
     for rep in (paper, auto):
         d = rep["demand"]
-        assert d["rotor_peak"] >= d["rotor_rms"] >= 0.0 and 0.0 <= d["saturation_share"] <= 1.0
+        assert len(d["rotor_rms"]) == 4
+        assert all(d["rotor_peak"] >= rms > 0.0 for rms in d["rotor_rms"])
+        assert 0.0 <= d["saturation_share"] <= 1.0
     with pytest.raises(ValueError, match="log-pso"):
         tuning.tune("ssf-smc", "hover", method="annealing", **common)
     out = tmp_path / "g.json"
