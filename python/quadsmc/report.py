@@ -508,7 +508,7 @@ def _img(figures: Sequence[Path], name: str, base: Path, alt: str) -> str:
 
 def render_convergence(conv: Mapping[str, Any]) -> str:
     """The convergence study (``results["convergence"]``) as a Markdown section."""
-    rows = [[r["controller"], r["backend"], r["physics_hz"], r["cf1"],
+    rows = [[r["controller"], r["backend"], str(int(r["physics_hz"])), r["cf1"],
              *[r["ise"][c] for c in CHANNELS], r["completed"]] for r in conv.get("rows", [])]
     text = (f"## Convergence in the time step\n\n{conv.get('scenario', '?')} with the controller "
             f"at {fmt(conv.get('control_hz'))} Hz, the plant at several physics rates: a number "
