@@ -12,7 +12,7 @@
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use quadsmc_controllers::tuning::{ActuatorDemand, Observer, Progress, TuneOptions};
-use quadsmc_controllers::LawKind;
+use quadsmc_controllers::{CascadeOptions, LawKind};
 use quadsmc_env::Scenario;
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -47,6 +47,23 @@ struct Args {
     /// wrench (ideal U1..U4, the paper's; default) or rotor_speeds (clamped rotor speeds).
     #[arg(long)]
     actuator: Option<String>,
+    /// Upper rotor speed, rad/s (default 400; with --actuator rotor_speeds).
+    #[arg(long)]
+    omega_max: Option<f64>,
+    /// First-order motor time constant, s (default: instantaneous rotors).
+    #[arg(long, value_name = "SECONDS")]
+    motor_lag: Option<f64>,
+    /// Override a Table 1 vehicle parameter (m, l, ix, b, d, ...): NAME=VALUE, repeatable.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    param: Vec<String>,
+    /// Fly this scenario too in every evaluation (the cost is the mean over the set); `paper`
+    /// adds all eight paper scenarios. Repeatable.
+    #[arg(long = "extra-scenario", value_name = "SCENARIO")]
+    extra_scenario: Vec<String>,
+    /// The cascade: paper (U1 = Uz, no tilt clamp) or rotor (tilt-compensated thrust, tilt
+    /// set-points clamped). Default: paper for wrench, rotor for rotor_speeds.
+    #[arg(long)]
+    cascade: Option<String>,
     /// Fly with the ground collider (off by default, as in the reproduction: the paper's model
     /// has no ground).
     #[arg(long)]
@@ -114,6 +131,20 @@ impl Args {
             o.actuator = a.parse()?;
         }
         o.ground = self.ground;
+        o.omega_max = self.omega_max;
+        o.motor_time_constant = self.motor_lag;
+        for p in &self.param {
+            let bad = || format!("--param expects NAME=VALUE, got `{p}`");
+            let (name, value) = p.split_once('=').ok_or_else(bad)?;
+            let value: f64 = value.trim().parse().map_err(|_| bad())?;
+            o.params.insert(name.trim().to_string(), value);
+        }
+        o.extra_scenarios = self.extra_scenario.clone();
+        o.cascade = self
+            .cascade
+            .as_deref()
+            .map(CascadeOptions::by_name)
+            .transpose()?;
         if let Some(c) = &self.cost {
             o.cost = Some(c.parse()?);
         }
@@ -200,10 +231,15 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         .progress_chars("=> "),
     );
     println!(
-        "tuning {} on {} ({} backend, cost {}) with method {}: {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
+        "tuning {} on {} ({} backend, {} actuator, cost {}) with method {}: {} gains ({}), {} particles x {} iterations, seed {}, {} threads",
         law.controller_name(),
-        problem.scenario.name,
+        problem
+            .scenarios()
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(" + "),
         opts.backend.name(),
+        opts.actuator.name(),
         problem.cost,
         opts.method.name(),
         problem.dims(),
@@ -234,12 +270,15 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     result.report(&problem, &pso).save(&report_path)?;
 
     let g = &result.gains;
+    // An evaluation flies every scenario of the set.
+    let per = problem.scenarios().count();
     println!(
-        "best cost {:.6} after {} flights in {:.1} s ({:.1} flights/s on {} threads)",
+        "best cost {:.6} after {} evaluations ({} flights) in {:.1} s ({:.1} flights/s on {} threads)",
         result.best_cost,
         result.pso.evaluations,
+        result.pso.evaluations * per,
         result.pso.wall_time_s,
-        result.pso.evaluations_per_s(),
+        result.pso.evaluations_per_s() * per as f64,
         result.threads
     );
     println!("  lambda {:.5?}", g.lambda);

@@ -90,6 +90,19 @@ impl CascadeOptions {
         }
     }
 
+    /// Names of the built-in option sets, for [`CascadeOptions::by_name`].
+    pub const NAMES: [&'static str; 2] = ["paper", "rotor"];
+
+    /// A built-in option set by name: `paper` ([`CascadeOptions::paper`]) or `rotor`
+    /// ([`CascadeOptions::rotor`]).
+    pub fn by_name(name: &str) -> Result<Self, ControlError> {
+        match name.trim().to_ascii_lowercase().as_str() {
+            "paper" => Ok(Self::paper()),
+            "rotor" | "rotors" => Ok(Self::rotor()),
+            _ => Err(ControlError::unknown("cascade", name, &Self::NAMES)),
+        }
+    }
+
     /// The yaw for eq 27.
     #[inline]
     pub fn eq27_yaw(&self, psi_d: f64, psi: f64) -> f64 {

@@ -91,7 +91,47 @@ const TABLE2: [([f64; 6], [f64; 6], [f64; 6]); 4] = [
     ),
 ];
 
+/// The `rotors` presets, in the order of [`LawKind::ALL`]: gains tuned by the project's own
+/// cold-start tuner for the Table 1 vehicle on clamped rotors (`ω ∈ [0, 400]` rad/s, no lag),
+/// over the eight paper scenarios at once, flown with [`crate::CascadeOptions::rotor`]
+/// (docs/TUNING.md, "Rotor presets": the command that produced them and how they differ from
+/// Table 2).
+const ROTORS: [&str; 4] = [
+    include_str!("../presets/rotors/smc.json"),
+    include_str!("../presets/rotors/s-smc.json"),
+    include_str!("../presets/rotors/ssf-smc.json"),
+    include_str!("../presets/rotors/msmc.json"),
+];
+
 impl SmcGains {
+    /// Names of the gain sets [`SmcGains::preset`] takes.
+    pub const SETS: [&'static str; 2] = ["paper", "rotors"];
+
+    /// The gains `law` has in the named set: `paper` (Table 2, for the ideal wrench) or `rotors`
+    /// (tuned for clamped rotors, [`SmcGains::rotors`]).
+    pub fn preset(set: &str, law: LawKind) -> Result<Self, ControlError> {
+        match set {
+            "paper" => Ok(Self::paper(law)),
+            "rotors" => Ok(Self::rotors(law)),
+            _ => Err(ControlError::unknown("gain set", set, &Self::SETS)),
+        }
+    }
+
+    /// Gains for `law` tuned for the default vehicle on clamped rotors over the eight paper
+    /// scenarios; fly them with [`crate::CascadeOptions::rotor`] (as
+    /// [`crate::ControllerSpec::rotors`] does).
+    ///
+    /// ```
+    /// use quadsmc_controllers::{LawKind, SmcGains};
+    /// let g = SmcGains::rotors(LawKind::ModifiedExponential);
+    /// assert_eq!(g.law, LawKind::ModifiedExponential);
+    /// assert_ne!(g.lambda, SmcGains::paper(g.law).lambda);
+    /// ```
+    pub fn rotors(law: LawKind) -> Self {
+        // Shipped data, parsed and flown by the tests (tests/rotor_presets.rs).
+        Self::from_json(ROTORS[law as usize]).expect("the shipped rotor presets parse")
+    }
+
     /// The paper's PSO-tuned gains (Table 2) for `law`, μ = [`DEFAULT_MU`], ε from the scenario,
     /// `δ² = ε`.
     pub fn paper(law: LawKind) -> Self {

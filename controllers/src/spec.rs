@@ -59,6 +59,31 @@ impl ControllerSpec {
         Self::smc(SmcGains::paper(law))
     }
 
+    /// An SMC with the `rotors` gains ([`SmcGains::rotors`]) and the rotor cascade
+    /// ([`CascadeOptions::rotor`]): the sliding-mode controllers for clamped rotors.
+    pub fn rotors(law: LawKind) -> Self {
+        Self::Smc {
+            gains: SmcGains::rotors(law),
+            cascade: CascadeOptions::rotor(),
+        }
+    }
+
+    /// Names of the gain sets [`ControllerSpec::with_gain_set`] takes.
+    pub const GAIN_SETS: [&'static str; 3] = ["paper", "default", "rotors"];
+
+    /// This controller with a named gain set: `paper` or `default` (Table 2 for the sliding-mode
+    /// controllers, the defaults for PID and SE(3)) or `rotors` (the SMCs' gains tuned for
+    /// clamped rotors with the rotor cascade, [`ControllerSpec::rotors`]; PID and SE(3) keep
+    /// their defaults, which fly the rotors as they are).
+    pub fn with_gain_set(self, set: &str) -> Result<Self, ControlError> {
+        match (set, self) {
+            ("paper" | "default", s) => Ok(s),
+            ("rotors", Self::Smc { gains, .. }) => Ok(Self::rotors(gains.law)),
+            ("rotors", s) => Ok(s),
+            (other, _) => Err(ControlError::unknown("gain set", other, &Self::GAIN_SETS)),
+        }
+    }
+
     /// An SMC with `gains` and the paper cascade.
     pub fn smc(gains: SmcGains) -> Self {
         Self::Smc {

@@ -171,11 +171,25 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             bound[name.strip()] = (float(lo), float(hi))
         except ValueError:
             raise ValueError(f"--bound expects NAME=LO:HI, got {item!r}") from None
+    params = {}
+    for item in args.param:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep:
+                raise ValueError
+            params[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--param expects NAME=VALUE, got {item!r}") from None
     result = tune(
         args.controller,
         args.scenario,
         backend=args.backend,
         actuator=args.actuator,
+        omega_max=args.omega_max,
+        motor_time_constant=args.motor_lag,
+        params=params or None,
+        extra_scenarios=args.extra_scenario or None,
+        cascade=args.cascade,
         ground=args.ground,
         cost=args.cost,
         particles=args.particles,
@@ -197,6 +211,12 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     g = result["gains"]
     for key in ("lambda", "k", "r"):
         print(f"  {key:<6} {np.round(g[key], 5).tolist()}")
+    d = result["demand"]
+    print(
+        f"  rotors: peak {d['rotor_peak']:.0f} rad/s, RMS "
+        f"{', '.join(f'{w:.0f}' for w in d['rotor_rms'])} rad/s, "
+        f"{100 * d['saturation_share']:.1f} % of steps at omega_max = {d['omega_max']:g}"
+    )
     if args.out:
         _write_json(args.out, g)
     if args.report:
@@ -278,7 +298,22 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--controller", default="msmc", choices=PAPER_CONTROLLERS)
     t.add_argument("--scenario", default="hover", help="preset name or .json/.toml file")
     t.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS)
-    t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
+    t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"],
+                   help="ideal wrench U1..U4 (the paper's) or rotor speeds clamped to "
+                        "[0, omega_max]")
+    t.add_argument("--omega-max", type=float, default=None,
+                   help="upper rotor speed, rad/s (default 400; with --actuator rotor_speeds)")
+    t.add_argument("--motor-lag", type=float, default=None, metavar="SECONDS",
+                   help="first-order motor time constant, s (default: instantaneous rotors)")
+    t.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a Table 1 vehicle parameter (m, l, ix, b, d, ...); "
+                        "repeatable")
+    t.add_argument("--cascade", default=None, choices=["paper", "rotor"],
+                   help="paper (U1 = Uz, no tilt clamp) or rotor (tilt-compensated thrust, "
+                        "tilt clamped); default: paper for wrench, rotor for rotor_speeds")
+    t.add_argument("--extra-scenario", action="append", default=[], metavar="SCENARIO",
+                   help="fly this scenario too in every evaluation (cost: the mean over the "
+                        "set); 'paper' adds all eight; repeatable")
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
     t.add_argument("--particles", type=int, default=200)

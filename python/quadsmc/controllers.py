@@ -78,8 +78,10 @@ class ControllerPolicy:
         env: the env (or vector env, or ``EnvConfig``) to drive; ``None`` builds the
             configuration from ``config_kwargs`` (the arguments of :class:`quadsmc.QuadSMCEnv`).
         gains: ``"paper"`` (Table 2, the sliding-mode controllers) / ``"default"`` (PID, SE(3)),
-            a gains ``.json`` file (sliding-mode) or a dict of gain fields overriding the preset
-            (e.g. ``{"lambda": [...]}`` or ``{"position_kp": [...]}``).
+            ``"rotors"`` (the sliding-mode gains tuned for clamped rotors, flown with the rotor
+            cascade: tilt-compensated thrust, tilt set-points clamped; PID and SE(3) keep their
+            defaults), a gains ``.json`` file (sliding-mode) or a dict of gain fields
+            overriding the preset (e.g. ``{"lambda": [...]}`` or ``{"position_kp": [...]}``).
     """
 
     kind: str = ""

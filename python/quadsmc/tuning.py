@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Any, Callable, Optional, TypeVar
+from typing import Any, Callable, Optional, Sequence, TypeVar
 
 from quadsmc import _core
 
@@ -25,6 +25,11 @@ def tune(
     *,
     backend: str = "analytic",
     actuator: str = "wrench",
+    omega_max: Optional[float] = None,
+    motor_time_constant: Optional[float] = None,
+    params: Optional[dict[str, float]] = None,
+    extra_scenarios: Optional[Sequence[str]] = None,
+    cascade: Optional[str] = None,
     ground: bool = False,
     cost: Optional[str] = None,
     particles: Optional[int] = None,
@@ -57,6 +62,15 @@ def tune(
     ``demand`` (peak and RMS rotor speeds, share of time at ω_max of the best gains) say what
     was run and what the gains ask of the rotors. Deterministic for a seed, whatever the
     thread count.
+
+    For another vehicle or task: ``actuator="rotor_speeds"`` with ``omega_max`` (rad/s) and
+    ``motor_time_constant`` (s, a first-order motor lag) tunes for real rotors; ``params``
+    overrides Table 1 parameters by name (``{"m": 0.8, "l": 0.2}``; controller model and plant
+    alike); ``extra_scenarios`` (preset names or scenario files; ``"paper"`` for all eight) are
+    flown by every evaluation after ``scenario``, the cost being the mean over the set and a
+    crash in any of them a failure. ``cascade`` is ``"paper"`` (``U1 = Uz``, no tilt clamp) or
+    ``"rotor"`` (tilt-compensated thrust, tilt set-points clamped to 0.6 rad); by default the
+    paper's for the wrench and ``"rotor"`` for rotor speeds.
     """
     particles = 200 if particles is None else particles
     iterations = 50 if iterations is None else iterations
@@ -81,6 +95,11 @@ def tune(
             scenario,
             backend=backend,
             actuator=actuator,
+            omega_max=omega_max,
+            motor_time_constant=motor_time_constant,
+            params=params,
+            extra_scenarios=None if extra_scenarios is None else list(extra_scenarios),
+            cascade=cascade,
             ground=ground,
             cost=cost,
             particles=particles,

@@ -25,7 +25,7 @@ use crate::envs::PyEnvConfig;
 use crate::error::{guard, Error, Result};
 
 /// The controller spec for `name` (`smc`, `s-smc`, `ssf-smc`, `msmc`, `pid`, `se3`, or an SMC
-/// gains `.json` file) with `gains`: `None`/`"paper"`/`"default"`, a `.json` path (SMC) or a dict
+/// gains `.json` file) with `gains`: `None`/`"paper"`/`"default"`/`"rotors"`, a `.json` path (SMC) or a dict
 /// of the gains' JSON form (missing PID/SE(3) fields keep their defaults; an SMC dict may omit
 /// `name` and `law`).
 pub fn controller_spec(
@@ -39,7 +39,7 @@ pub fn controller_spec(
     };
     if let Ok(s) = g.extract::<String>() {
         return match s.as_str() {
-            "paper" | "default" => Ok(base),
+            "paper" | "default" | "rotors" => Ok(base.with_gain_set(&s)?),
             path if path.ends_with(".json") => match base {
                 ControllerSpec::Smc { cascade, .. } => Ok(ControllerSpec::Smc {
                     gains: SmcGains::load(path)?,
@@ -50,7 +50,7 @@ pub fn controller_spec(
                 ))),
             },
             other => Err(Error::value(format!(
-                "unknown gains `{other}` (expected \"paper\", \"default\", a .json file or a dict)"
+                "unknown gains `{other}` (expected \"paper\", \"default\", \"rotors\", a .json file or a dict)"
             ))),
         };
     }

@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::check_flight_size;
 use quadsmc_controllers::tuning::{ActuatorDemand, Cost, Observer, Progress, TuneOptions};
+use quadsmc_controllers::CascadeOptions;
 
 use crate::convert::{scenario_from_py, to_py, type_error};
 use crate::error::{detached, Result};
@@ -122,6 +123,11 @@ fn named<'py>(
     *,
     backend = "analytic",
     actuator = "wrench",
+    omega_max = None,
+    motor_time_constant = None,
+    params = None,
+    extra_scenarios = None,
+    cascade = None,
     ground = false,
     cost = None,
     particles = 200,
@@ -149,6 +155,11 @@ pub fn tune<'py>(
     scenario: Option<&Bound<'py, PyAny>>,
     backend: &str,
     actuator: &str,
+    omega_max: Option<f64>,
+    motor_time_constant: Option<f64>,
+    params: Option<&Bound<'py, PyAny>>,
+    extra_scenarios: Option<Vec<String>>,
+    cascade: Option<&str>,
     ground: bool,
     cost: Option<&str>,
     particles: usize,
@@ -173,6 +184,17 @@ pub fn tune<'py>(
         controller: controller.parse()?,
         backend: backend.parse()?,
         actuator: actuator.parse()?,
+        omega_max,
+        motor_time_constant,
+        params: named(params, "params")?
+            .into_iter()
+            .map(|(n, v)| match v.extract::<f64>() {
+                Ok(x) => Ok((n, x)),
+                Err(_) => Err(type_error(format!("`params[{n:?}]` must be a number"))),
+            })
+            .collect::<Result<_>>()?,
+        extra_scenarios: extra_scenarios.unwrap_or_default(),
+        cascade: cascade.map(CascadeOptions::by_name).transpose()?,
         ground,
         cost: cost.map(str::parse::<Cost>).transpose()?,
         particles,

@@ -38,6 +38,19 @@ def test_controller_hovers_through_predict(name, mode):
     assert abs(last["errors"][3]) < 0.05
 
 
+@pytest.mark.parametrize("name", ["smc", "s-smc", "ssf-smc", "msmc"])
+def test_rotor_presets_hover_through_predict(name):
+    """The `rotors` gains (tuned for clamped rotors, flown with the rotor cascade) take the
+    paper's hover step from the ground through `predict`, at the 1 kHz they were tuned at."""
+    env = gym.make("QuadSMC-v0", scenario="hover", action_mode="rotor_speeds", control_hz=1000)
+    policy = controllers.make(name, env, gains="rotors")
+    assert policy.spec["gains"]["name"].endswith("(rotors)")
+    infos = run_policy(env, policy)
+    last = infos[-1]
+    assert last["end_reason"] == "time_limit", last["end_reason"]
+    assert np.all(np.abs(last["errors"][:3]) < 0.05), last["errors"]
+
+
 def test_se3_hovers_in_attitude_mode():
     env = gym.make("QuadSMC-v0", scenario="hover", action_mode="attitude")
     infos = run_policy(env, controllers.SE3(env))

@@ -62,3 +62,38 @@ def test_method_from_python_and_cli(tmp_path):
     out = tmp_path / "g.json"
     assert main(["tune", "--controller", "ssf-smc", "--particles", "4", "--iterations", "1",
                  "--method", "log-pso", "--out", str(out), "--quiet"]) == 0
+
+
+def test_vehicle_actuator_and_scenario_set_from_python_and_cli(tmp_path):
+    """`omega_max`, `motor_time_constant`, `params`, `extra_scenarios` and `cascade` reach the
+    problem; the rotor actuator defaults to the rotor cascade; bad values name the option."""
+    r = tuning.tune("ssf-smc", "hover", actuator="rotor_speeds", omega_max=550.0,
+                    motor_time_constant=0.02, params={"m": 0.8},
+                    extra_scenarios=["circle"], **SMALL)
+    sim = r["problem"]["sim"]
+    assert sim["actuator"]["mode"] == "rotor_speeds"
+    assert sim["actuator"]["omega_max"] == 550.0
+    assert sim["actuator"]["motor_time_constant"] == 0.02
+    assert sim["nominal"]["m"] == 0.8
+    assert [s["name"] for s in r["problem"]["extra_scenarios"]] == ["circle"]
+    assert r["problem"]["cascade"]["tilt_limit"] == pytest.approx(0.6)
+    assert r["demand"]["omega_max"] == 550.0
+    assert r["demand"]["rotor_peak"] <= 550.0 + 1e-9
+    paper = tuning.tune("ssf-smc", "hover", actuator="rotor_speeds", cascade="paper", **SMALL)
+    assert paper["problem"]["cascade"]["tilt_limit"] is None
+    with pytest.raises(ValueError, match="extra_scenarios"):
+        tuning.tune("smc", "hover", extra_scenarios=["nowhere"], **SMALL)
+    with pytest.raises(ValueError, match="omega_max"):
+        tuning.tune("smc", "hover", omega_max=-3.0, **SMALL)
+    with pytest.raises(ValueError, match="cascade"):
+        tuning.tune("smc", "hover", cascade="sideways", **SMALL)
+
+    report = tmp_path / "r.json"
+    assert main(["tune", "--controller", "smc", "--particles", "4", "--iterations", "2",
+                 "--duration", "0.5", "--actuator", "rotor_speeds", "--omega-max", "500",
+                 "--motor-lag", "0.01", "--param", "m=0.7", "--extra-scenario", "paper",
+                 "--report", str(report), "--quiet"]) == 0
+    r = json.loads(report.read_text())
+    assert r["problem"]["sim"]["actuator"]["omega_max"] == 500.0
+    assert r["problem"]["sim"]["nominal"]["m"] == 0.7
+    assert len(r["problem"]["extra_scenarios"]) == 7

@@ -55,9 +55,55 @@ impl ActuatorDemand {
         }
     }
 
-    /// Flies `gains` on `problem` (its scenario, vehicle and actuator model) and measures them.
+    /// Flies `gains` on every scenario of `problem` (its vehicle and actuator model) and
+    /// measures them over the whole set ([`ActuatorDemand::combine`]).
     pub fn of_gains(problem: &TuningProblem, gains: &SmcGains) -> Result<Self, TuningError> {
-        let flight = problem.job(gains).fly()?;
-        Ok(Self::of_flight(&flight, problem.sim.actuator.omega_max))
+        let each = Self::per_scenario(problem, gains)?;
+        Ok(Self::combine(each.iter().map(|(_, d)| d)))
+    }
+
+    /// The figures of each scenario of `problem`'s set, by scenario name.
+    pub fn per_scenario(
+        problem: &TuningProblem,
+        gains: &SmcGains,
+    ) -> Result<Vec<(String, Self)>, TuningError> {
+        let omega_max = problem.sim.actuator.omega_max;
+        problem
+            .scenarios()
+            .map(|s| {
+                let flight = problem.job_on(s, gains).fly()?;
+                Ok((s.name.clone(), Self::of_flight(&flight, omega_max)))
+            })
+            .collect()
+    }
+
+    /// The figures of several flights taken together: the largest peak, RMS and saturation
+    /// share over all their steps (weighted by the time each covers). One flight: itself.
+    pub fn combine<'a>(parts: impl IntoIterator<Item = &'a Self>) -> Self {
+        let parts: Vec<&Self> = parts.into_iter().collect();
+        if let [one] = parts.as_slice() {
+            return **one;
+        }
+        let duration: f64 = parts.iter().map(|d| d.duration).sum();
+        let weight = |d: &Self| {
+            if duration > 0.0 {
+                d.duration / duration
+            } else {
+                0.0
+            }
+        };
+        Self {
+            rotor_peak: parts.iter().fold(0.0, |a: f64, d| a.max(d.rotor_peak)),
+            rotor_rms: std::array::from_fn(|i| {
+                parts
+                    .iter()
+                    .map(|d| weight(d) * d.rotor_rms[i] * d.rotor_rms[i])
+                    .sum::<f64>()
+                    .sqrt()
+            }),
+            omega_max: parts.first().map_or(0.0, |d| d.omega_max),
+            saturation_share: parts.iter().map(|d| weight(d) * d.saturation_share).sum(),
+            duration,
+        }
     }
 }

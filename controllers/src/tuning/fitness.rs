@@ -90,10 +90,14 @@ pub enum Outcome {
     },
     /// Stopped after `time` s.
     Diverged {
-        /// Time flown, s.
+        /// Time flown in the scenario that stopped, s.
         time: f64,
         /// Which stop condition fired.
         reason: StopReason,
+        /// Which scenario stopped, when the problem flies a set
+        /// ([`TuningProblem::extra_scenarios`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        scenario: Option<String>,
     },
     /// The controller could not be built.
     Infeasible {
@@ -127,8 +131,15 @@ pub struct TuningProblem {
     /// Simulator: backend, actuators, nominal vehicle.
     #[serde(default)]
     pub sim: SimConfig,
-    /// The flight every evaluation flies.
+    /// The flight every evaluation flies (the first of the set, and the one the report's best
+    /// metrics and actuator demand describe).
     pub scenario: Scenario,
+    /// Further scenarios every evaluation flies after `scenario`, to tune for a set of tasks
+    /// rather than one: the cost is the mean of the cost over the set, and a failure in any
+    /// scenario fails the evaluation (penalised by the share of the set's total time flown
+    /// before it, see [`Penalty`]). Empty: the paper's one-scenario problem.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extra_scenarios: Vec<Scenario>,
     /// What is searched and what is fixed.
     pub space: GainSpace,
     /// The cascade the controller flies with (the paper's by default).
@@ -169,6 +180,7 @@ impl TuningProblem {
             sim: crate::runner::paper_sim(backend),
             cost: Cost::for_scenario(&scenario),
             scenario,
+            extra_scenarios: Vec::new(),
             space: GainSpace::paper(law),
             cascade: CascadeOptions::paper(),
             penalty: Penalty::default(),
@@ -202,14 +214,26 @@ impl TuningProblem {
         self.flight.validate()?;
         self.metrics.validate()?;
         self.cascade.validate()?;
-        let sim = Simulator::new(self.sim, self.scenario.clone())?;
         let output = self.output();
-        ControllerSpec::Smc {
-            gains: self.space.base.clone(),
-            cascade: self.cascade,
+        for scenario in self.scenarios() {
+            let sim = Simulator::new(self.sim, scenario.clone())?;
+            ControllerSpec::Smc {
+                gains: self.space.base.clone(),
+                cascade: self.cascade,
+            }
+            .build(sim.nominal_params(), scenario, output)?;
         }
-        .build(sim.nominal_params(), &self.scenario, output)?;
         Ok(())
+    }
+
+    /// Every scenario an evaluation flies, in order: `scenario`, then `extra_scenarios`.
+    pub fn scenarios(&self) -> impl Iterator<Item = &Scenario> {
+        std::iter::once(&self.scenario).chain(&self.extra_scenarios)
+    }
+
+    /// The planned length of a flight of `scenario`, s.
+    fn planned(&self, scenario: &Scenario) -> f64 {
+        self.flight.duration.unwrap_or(scenario.duration)
     }
 
     fn output(&self) -> crate::allocation::OutputMode {
@@ -226,11 +250,17 @@ impl TuningProblem {
         m
     }
 
-    /// The flight the fitness flies for `gains` (recording off).
+    /// The flight the fitness flies for `gains` on the problem's first scenario (recording
+    /// off).
     pub fn job(&self, gains: &SmcGains) -> FlightJob {
+        self.job_on(&self.scenario, gains)
+    }
+
+    /// The flight the fitness flies for `gains` on `scenario` (recording off).
+    pub fn job_on(&self, scenario: &Scenario, gains: &SmcGains) -> FlightJob {
         FlightJob {
             sim: self.sim,
-            scenario: self.scenario.clone(),
+            scenario: scenario.clone(),
             controller: ControllerSpec::Smc {
                 gains: gains.clone(),
                 cascade: self.cascade,
@@ -257,22 +287,34 @@ impl TuningProblem {
         }
     }
 
-    /// The fitness of a gain set (e.g. reloaded from a preset file).
+    /// The fitness of a gain set (e.g. reloaded from a preset file): every scenario of the set
+    /// flown in order, stopping at the first that fails.
     pub fn evaluate_gains(&self, gains: &SmcGains) -> Evaluation {
-        let flight = match self.job(gains).fly() {
-            Ok(f) => f,
-            Err(e) => return self.infeasible(e.into()),
-        };
-        if let Some(reason) = flight.stop.clone() {
-            return Evaluation {
-                cost: self.penalty.diverged(flight.time_flown(), flight.duration),
-                outcome: Outcome::Diverged {
-                    time: flight.time_flown(),
-                    reason,
-                },
+        let n = 1 + self.extra_scenarios.len();
+        let (mut raw_sum, mut done) = (0.0, 0.0);
+        for (i, scenario) in self.scenarios().enumerate() {
+            let flight = match self.job_on(scenario, gains).fly() {
+                Ok(f) => f,
+                Err(e) => return self.infeasible(e.into()),
             };
+            if let Some(reason) = flight.stop.clone() {
+                // The share of the whole set's time flown: with one scenario exactly the
+                // paper problem's `t / T`.
+                let rest: f64 = self.scenarios().skip(i + 1).map(|s| self.planned(s)).sum();
+                let total = done + flight.duration + rest;
+                return Evaluation {
+                    cost: self.penalty.diverged(done + flight.time_flown(), total),
+                    outcome: Outcome::Diverged {
+                        time: flight.time_flown(),
+                        reason,
+                        scenario: (n > 1).then(|| scenario.name.clone()),
+                    },
+                };
+            }
+            raw_sum += self.cost.value(&flight.metrics(&self.metric_options()));
+            done += flight.duration;
         }
-        let raw_cost = self.cost.value(&flight.metrics(&self.metric_options()));
+        let raw_cost = raw_sum / n as f64;
         Evaluation {
             cost: self.penalty.finished(raw_cost),
             outcome: Outcome::Finished { raw_cost },

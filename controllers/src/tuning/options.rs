@@ -3,14 +3,17 @@
 //! [`TuningProblem`] and a [`PsoConfig`] in one place so that every front end has the same
 //! defaults (the paper's, docs/PAPER.md §4) and the same errors.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
-use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
+use quadsmc_env::{ActuatorMode, BackendKind, Scenario, SimOptions};
 
 use super::{
     tune_with, BoundaryHandling, Cost, Observer, PsoConfig, TuneMethod, TuningError, TuningProblem,
     TuningResult,
 };
+use crate::cascade::CascadeOptions;
 use crate::presets::SmcGains;
 use crate::reaching::LawKind;
 
@@ -39,6 +42,21 @@ pub struct TuneOptions {
     pub backend: BackendKind,
     /// Ideal wrench `[U1..U4]` (the paper's) or clamped rotor speeds.
     pub actuator: ActuatorMode,
+    /// Upper rotor speed of the rotor actuator, rad/s (`None`: the default rotors' 400).
+    pub omega_max: Option<f64>,
+    /// First-order motor lag of the rotor actuator, s (`None`: instantaneous rotors).
+    pub motor_time_constant: Option<f64>,
+    /// The vehicle: Table 1 parameters overridden by name (`m`, `l`, `ix`, `b`, `d`, ...;
+    /// `QuadParams::NAMES`), for tuning gains for another quadcopter. The controller's model
+    /// and the plant are both this vehicle.
+    pub params: BTreeMap<String, f64>,
+    /// The cascade the gains fly in (`None`: the actuator's, [`TuneOptions::cascade_or_default`]:
+    /// the paper's for the ideal wrench, [`CascadeOptions::rotor`] for rotor speeds).
+    pub cascade: Option<CascadeOptions>,
+    /// Further scenarios (preset names or scenario files) every evaluation flies after the
+    /// main one; the cost is the mean over the set ([`TuningProblem::extra_scenarios`]).
+    /// `"paper"` stands for the eight paper scenarios (those not already in the set).
+    pub extra_scenarios: Vec<String>,
     /// Fly with the ground collider (off, as in the reproduction: the paper's model has no
     /// ground).
     pub ground: bool,
@@ -88,6 +106,11 @@ impl Default for TuneOptions {
             controller: LawKind::ModifiedExponential,
             backend: BackendKind::Analytic,
             actuator: ActuatorMode::Wrench,
+            omega_max: None,
+            motor_time_constant: None,
+            params: BTreeMap::new(),
+            extra_scenarios: Vec::new(),
+            cascade: None,
             ground: false,
             cost: None,
             particles: pso.particles,
@@ -119,8 +142,18 @@ impl TuneOptions {
         }
         let law = self.controller;
         let mut problem = TuningProblem::paper(law, scenario, self.backend);
-        problem.sim.actuator.mode = self.actuator;
-        problem.sim.plant.ground = self.ground;
+        problem.sim = SimOptions {
+            backend: self.backend,
+            physics_hz: 1.0 / problem.sim.physics_dt,
+            actuator: self.actuator,
+            omega_max: self.omega_max,
+            motor_time_constant: self.motor_time_constant,
+            params: self.params.clone(),
+            ground: self.ground,
+        }
+        .build()?;
+        problem.extra_scenarios = self.load_extra_scenarios(&problem.scenario.name)?;
+        problem.cascade = self.cascade_or_default();
         if let Some(c) = &self.cost {
             problem.cost = c.clone();
         }
@@ -148,6 +181,42 @@ impl TuneOptions {
         problem.validate()?;
         pso.validate()?;
         Ok((problem, pso))
+    }
+
+    /// The cascade of the run: [`TuneOptions::cascade`], else the paper's for the ideal wrench
+    /// and [`CascadeOptions::rotor`] (tilt-compensated thrust, tilt set-points clamped) for
+    /// rotor speeds, the cascade the rotor presets fly with.
+    pub fn cascade_or_default(&self) -> CascadeOptions {
+        self.cascade.unwrap_or(match self.actuator {
+            ActuatorMode::Wrench => CascadeOptions::paper(),
+            ActuatorMode::RotorSpeeds => CascadeOptions::rotor(),
+        })
+    }
+
+    /// The scenarios of [`TuneOptions::extra_scenarios`], `"paper"` expanded to the paper's
+    /// eight scenarios other than `main` and those already listed.
+    fn load_extra_scenarios(&self, main: &str) -> Result<Vec<Scenario>, TuningError> {
+        let mut names: Vec<&str> = Vec::new();
+        for name in &self.extra_scenarios {
+            if name == "paper" {
+                names.extend(Scenario::PRESETS.iter().copied());
+            } else {
+                names.push(name);
+            }
+        }
+        let mut seen = vec![main];
+        let mut out = Vec::new();
+        for name in names {
+            if seen.contains(&name) {
+                continue;
+            }
+            seen.push(name);
+            out.push(
+                Scenario::load(name)
+                    .map_err(|e| TuningError::invalid("extra_scenarios", e.to_string()))?,
+            );
+        }
+        Ok(out)
     }
 
     /// The thread pool of the run: `None` for the current one.
