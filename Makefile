@@ -11,7 +11,7 @@ CARGO ?= cargo
 MATURIN = VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test test-rust test-python lint doc develop develop-demo venv bench clean
+.PHONY: help demo test test-rust test-python lint doc docs wheel-smoke develop develop-demo venv bench clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/^([a-z-]+):.*## (.*)/  make \1\t\2/' | expand -t 24
@@ -22,7 +22,7 @@ $(DEMO_STAMP): python/requirements-demo.txt
 	$(VPY) -m pip install -r python/requirements-demo.txt
 	touch $(DEMO_STAMP)
 
-$(STAMP): $(DEMO_STAMP) python/requirements-dev.txt
+$(STAMP): $(DEMO_STAMP) python/requirements-dev.txt python/requirements-docs.txt
 	$(VPY) -m pip install -r python/requirements-dev.txt
 	touch $(STAMP)
 
@@ -53,6 +53,20 @@ lint: $(STAMP) ## rustfmt, clippy -D warnings, ruff, mypy
 
 doc: ## Rust API docs with warnings denied (target/doc)
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --exclude quadsmc-python
+
+docs: doc develop ## API reference: the Rust docs and Sphinx over the Python docstrings (target/sphinx), warnings as errors
+	$(VPY) -m sphinx -W --keep-going -q -E -b html docs/api target/sphinx
+	@echo "Python API: target/sphinx/index.html; Rust API: target/doc/quadsmc_env/index.html"
+
+# The wheel as users install it: a release build, a fresh venv with only the package's own
+# dependencies (from PyPI), then scripts/smoke_wheel.py run outside the repository.
+SMOKE := target/wheel-smoke
+wheel-smoke: $(DEMO_STAMP) ## Build the wheel, install it into a fresh venv (no dev deps), run scripts/smoke_wheel.py
+	rm -rf $(SMOKE)
+	VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin build --release -q -m python/Cargo.toml --out $(SMOKE)/dist
+	$(PY) -m venv $(SMOKE)/venv
+	$(SMOKE)/venv/bin/python -m pip install -q $(SMOKE)/dist/quadsmc-*.whl
+	cd $(SMOKE) && venv/bin/python $(abspath scripts/smoke_wheel.py)
 
 bench: ## Simulator throughput (steps per second), Rust
 	$(CARGO) run --release --example bench

@@ -121,6 +121,14 @@ pub enum StepError {
         /// The [`EndReason`](crate::EndReason)'s name.
         reason: String,
     },
+    /// A vector env without autoreset stepped while one of its envs' episode had ended.
+    #[error("env {index}'s episode ended ({reason}) and autoreset is disabled; reset it first")]
+    EnvEnded {
+        /// The env's row.
+        index: usize,
+        /// The [`EndReason`](crate::EndReason)'s name.
+        reason: String,
+    },
 }
 
 /// Checks that `value` is finite and strictly positive.

@@ -51,5 +51,7 @@ pub use env::{
     ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig, EpisodeStats,
     QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
 };
+pub mod autoreset;
 pub mod vec_env;
+pub use autoreset::AutoresetMode;
 pub use vec_env::VecEnv;

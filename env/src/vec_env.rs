@@ -2,21 +2,24 @@
 
 use rayon::prelude::*;
 
-use crate::env::{AttitudeLoop, EnvConfig, QuadEnv, StepInfo, ACT_DIM, OBS_DIM};
+use crate::autoreset::AutoresetMode;
+use crate::env::{AttitudeLoop, EnvConfig, EpisodeStats, QuadEnv, StepInfo, ACT_DIM, OBS_DIM};
 use crate::error::{ConfigError, StepError};
 
 /// One env's slice of the vector env's buffers, as rayon's zips hand it over.
 #[rustfmt::skip]
 type Row<'a> = (((((((&'a mut QuadEnv, &'a [f32]), &'a mut [f32]), &'a mut [f32]), &'a mut f32), &'a mut bool), &'a mut bool), &'a mut StepInfo);
 
-/// A vector of [`QuadEnv`]s with same-step auto-reset.
+/// A vector of [`QuadEnv`]s, by default with same-step auto-reset.
 ///
 /// `step` runs the N environments in parallel (rayon) and writes observations, rewards and flags
-/// into contiguous buffers (row `i` belongs to env `i`). An env whose episode ends in a step is
-/// reset within that step: `obs` row `i` is already the first observation of its next episode,
-/// `final_obs` row `i` holds the last observation of the one that ended, and `infos[i]` its final
-/// info. Env `i` of a vector env reset with seed `s` follows exactly the trajectory of a single
-/// [`QuadEnv`] reset with seed `s + i` (auto-resets draw the next episode as `reset(None)` does).
+/// into contiguous buffers (row `i` belongs to env `i`). With [`AutoresetMode::SameStep`] an env
+/// whose episode ends in a step is reset within that step: `obs` row `i` is already the first
+/// observation of its next episode, `final_obs` row `i` holds the last observation of the one
+/// that ended, and `infos[i]` its final info. [`with_autoreset`](Self::with_autoreset) chooses
+/// next-step or no autoreset instead. Env `i` of a vector env reset with seed `s` follows exactly
+/// the trajectory of a single [`QuadEnv`] reset with seed `s + i` (auto-resets draw the next
+/// episode as `reset(None)` does), in every mode.
 ///
 /// ```
 /// use quadsmc_env::{EnvConfig, Scenario, VecEnv};
@@ -36,6 +39,7 @@ pub struct VecEnv {
     truncated: Vec<bool>,
     infos: Vec<StepInfo>,
     was_reset: bool,
+    autoreset: AutoresetMode,
 }
 
 impl VecEnv {
@@ -62,7 +66,19 @@ impl VecEnv {
             truncated: vec![false; n],
             infos: vec![StepInfo::default(); n],
             was_reset: false,
+            autoreset: AutoresetMode::default(),
         })
+    }
+
+    /// The same vector env with autoreset mode `mode`.
+    pub fn with_autoreset(mut self, mode: AutoresetMode) -> Self {
+        self.autoreset = mode;
+        self
+    }
+
+    /// When an ended env starts its next episode.
+    pub fn autoreset(&self) -> AutoresetMode {
+        self.autoreset
     }
 
     /// Number of environments N.
@@ -85,22 +101,48 @@ impl VecEnv {
 
     /// Resets env `i` with `seeds[i]`.
     pub fn reset_with_seeds(&mut self, seeds: &[Option<u64>]) -> Result<&[f32], ConfigError> {
-        if seeds.len() != self.envs.len() {
+        self.reset_some(seeds, &vec![true; self.envs.len()])
+    }
+
+    /// Resets the envs `i` with `mask[i]` (with `seeds[i]`), leaving the others as they are:
+    /// how an env is restarted with [`AutoresetMode::Disabled`]. Every env must have been reset
+    /// once before some are.
+    pub fn reset_some(&mut self, seeds: &[Option<u64>], mask: &[bool]) -> Result<&[f32], ConfigError> {
+        let n = self.envs.len();
+        if seeds.len() != n {
             return Err(ConfigError::invalid(
                 "seeds",
-                format!("got {} seeds for {} envs", seeds.len(), self.envs.len()),
+                format!("got {} seeds for {n} envs", seeds.len()),
+            ));
+        }
+        if mask.len() != n {
+            return Err(ConfigError::invalid(
+                "reset_mask",
+                format!("got {} entries for {n} envs", mask.len()),
+            ));
+        }
+        let all = mask.iter().all(|m| *m);
+        if !self.was_reset && !all {
+            return Err(ConfigError::invalid(
+                "reset_mask",
+                "reset every env once before resetting some",
             ));
         }
         self.envs
             .par_iter_mut()
             .zip(self.obs.par_chunks_mut(OBS_DIM))
-            .zip(seeds.par_iter())
-            .for_each(|((env, obs), seed)| obs.copy_from_slice(&env.reset(*seed)));
-        self.rewards.fill(0.0);
-        self.terminated.fill(false);
-        self.truncated.fill(false);
-        self.infos.fill(StepInfo::default());
-        self.was_reset = true;
+            .zip(seeds.par_iter().zip(mask.par_iter()))
+            .zip(self.rewards.par_iter_mut().zip(self.infos.par_iter_mut()))
+            .zip(self.terminated.par_iter_mut().zip(self.truncated.par_iter_mut()))
+            .filter(|(((_, (_, m)), _), _)| **m)
+            .for_each(|((((env, obs), (seed, _)), (rew, info)), (term, trunc))| {
+                obs.copy_from_slice(&env.reset(*seed));
+                *rew = 0.0;
+                *info = StepInfo::default();
+                *term = false;
+                *trunc = false;
+            });
+        self.was_reset |= all;
         Ok(&self.obs)
     }
 
@@ -123,9 +165,23 @@ impl VecEnv {
         if !self.was_reset {
             return Err(StepError::NotReset);
         }
+        let mode = self.autoreset;
+        if mode == AutoresetMode::Disabled {
+            if let Some((index, reason)) = self
+                .envs
+                .iter()
+                .enumerate()
+                .find_map(|(i, e)| e.ended().map(|r| (i, r)))
+            {
+                return Err(StepError::EnvEnded {
+                    index,
+                    reason: reason.name().into(),
+                });
+            }
+        }
         #[allow(clippy::type_complexity)]
         let step_one = |(((((((env, a), obs), fin), rew), term), trunc), info): Row<'_>| {
-            step_env(env, a, obs, fin, rew, term, trunc, info)
+            step_env(env, mode, a, obs, fin, rew, term, trunc, info)
         };
         if n == 1 {
             // No thread hand-off for a single env.
@@ -181,12 +237,14 @@ impl VecEnv {
     }
 }
 
-/// Steps one env; on an episode end keeps the final observation and resets (same-step
-/// auto-reset).
+/// Steps one env; on an episode end in same-step mode keeps the final observation and resets.
+/// In next-step mode an env whose episode ended in the previous step is reset instead of
+/// stepped (its action ignored, reward 0, info the new episode's time and errors).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn step_env(
     env: &mut QuadEnv,
+    mode: AutoresetMode,
     a: &[f32],
     obs: &mut [f32],
     fin: &mut [f32],
@@ -195,13 +253,28 @@ fn step_env(
     trunc: &mut bool,
     info: &mut StepInfo,
 ) {
+    if mode == AutoresetMode::NextStep && env.ended().is_some() {
+        obs.copy_from_slice(&env.reset(None));
+        *rew = 0.0;
+        *term = false;
+        *trunc = false;
+        *info = StepInfo {
+            time: env.simulator().time(),
+            errors: env.errors(),
+            end: None,
+            stats: EpisodeStats::default(),
+        };
+        return;
+    }
     let a: [f64; ACT_DIM] = std::array::from_fn(|k| a[k] as f64);
-    let r = env.step(&a).expect("actions checked, env auto-reset");
+    let r = env
+        .step(&a)
+        .expect("actions checked, ended envs reset or refused");
     *rew = r.reward as f32;
     *term = r.terminated;
     *trunc = r.truncated;
     *info = r.info;
-    if r.terminated || r.truncated {
+    if (r.terminated || r.truncated) && mode == AutoresetMode::SameStep {
         fin.copy_from_slice(&r.obs);
         obs.copy_from_slice(&env.reset(None));
     } else {

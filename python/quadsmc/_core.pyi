@@ -123,10 +123,15 @@ class Env:
 
 @final
 class VecEnv:
-    """``num_envs`` environments stepped together (GIL released, same-step autoreset)."""
+    """``num_envs`` environments stepped together (GIL released; autoreset ``"same_step"``
+    by default, or ``"next_step"``, ``"disabled"``)."""
 
     def __new__(
-        cls, config: EnvConfig, num_envs: int, num_threads: Optional[int] = None
+        cls,
+        config: EnvConfig,
+        num_envs: int,
+        num_threads: Optional[int] = None,
+        autoreset_mode: str = "same_step",
     ) -> VecEnv: ...
     @property
     def num_envs(self) -> int: ...
@@ -134,8 +139,13 @@ class VecEnv:
     def num_threads(self) -> Optional[int]: ...
     @property
     def config(self) -> EnvConfig: ...
+    @property
+    def autoreset_mode(self) -> str: ...
     def reset(
-        self, seed: Optional[int] = None, seeds: Optional[list[Optional[int]]] = None
+        self,
+        seed: Optional[int] = None,
+        seeds: Optional[list[Optional[int]]] = None,
+        mask: Optional[list[bool]] = None,
     ) -> tuple[npt.NDArray[np.float32], _Info]: ...
     def step(
         self, actions: npt.ArrayLike

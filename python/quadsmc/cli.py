@@ -82,13 +82,10 @@ def _cmd_fly(args: argparse.Namespace) -> int:
 
 
 def _plot_flight(flight: Any, path: str) -> None:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     from quadsmc.flight import CHANNELS
+    from quadsmc.render import agg_figure
 
-    fig = Figure(figsize=(10, 6), dpi=100)
-    FigureCanvasAgg(fig)
+    fig = agg_figure(10, 6, dpi=100)
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
     s = flight.samples
     ax3.plot(*s["ref_position"].T, "--", color="tab:gray", label="reference")
@@ -226,13 +223,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+EXAMPLES = """\
+examples:
+  quadsmc fly --scenario circle --controller msmc --plot circle.png
+  quadsmc reproduce --out out
+  quadsmc tune --controller ssf-smc --particles 40 --iterations 20 --out ssf.json
+"""
+
+
 def _parser() -> argparse.ArgumentParser:
     import quadsmc
 
     p = argparse.ArgumentParser(
-        prog="quadsmc", description="Quadcopter sliding-mode control simulator and benchmark."
+        prog="quadsmc",
+        description="Quadcopter sliding-mode control simulator and benchmark.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--version", action="version", version=f"quadsmc {quadsmc.__version__}")
+    p.add_argument("--version", action="version", version=f"quadsmc {quadsmc.__version__}",
+                   help="print the version and exit")
     sub = p.add_subparsers(dest="command", required=True)
 
     f = sub.add_parser("fly", help="fly one controller on one scenario (Rust, 1 kHz)")
@@ -240,11 +249,15 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--controller", default="msmc",
                    help="smc, s-smc, ssf-smc, msmc, pid, se3 or an SMC gains .json")
     f.add_argument("--gains", default=None, help="gains .json file (sliding-mode controllers)")
-    f.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS)
-    f.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
-    f.add_argument("--physics-hz", type=float, default=1000.0)
-    f.add_argument("--duration", type=float, default=None)
-    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS,
+                   help="plant: the rapier rigid body or the analytic RK4 integrator")
+    f.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"],
+                   help="wrench: ideal U1..U4; rotor_speeds: clamped rotor speeds")
+    f.add_argument("--physics-hz", type=float, default=1000.0,
+                   help="physics (and control) rate, Hz (default: 1000)")
+    f.add_argument("--duration", type=float, default=None,
+                   help="flight length, s (default: the scenario's)")
+    f.add_argument("--seed", type=int, default=0, help="measurement-noise seed (default: 0)")
     f.add_argument("--json", default=None, help="write the flight (signals, metrics) here")
     f.add_argument("--plot", default=None, help="write a PNG of the path and errors here")
     f.set_defaults(func=_cmd_fly)
@@ -255,7 +268,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
     r.add_argument("--controllers", default="all",
                    help="'all' or a comma-separated list of smc, s-smc, ssf-smc, msmc, pid, se3")
-    r.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS)
+    r.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS,
+                   help="plant of the main section (default: rapier)")
     r.add_argument("--actuation", default="ideal", choices=["ideal", "rotors"],
                    help="ideal: the wrench as commanded (the paper's); rotors: clamped speeds")
     r.add_argument("--ground", action="store_true",
@@ -268,22 +282,30 @@ def _parser() -> argparse.ArgumentParser:
                    help="skip the study of hover at 1-10 kHz physics on both backends")
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
-    r.add_argument("--particles", type=int, default=200, help="with --tune")
-    r.add_argument("--iterations", type=int, default=50, help="with --tune")
-    r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--quiet", action="store_true")
+    r.add_argument("--particles", type=int, default=200,
+                   help="swarm size of --tune (default: 200)")
+    r.add_argument("--iterations", type=int, default=50,
+                   help="PSO iterations of --tune (default: 50)")
+    r.add_argument("--seed", type=int, default=0, help="noise and tuning seed (default: 0)")
+    r.add_argument("--quiet", action="store_true", help="no progress bars")
     r.set_defaults(func=_cmd_reproduce)
 
     t = sub.add_parser("tune", help="PSO-tune a sliding-mode controller's gains")
-    t.add_argument("--controller", default="msmc", choices=PAPER_CONTROLLERS)
+    t.add_argument("--controller", default="msmc", choices=PAPER_CONTROLLERS,
+                   help="the sliding-mode controller to tune (default: msmc)")
     t.add_argument("--scenario", default="hover", help="preset name or .json/.toml file")
-    t.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS)
-    t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
+    t.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS,
+                   help="plant flown by every candidate (default: analytic, the fast one)")
+    t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"],
+                   help="wrench: ideal U1..U4; rotor_speeds: clamped rotor speeds")
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
-    t.add_argument("--particles", type=int, default=200)
-    t.add_argument("--iterations", type=int, default=50)
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--particles", type=int, default=200,
+                   help="swarm size (default: 200); every method flies at most "
+                        "particles x iterations candidates")
+    t.add_argument("--iterations", type=int, default=50,
+                   help="swarm iterations (default: 50)")
+    t.add_argument("--seed", type=int, default=0, help="search and noise seed (default: 0)")
     t.add_argument("--duration", type=float, default=None, help="flight length, s")
     t.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
@@ -299,20 +321,25 @@ def _parser() -> argparse.ArgumentParser:
                    help="search: paper (the paper's PSO, default), auto (best cold start: "
                         "CMA-ES on log-scaled gains), log-pso, feasible-pso, staged, restarts, "
                         "cmaes")
-    t.add_argument("--threads", type=int, default=None)
+    t.add_argument("--threads", type=int, default=None,
+                   help="worker threads (default: one per core); results do not depend on it")
     t.add_argument("--out", default=None, help="write the best gains (.json preset) here")
     t.add_argument("--report", default=None, help="write the full report (.json) here")
-    t.add_argument("--quiet", action="store_true")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_tune)
 
     b = sub.add_parser("bench", help="steps per second of the env layers")
-    b.add_argument("--backends", default="rapier,analytic")
-    b.add_argument("--substeps", default="1,10")
-    b.add_argument("--num-envs", default="1,64,1024")
+    b.add_argument("--backends", default="rapier,analytic",
+                   help="comma-separated plants to measure (default: rapier,analytic)")
+    b.add_argument("--substeps", default="1,10",
+                   help="comma-separated physics steps per env step (default: 1,10)")
+    b.add_argument("--num-envs", default="1,64,1024",
+                   help="comma-separated vector-env sizes (default: 1,64,1024)")
     b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
-    b.add_argument("--seconds", type=float, default=1.0, help="time per measurement")
-    b.add_argument("--json", default=None)
-    b.add_argument("--quiet", action="store_true")
+    b.add_argument("--seconds", type=float, default=1.0,
+                   help="time per measurement, s (default: 1)")
+    b.add_argument("--json", default=None, help="write the measurements (.json) here")
+    b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.set_defaults(func=_cmd_bench)
     return p
 

@@ -195,7 +195,10 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * ``randomize``: domain randomisation, in ``[0, 1)``: on every reset each plant parameter
       (not g) is scaled by an independent ``U[1 − r, 1 + r]``; the nominal model is unchanged.
     * ``render_mode``: ``None``, ``"rgb_array"`` (uint8 frames ``(480, 640, 3)``) or ``"human"``
-      (a matplotlib window, redrawn at about 25 frames per simulated second).
+      (a matplotlib window, redrawn at about 25 frames per simulated second). Both need the
+      ``render`` extra (``pip install "quadsmc[render]"``); ``gymnasium.wrappers.RecordVideo``
+      (or :func:`quadsmc.render.record_video`) over ``rgb_array`` writes MP4s with the ``video``
+      extra.
     * Also: ``plant_params`` (overrides for the plant only: model mismatch), ``omega_max``,
       ``motor_time_constant`` (first-order motor lag, s), ``max_tilt_command``, ``ground``,
       ``reward`` and ``termination`` (dicts, see above).
@@ -203,9 +206,19 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     Bad arguments raise ``ValueError`` (naming the argument) or ``TypeError``; bad actions
     (wrong shape → ``ValueError``, non-float dtype → ``TypeError``, NaN/inf → ``ValueError``) too.
 
+    ``gymnasium.make_vec("QuadSMC-v0", num_envs=N, ...)`` builds the native vector env
+    (:class:`quadsmc.QuadSMCVectorEnv`) with the same arguments plus ``autoreset_mode``
+    (``AutoresetMode.NEXT_STEP`` by default, as gymnasium's; ``SAME_STEP`` as stable-baselines3
+    expects, or ``DISABLED``; ``metadata["autoreset_mode"]`` says which), ``render_members``
+    (the envs ``render_mode="rgb_array"`` tiles into one frame) and ``num_threads``. Physics and
+    seeding do not depend on the mode: env ``i`` reset with ``seed + i`` is this env reset with
+    ``seed + i``.
+
     ## Version History
 
-    * v0: Initial version.
+    * v0: Initial version. The native vector env autoresets in ``autoreset_mode``, by default
+      ``NEXT_STEP`` as gymnasium 1.x (it used to be same-step only: pass
+      ``autoreset_mode=AutoresetMode.SAME_STEP`` for that behaviour).
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention: a class-level dict)

@@ -2,17 +2,21 @@
 
 ``rgb_array`` draws on an off-screen Agg canvas (no display needed); ``human`` uses pyplot and
 draws only when the backend is interactive (on a headless machine it warns once and does
-nothing).
+nothing). Needs the ``render`` extra (matplotlib); :func:`record_video` also the ``video`` extra
+(moviepy).
 """
 
 from __future__ import annotations
 
-from typing import Any, Optional
+import math
+from typing import Any, Optional, Sequence
 
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["Renderer", "draw_frame"]
+from quadsmc._optional import require
+
+__all__ = ["Renderer", "agg_figure", "draw_frame", "record_video", "tile"]
 
 WIDTH, HEIGHT, DPI = 640, 480, 100
 _NON_INTERACTIVE = {"agg", "cairo", "pdf", "pgf", "ps", "svg", "template"}
@@ -20,14 +24,25 @@ HEADLESS_WARNING = "render_mode='human' needs an interactive matplotlib backend"
 _warned_headless = False
 
 
+def agg_figure(width: float, height: float, dpi: float = DPI, **kwargs: Any) -> Any:
+    """A matplotlib ``Figure`` of ``width × height`` inches on an off-screen Agg canvas (no
+    display, no pyplot state); ``kwargs`` go to ``Figure`` (e.g. ``layout="constrained"``)."""
+    agg = require("matplotlib.backends.backend_agg", extra="render", purpose="figures")
+    figure = require("matplotlib.figure", extra="render", purpose="figures")
+    fig = figure.Figure(figsize=(width, height), dpi=dpi, **kwargs)
+    agg.FigureCanvasAgg(fig)
+    return fig
+
+
 def draw_frame(
     ax: Any,
     path: np.ndarray,
     reference: np.ndarray,
     state: dict[str, Any],
+    label: str = "",
 ) -> None:
     """Draws one frame on a 3-D axes: reference (dashed), flown path, the vehicle as an X with
-    its body z axis, and the current reference point."""
+    its body z axis, and the current reference point; ``label`` starts the title."""
     ax.cla()
     ax.plot(reference[:, 0], reference[:, 1], reference[:, 2], "--", color="tab:gray", lw=1,
             label="reference")
@@ -53,16 +68,23 @@ def draw_frame(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
-    ax.set_title(f"t = {float(state['time']):.2f} s")
+    ax.set_title(f"{label}t = {float(state['time']):.2f} s")
     ax.legend(loc="upper left", fontsize="small")
 
 
 class Renderer:
-    """Keeps the flown path of a native env and draws it."""
+    """Keeps the flown path of a native env and draws it.
 
-    def __init__(self, env: Any, human: bool = False, fps: float = 25.0) -> None:
+    ``env`` is anything with ``state()``, ``reference_path(n)`` and ``config`` (a native env, or
+    one member of a vector env); ``label`` starts each frame's title. Raises ``ImportError``
+    naming the ``render`` extra when matplotlib is missing.
+    """
+
+    def __init__(self, env: Any, human: bool = False, fps: float = 25.0, label: str = "") -> None:
+        require("matplotlib", extra="render", purpose="rendering")
         self._env = env
         self._human = human
+        self._label = label
         self._path: list[np.ndarray] = []
         self._reference: Optional[np.ndarray] = None
         self._fig: Any = None
@@ -75,15 +97,10 @@ class Renderer:
         if self._fig is not None:
             return
         if self._human:
-            import matplotlib.pyplot as plt
-
+            plt = require("matplotlib.pyplot", extra="render")
             self._fig = plt.figure(figsize=(WIDTH / DPI, HEIGHT / DPI), dpi=DPI)
         else:
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
-            from matplotlib.figure import Figure
-
-            self._fig = Figure(figsize=(WIDTH / DPI, HEIGHT / DPI), dpi=DPI)
-            FigureCanvasAgg(self._fig)
+            self._fig = agg_figure(WIDTH / DPI, HEIGHT / DPI)
         self._ax = self._fig.add_subplot(projection="3d")
 
     def reset(self) -> None:
@@ -100,7 +117,9 @@ class Renderer:
         if self._reference is None:
             self.reset()
         assert self._reference is not None
-        draw_frame(self._ax, np.asarray(self._path), self._reference, self._env.state())
+        draw_frame(
+            self._ax, np.asarray(self._path), self._reference, self._env.state(), self._label
+        )
         self._fig.canvas.draw()
 
     def frame(self) -> np.ndarray:
@@ -111,8 +130,8 @@ class Renderer:
 
     def draw(self) -> None:
         """Redraws the window (human mode)."""
-        import matplotlib
-        import matplotlib.pyplot as plt
+        matplotlib = require("matplotlib", extra="render")
+        plt = require("matplotlib.pyplot", extra="render")
 
         global _warned_headless
         if matplotlib.get_backend().lower() in _NON_INTERACTIVE:
@@ -132,8 +151,35 @@ class Renderer:
 
     def close(self) -> None:
         if self._fig is not None and self._human:
-            import matplotlib.pyplot as plt
-
-            plt.close(self._fig)
+            require("matplotlib.pyplot", extra="render").close(self._fig)
         self._fig = None
         self._ax = None
+
+
+def tile(frames: Sequence[np.ndarray], columns: Optional[int] = None) -> np.ndarray:
+    """The frames (each ``(h, w, 3)`` uint8, all one size) side by side in a grid of
+    ``columns`` (default ``ceil(sqrt(n))``), row by row; unused cells are black."""
+    if not frames:
+        raise ValueError("no frames to tile")
+    h, w, c = frames[0].shape
+    cols = columns or math.ceil(math.sqrt(len(frames)))
+    rows = math.ceil(len(frames) / cols)
+    grid = np.zeros((rows * h, cols * w, c), dtype=frames[0].dtype)
+    for k, f in enumerate(frames):
+        r, q = divmod(k, cols)
+        grid[r * h : (r + 1) * h, q * w : (q + 1) * w] = f
+    return grid
+
+
+def record_video(env: gym.Env[Any, Any], video_folder: str, **kwargs: Any) -> gym.Env[Any, Any]:
+    """``gymnasium.wrappers.RecordVideo(env, video_folder, **kwargs)`` for an env made with
+    ``render_mode="rgb_array"``: MP4 files of its episodes (by default episodes 0, 1, 8, 27, …;
+    ``episode_trigger=lambda e: True`` records every one).
+
+    Raises ``ImportError`` naming the ``video`` extra when moviepy is missing (gymnasium's own
+    error names its ``other`` extra).
+    """
+    require("moviepy", extra="video", purpose="recording video")
+    from gymnasium.wrappers import RecordVideo
+
+    return RecordVideo(env, video_folder, **kwargs)

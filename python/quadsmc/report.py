@@ -50,6 +50,7 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
 import numpy as np
 
 from quadsmc import _core
+from quadsmc._optional import require
 
 __all__ = [
     "CHANNELS",
@@ -136,6 +137,8 @@ def reproduce(
     controller key (e.g. PSO-tuned presets); ``convergence`` adds the backend × physics-rate
     study of the hover flights (the schema in the module docstring), stored in
     ``results.json`` and rendered in the report."""
+    # Before the flights, not after them: the figures need the render extra.
+    require("matplotlib", extra="render", purpose="the report's figures")
     start = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -174,12 +177,9 @@ def reproduce(
 
 # --- figures -------------------------------------------------------------------------------
 def _figure(w: float, h: float) -> Any:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from quadsmc.render import agg_figure
 
-    fig = Figure(figsize=(w, h), dpi=90, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
+    return agg_figure(w, h, dpi=90, layout="constrained")
 
 
 def _by_scenario(series: Iterable[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:

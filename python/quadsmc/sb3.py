@@ -20,11 +20,16 @@ from typing import Any, Iterable, Optional, Sequence, Type, Union
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env import VecEnv, VecMonitor
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
 
-from quadsmc import _core
-from quadsmc.envs import action_space, make_config, observation_space
+from quadsmc._optional import require
+
+require("stable_baselines3", extra="sb3", purpose="quadsmc.sb3")
+
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor  # noqa: E402
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices  # noqa: E402
+
+from quadsmc import _core  # noqa: E402
+from quadsmc.envs import action_space, make_config, observation_space  # noqa: E402
 
 __all__ = ["QuadSMCSB3VecEnv", "make_sb3_vec_env"]
 
@@ -41,7 +46,10 @@ class QuadSMCSB3VecEnv(VecEnv):
         self.config = make_config(**kwargs)
         self._kwargs = dict(kwargs)
         self.num_threads = num_threads
-        self._venv = _core.VecEnv(self.config, int(num_envs), num_threads)
+        # SB3's VecEnv contract is same-step autoreset (terminal_observation in the info).
+        self._venv = _core.VecEnv(
+            self.config, int(num_envs), num_threads, autoreset_mode="same_step"
+        )
         self._actions: Optional[np.ndarray] = None
         self.num_envs = int(num_envs)  # get_attr needs it during VecEnv.__init__
         super().__init__(int(num_envs), observation_space(), action_space())

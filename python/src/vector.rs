@@ -1,11 +1,13 @@
 //! `quadsmc.vector`: `VecEnv`, N environments stepped in one call with the GIL released
-//! (`quadsmc_env::VecEnv`, same-step autoreset).
+//! (`quadsmc_env::VecEnv`; same-step, next-step or no autoreset).
 //!
-//! The info dicts follow gymnasium's vector convention exactly as `SyncVectorEnv` in
-//! `AutoresetMode.SAME_STEP` builds them from the single env's infos: every key `k` has a boolean
-//! mask `_k`; an env whose episode ended in the step has its last observation in
+//! The info dicts follow gymnasium's vector convention exactly as `SyncVectorEnv` in the same
+//! `AutoresetMode` builds them from the single env's infos: every key `k` has a boolean mask
+//! `_k`. Same-step: an env whose episode ended in the step has its last observation in
 //! `info["final_obs"]` (an object array) and its last info in `info["final_info"]`, while the
-//! top-level `time`/`errors` of that env are those of its new episode.
+//! top-level `time`/`errors` of that env are those of its new episode. Next-step and disabled:
+//! the ended env's `end_reason` and `metrics` are top-level (masked), as the single env's last
+//! info has them; a next-step reset step has the new episode's `time`/`errors`.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyRuntimeError;
@@ -13,7 +15,7 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quadsmc_controllers::attitude_vec_env;
-use quadsmc_env::{StepInfo, VecEnv, ACT_DIM, OBS_DIM};
+use quadsmc_env::{AutoresetMode, StepInfo, VecEnv, ACT_DIM, OBS_DIM};
 
 use crate::convert::{read_action, seed_from_py};
 use crate::envs::{reference_path, state_dict, PyEnvConfig};
@@ -98,15 +100,21 @@ impl PyVecEnv {
         self.venv.num_envs()
     }
 
-    /// Reset info of every env: time and errors, all present.
-    fn reset_info<'py>(&self, py: Python<'py>) -> Result<Bound<'py, PyDict>> {
+    /// Reset info of the envs flagged in `reset`: time and errors (zeros elsewhere).
+    fn reset_info<'py>(&self, py: Python<'py>, reset: &[bool]) -> Result<Bound<'py, PyDict>> {
         let n = self.num_envs();
         let envs = self.venv.envs();
         let d = PyDict::new(py);
-        let m = all_true(py, n);
-        let times: Vec<f64> = envs.iter().map(|e| e.simulator().time()).collect();
+        let m = mask(py, reset);
+        let pick = |i: usize, v: f64| if reset[i] { v } else { 0.0 };
+        let times: Vec<f64> = (0..n).map(|i| pick(i, envs[i].simulator().time())).collect();
         put(&d, "time", PyArray1::from_vec(py, times), &m)?;
-        put(&d, "errors", rows(py, n, |i| envs[i].errors())?, &m)?;
+        put(
+            &d,
+            "errors",
+            rows(py, n, |i| envs[i].errors().map(|e| pick(i, e)))?,
+            &m,
+        )?;
         Ok(d)
     }
 
@@ -129,13 +137,27 @@ impl PyVecEnv {
             rows(py, n, |i| infos[i].errors.map(|e| pick(i, e)))?,
             &m,
         )?;
+        Self::end_info(py, &d, infos, done)?;
+        Ok(d)
+    }
+
+    /// Puts `end_reason` and `metrics` of the envs flagged in `done` into `d`.
+    fn end_info<'py>(
+        py: Python<'py>,
+        d: &Bound<'py, PyDict>,
+        infos: &[StepInfo],
+        done: &[bool],
+    ) -> Result<()> {
+        let n = infos.len();
+        let m = mask(py, done);
+        let pick = |i: usize, v: f64| if done[i] { v } else { 0.0 };
         let reasons = object_array(py, n, |i| {
             Ok(match (done[i], infos[i].end) {
                 (true, Some(e)) => Some(e.name().into_pyobject(py)?.into_any()),
                 _ => None,
             })
         })?;
-        put(&d, "end_reason", reasons, &m)?;
+        put(d, "end_reason", reasons, &m)?;
         let metrics = PyDict::new(py);
         let stats = |i: usize| infos[i].stats;
         let steps: Vec<i64> = (0..n)
@@ -176,18 +198,25 @@ impl PyVecEnv {
             rows(py, n, |i| stats(i).mse().map(|v| pick(i, v.sqrt())))?,
             &m,
         )?;
-        put(&d, "metrics", metrics, &m)?;
-        Ok(d)
+        put(d, "metrics", metrics, &m)?;
+        Ok(())
     }
 }
 
 #[pymethods]
 impl PyVecEnv {
     /// `num_envs` environments of `config`; `num_threads` sizes a private rayon pool (`None`:
-    /// rayon's global pool, one thread per core).
+    /// rayon's global pool, one thread per core); `autoreset_mode` is `"same_step"`,
+    /// `"next_step"` or `"disabled"`.
     #[new]
-    #[pyo3(signature = (config, num_envs, num_threads = None))]
-    fn new(config: PyEnvConfig, num_envs: usize, num_threads: Option<usize>) -> Result<Self> {
+    #[pyo3(signature = (config, num_envs, num_threads = None, autoreset_mode = "same_step"))]
+    fn new(
+        config: PyEnvConfig,
+        num_envs: usize,
+        num_threads: Option<usize>,
+        autoreset_mode: &str,
+    ) -> Result<Self> {
+        let mode: AutoresetMode = autoreset_mode.parse()?;
         if num_envs == 0 {
             return Err(Error::value("num_envs must be >= 1, got 0"));
         }
@@ -209,7 +238,9 @@ impl PyVecEnv {
             ),
         };
         let inner = config.inner.clone();
-        let venv = guard("VecEnv()", || Ok(attitude_vec_env(inner, num_envs)?))?;
+        let venv = guard("VecEnv()", || {
+            Ok(attitude_vec_env(inner, num_envs)?.with_autoreset(mode))
+        })?;
         Ok(Self {
             venv,
             config,
@@ -235,16 +266,26 @@ impl PyVecEnv {
         self.config.clone()
     }
 
+    /// `"same_step"`, `"next_step"` or `"disabled"`.
+    #[getter]
+    fn autoreset_mode(&self) -> &'static str {
+        self.venv.autoreset().name()
+    }
+
     /// Resets every env: env `i` with `seed + i` (`seed=None`: each draws its next episode), or
-    /// with `seeds[i]` when a list of per-env seeds (ints or None) is given.
-    #[pyo3(signature = (seed = None, seeds = None))]
+    /// with `seeds[i]` when a list of per-env seeds (ints or None) is given. With `mask` (bools,
+    /// one per env) only the envs flagged are reset; the others keep their rows and the info has
+    /// only the reset envs' entries.
+    #[pyo3(signature = (seed = None, seeds = None, mask = None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
         seed: Option<&Bound<'py, PyAny>>,
         seeds: Option<&Bound<'py, PyAny>>,
+        mask: Option<Vec<bool>>,
     ) -> Result<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
         let n = self.num_envs();
+        let mask = mask.unwrap_or_else(|| vec![true; n]);
         let per_env: Vec<Option<u64>> = match seeds {
             Some(list) if !list.is_none() => {
                 if seed.is_some_and(|s| !s.is_none()) {
@@ -272,17 +313,20 @@ impl PyVecEnv {
         };
         let venv = &mut self.venv;
         let pool = &self.pool;
+        let m = &mask;
         detached(py, "VecEnv.reset()", || {
             match pool {
-                Some(p) => p.install(|| venv.reset_with_seeds(&per_env).map(|_| ())),
-                None => venv.reset_with_seeds(&per_env).map(|_| ()),
+                Some(p) => p.install(|| venv.reset_some(&per_env, m).map(|_| ())),
+                None => venv.reset_some(&per_env, m).map(|_| ()),
             }?;
             Ok(())
         })
         .inspect_err(|e| self.poisoned |= e.is_panic())?;
-        self.poisoned = false;
+        if mask.iter().all(|m| *m) {
+            self.poisoned = false;
+        }
         let obs = PyArray1::from_slice(py, self.venv.obs()).reshape([n, OBS_DIM])?;
-        Ok((obs, self.reset_info(py)?))
+        Ok((obs, self.reset_info(py, &mask)?))
     }
 
     /// Steps every env with its row of `actions` (`(num_envs, 4)`, floats in [-1, 1]; values
@@ -320,10 +364,13 @@ impl PyVecEnv {
         let envs = v.envs();
         let info = PyDict::new(py);
         let m = all_true(py, n);
-        // Envs that ended were reset in this step: their top-level info is the new episode's.
+        // Same-step: envs that ended were reset in this step, so their top-level info is the new
+        // episode's. Otherwise the top level is the step's (or a next-step reset's) own.
+        let same_step = v.autoreset() == AutoresetMode::SameStep;
+        let reset_now = |i: usize| same_step && done[i];
         let times: Vec<f64> = (0..n)
             .map(|i| {
-                if done[i] {
+                if reset_now(i) {
                     envs[i].simulator().time()
                 } else {
                     infos[i].time
@@ -335,7 +382,7 @@ impl PyVecEnv {
             &info,
             "errors",
             rows(py, n, |i| {
-                if done[i] {
+                if reset_now(i) {
                     envs[i].errors()
                 } else {
                     infos[i].errors
@@ -343,7 +390,11 @@ impl PyVecEnv {
             })?,
             &m,
         )?;
-        if done.iter().any(|d| *d) {
+        if !same_step {
+            if done.iter().any(|d| *d) {
+                Self::end_info(py, &info, infos, &done)?;
+            }
+        } else if done.iter().any(|d| *d) {
             let fin = v.final_obs();
             let final_obs = object_array(py, n, |i| {
                 Ok(done[i].then(|| {
@@ -378,10 +429,18 @@ impl PyVecEnv {
     #[allow(clippy::type_complexity)]
     fn __reduce__(
         slf: &Bound<'_, Self>,
-    ) -> Result<(Py<PyAny>, (PyEnvConfig, usize, Option<usize>))> {
+    ) -> Result<(Py<PyAny>, (PyEnvConfig, usize, Option<usize>, &'static str))> {
         let cls = slf.get_type().into_any().unbind();
         let me = slf.borrow();
-        Ok((cls, (me.config.clone(), me.num_envs(), me.num_threads)))
+        Ok((
+            cls,
+            (
+                me.config.clone(),
+                me.num_envs(),
+                me.num_threads,
+                me.autoreset_mode(),
+            ),
+        ))
     }
 
     fn __len__(&self) -> usize {
@@ -390,9 +449,10 @@ impl PyVecEnv {
 
     fn __repr__(&self) -> String {
         format!(
-            "VecEnv({}, num_envs={})",
+            "VecEnv({}, num_envs={}, autoreset_mode={:?})",
             self.config.describe(),
-            self.num_envs()
+            self.num_envs(),
+            self.autoreset_mode()
         )
     }
 }

@@ -224,8 +224,8 @@ def test_vector_bad_input():
         v.reset(seed=[1, 2])
     with pytest.raises(ValueError, match="index 5 out of range"):
         v.state(5)
-    with pytest.raises(ValueError, match="does not render"):
-        QuadSMCVectorEnv(num_envs=2, render_mode="rgb_array")
+    with pytest.raises(ValueError, match="renders only render_mode='rgb_array'"):
+        QuadSMCVectorEnv(num_envs=2, render_mode="human")
     with pytest.raises(ValueError, match="unknown scenario"):
         gym.make_vec("QuadSMC-v0", num_envs=2, scenario="nope")
 

@@ -78,7 +78,10 @@ def test_reconstruction_of_the_measurement():
 
 def test_batched_predict_drives_the_vector_env():
     n = 3
-    venv = gym.make_vec("QuadSMC-v0", num_envs=n, scenario="circle", episode_seconds=0.3)
+    venv = gym.make_vec(
+        "QuadSMC-v0", num_envs=n, scenario="circle", episode_seconds=0.3,
+        autoreset_mode="same_step",  # episode_start as SB3 passes it
+    )
     policy = controllers.SE3(venv)
     obs, _ = venv.reset(seed=0)
     singles = [quadsmc.QuadSMCEnv(scenario="circle", episode_seconds=0.3) for _ in range(n)]

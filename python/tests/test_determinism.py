@@ -75,7 +75,9 @@ def short_episode_kwargs() -> dict:
 @pytest.mark.parametrize("num_envs", [1, 4])
 def test_vector_env_matches_single_envs(num_envs):
     kw = short_episode_kwargs()
-    venv = gym.make_vec("QuadSMC-v0", num_envs=num_envs, **kw)
+    venv = gym.make_vec(
+        "QuadSMC-v0", num_envs=num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **kw
+    )
     singles = [QuadSMCEnv(**kw) for _ in range(num_envs)]
     seed = 11
     vobs, vinfo = venv.reset(seed=seed)
@@ -135,7 +137,7 @@ def _compare_infos(a: dict, b: dict, path: str = "info") -> None:
 def test_vector_info_is_what_sync_vector_env_builds():
     kw = short_episode_kwargs()
     n = 3
-    native = gym.make_vec("QuadSMC-v0", num_envs=n, **kw)
+    native = gym.make_vec("QuadSMC-v0", num_envs=n, autoreset_mode=AutoresetMode.SAME_STEP, **kw)
     sync = SyncVectorEnv(
         [lambda: QuadSMCEnv(**kw) for _ in range(n)], autoreset_mode=AutoresetMode.SAME_STEP
     )
@@ -161,7 +163,7 @@ def test_vector_info_is_what_sync_vector_env_builds():
 def test_termination_final_obs():
     # Full thrust, a 0.5 m ceiling: out of bounds after a few steps.
     kw = {"termination": {"altitude": [-1.0, 0.5]}, "backend": "analytic"}
-    venv = gym.make_vec("QuadSMC-v0", num_envs=2, **kw)
+    venv = gym.make_vec("QuadSMC-v0", num_envs=2, autoreset_mode=AutoresetMode.SAME_STEP, **kw)
     single = QuadSMCEnv(**kw)
     venv.reset(seed=0)
     single.reset(seed=0)

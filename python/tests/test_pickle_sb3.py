@@ -90,7 +90,7 @@ def test_sb3_adapter_matches_native_and_reports_terminal_observation():
     venv = QuadSMCSB3VecEnv(num_envs=3, **kw)
     venv.seed(10)
     obs = venv.reset()
-    native = QuadSMCVectorEnv(num_envs=3, **kw)
+    native = QuadSMCVectorEnv(num_envs=3, autoreset_mode="same_step", **kw)
     nobs, _ = native.reset(seed=10)
     assert obs.tobytes() == nobs.tobytes()
     acts = np.full((3, 4), 0.2, np.float32)

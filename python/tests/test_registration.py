@@ -34,7 +34,7 @@ def test_make_vec_is_native():
     assert venv.num_envs == 3
     assert venv.observation_space.shape == (3, 24)
     assert venv.action_space.shape == (3, 4)
-    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.SAME_STEP
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
     obs, info = venv.reset(seed=1)
     assert obs.shape == (3, 24) and obs.dtype == np.float32
     venv.close()
