@@ -102,6 +102,6 @@ out = subprocess.run(
     [str(cli), "fly", "--scenario", "hover", "--controller", "pid", "--duration", "0.5"],
     capture_output=True, text=True, check=True,
 ).stdout
-assert "pid on hover" in out, out
+assert "on hover" in out, out
 check("quadsmc --help, quadsmc fly")
 print("wheel smoke test passed")

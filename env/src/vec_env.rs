@@ -107,7 +107,11 @@ impl VecEnv {
     /// Resets the envs `i` with `mask[i]` (with `seeds[i]`), leaving the others as they are:
     /// how an env is restarted with [`AutoresetMode::Disabled`]. Every env must have been reset
     /// once before some are.
-    pub fn reset_some(&mut self, seeds: &[Option<u64>], mask: &[bool]) -> Result<&[f32], ConfigError> {
+    pub fn reset_some(
+        &mut self,
+        seeds: &[Option<u64>],
+        mask: &[bool],
+    ) -> Result<&[f32], ConfigError> {
         let n = self.envs.len();
         if seeds.len() != n {
             return Err(ConfigError::invalid(
@@ -133,7 +137,11 @@ impl VecEnv {
             .zip(self.obs.par_chunks_mut(OBS_DIM))
             .zip(seeds.par_iter().zip(mask.par_iter()))
             .zip(self.rewards.par_iter_mut().zip(self.infos.par_iter_mut()))
-            .zip(self.terminated.par_iter_mut().zip(self.truncated.par_iter_mut()))
+            .zip(
+                self.terminated
+                    .par_iter_mut()
+                    .zip(self.truncated.par_iter_mut()),
+            )
             .filter(|(((_, (_, m)), _), _)| **m)
             .for_each(|((((env, obs), (seed, _)), (rew, info)), (term, trunc))| {
                 obs.copy_from_slice(&env.reset(*seed));

@@ -31,7 +31,7 @@ EXTRAS: dict[str, str] = {
 
 def require(module: str, extra: str, purpose: str = "") -> ModuleType:
     """Imports ``module`` (e.g. ``"matplotlib.figure"``) or raises an ``ImportError`` that says
-    ``pip install quadsmc[EXTRA]``.
+    ``pip install "quadsmc[EXTRA]"``.
 
     Args:
         module: the dotted module name to import.
@@ -51,5 +51,5 @@ def require(module: str, extra: str, purpose: str = "") -> ModuleType:
         need = f" for {purpose}" if purpose else ""
         raise ImportError(
             f"{top} is needed{need} but is not installed ({e}); "
-            f"install it with: pip install quadsmc[{extra}]"
+            f'install it with: pip install "quadsmc[{extra}]"'
         ) from e

@@ -107,7 +107,9 @@ impl PyVecEnv {
         let d = PyDict::new(py);
         let m = mask(py, reset);
         let pick = |i: usize, v: f64| if reset[i] { v } else { 0.0 };
-        let times: Vec<f64> = (0..n).map(|i| pick(i, envs[i].simulator().time())).collect();
+        let times: Vec<f64> = (0..n)
+            .map(|i| pick(i, envs[i].simulator().time()))
+            .collect();
         put(&d, "time", PyArray1::from_vec(py, times), &m)?;
         put(
             &d,

@@ -47,3 +47,31 @@ def test_console_script_module():
                        text=True, check=True)
     for cmd in ("fly", "reproduce", "tune", "bench"):
         assert cmd in r.stdout
+
+
+def test_every_option_has_help_and_the_epilog_shows_examples():
+    import argparse
+
+    from quadsmc.cli import _parser
+
+    parser = _parser()
+    subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+    assert len(subparsers) == 1
+    commands = subparsers[0].choices
+    assert set(commands) == {"fly", "reproduce", "tune", "bench"}
+    missing = []
+    for name, p in [("quadsmc", parser), *commands.items()]:
+        for action in p._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._SubParsersAction)):
+                continue
+            if not (action.help or "").strip():
+                missing.append(f"{name} {'/'.join(action.option_strings) or action.dest}")
+    assert not missing, f"options without help: {missing}"
+    # Each subcommand has a one-line help in the command list.
+    assert all(a.help for a in subparsers[0]._choices_actions)
+    text = parser.format_help()
+    examples = text.split("examples:\n", 1)[1].strip().splitlines()
+    assert len(examples) == 3 and all(e.strip().startswith("quadsmc ") for e in examples)
+    # The examples are real commands: they parse.
+    for e in examples:
+        parser.parse_args(e.split()[1:])
