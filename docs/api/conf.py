@@ -26,7 +26,19 @@ autodoc_typehints = "description"
 # Inherited members of gymnasium / stable-baselines3 base classes document those libraries.
 autodoc_inherit_docstrings = False
 napoleon_google_docstring = True
-napoleon_numpy_docstring = False
+# QuadSMCEnv's docstring has gymnasium's env sections as numpy-style headings (underlined).
+napoleon_numpy_docstring = True
+napoleon_custom_sections = [
+    "Description",
+    "Action Space",
+    "Observation Space",
+    "Rewards",
+    "Starting State",
+    "Episode End",
+    "Info",
+    "Arguments",
+    "Version History",
+]
 nitpicky = False
 html_theme = "alabaster"
 html_title = f"quadsmc {release}"

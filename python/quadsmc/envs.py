@@ -78,7 +78,8 @@ def check_seed(seed: Any) -> Optional[int]:
 class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     r"""A quadcopter tracking the paper's (or your) reference, simulated by the Rust core.
 
-    ## Description
+    Description
+    -----------
 
     The quadcopter of Mahmood, García and Al-Kaff (Drones 2025, Table 1) flies one *scenario*:
     a reference trajectory for ``x, y, z`` and yaw ``ψ``, optionally with the paper's sinusoidal
@@ -92,20 +93,23 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``param_minus`` — the paper's flights — or a ``.json``/``.toml`` scenario file, or a dict in
     that format (``quadsmc.scenario_json("hover")`` prints one to start from).
 
-    ## Action Space
+    Action Space
+    ------------
 
     ``Box(-1, 1, (4,), float32)`` in every mode. Components outside ``[-1, 1]`` are **clipped**
     to it by the env (the only change it makes to an action); the control penalty of the reward
     uses the clipped action. ``ω_max`` is ``omega_max`` (400 rad/s by default; hover ≈ 231 rad/s),
     ``b, d`` the thrust and drag coefficients of the nominal vehicle.
 
-    | mode | a[0] | a[1] | a[2] | a[3] |
-    |---|---|---|---|---|
-    | ``rotor_speeds`` (default) | ω₁ = (a+1)/2 · ω_max | ω₂ | ω₃ | ω₄ |
-    | ``wrench`` | U1 = (a+1)/2 · 4bω_max² | U2 = a · bω_max² | U3 = a · bω_max² | U4 = a·2dω_max² |
-    | ``attitude`` | U1 as in ``wrench`` | φ_d = a · φ_max | θ_d = a · φ_max | ψ_d = ψ_ref + a · π |
+    ================  ========================  ======================  ===================
+    mode              a[0]                      a[1], a[2]              a[3]
+    ================  ========================  ======================  ===================
+    ``rotor_speeds``  ω₁ = (a+1)/2 · ω_max      ω₂, ω₃                  ω₄
+    ``wrench``        U1 = (a+1)/2 · 4bω_max²   U2, U3 = a · bω_max²    U4 = a · 2dω_max²
+    ``attitude``      U1 as in ``wrench``       φ_d, θ_d = a · φ_max    ψ_d = ψ_ref + a · π
+    ================  ========================  ======================  ===================
 
-    (``φ_max`` is ``max_tilt_command``.)
+    (``rotor_speeds`` is the default; ``φ_max`` is ``max_tilt_command``.)
 
     In ``rotor_speeds`` mode the rotors (1 on +x, 2 on −y, 3 on −x, 4 on +y) produce the wrench
     through eq 24 and saturate physically. ``wrench`` applies ``U1..U4`` as an ideal wrench (the
@@ -114,24 +118,28 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``max_tilt_command`` defaults to 0.6 rad. ``env.unwrapped.hover_action`` is the action that
     holds a hover with the nominal vehicle.
 
-    ## Observation Space
+    Observation Space
+    -----------------
 
     ``Box((24,), float32)``, from the (noisy, when the scenario has noise) measurement:
 
-    | index | observation | unit |
-    |---|---|---|
-    | 0–2 | position error ``ξ − ξ_ref`` | m |
-    | 3–5 | velocity error ``ξ' − ξ_ref'`` | m/s |
-    | 6–14 | rotation matrix ``R`` (body → inertial), row-major | – |
-    | 15 | yaw error ``ψ − ψ_ref``, continuous (not wrapped) | rad |
-    | 16–18 | body rates ``Ω = (p, q, r)`` | rad/s |
-    | 19–21 | reference acceleration ``ξ_ref''`` | m/s² |
-    | 22–23 | reference yaw rate and acceleration ``ψ_ref'``, ``ψ_ref''`` | rad/s, rad/s² |
+    =====  ==============================================================  =============
+    index  observation                                                     unit
+    =====  ==============================================================  =============
+    0–2    position error ``ξ − ξ_ref``                                    m
+    3–5    velocity error ``ξ' − ξ_ref'``                                  m/s
+    6–14   rotation matrix ``R`` (body → inertial), row-major              –
+    15     yaw error ``ψ − ψ_ref``, continuous (not wrapped)               rad
+    16–18  body rates ``Ω = (p, q, r)``                                    rad/s
+    19–21  reference acceleration ``ξ_ref''``                              m/s²
+    22–23  reference yaw rate and acceleration ``ψ_ref'``, ``ψ_ref''``     rad/s, rad/s²
+    =====  ==============================================================  =============
 
     ``R`` is bounded by ``[-1, 1]``; the other channels have no natural bound and the space uses
     the largest finite float32. The frame is inertial with z up.
 
-    ## Rewards
+    Rewards
+    -------
 
     Per step, from the true state, with ``Δt = 1/control_hz``:
 
@@ -142,14 +150,16 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     with ``reward={"position": ..., "velocity": ..., "yaw": ..., "tilt": ..., "control": ...,
     "crash": ...}``.
 
-    ## Starting State
+    Starting State
+    --------------
 
     At rest and level at the scenario's ``initial_position`` (the origin, on the ground, for the
     paper's flights) with yaw ``initial_yaw``; the reference starts at its ``t = 0`` value. The
     seed drives the measurement noise (unless the scenario fixes its own seed, as the paper's
     ``noise`` flight does) and the domain randomisation.
 
-    ## Episode End
+    Episode End
+    -----------
 
     *Termination* (checked after every physics step): tilt above ``π/2``; touching the ground
     faster than 3 m/s; more than 50 m from the origin horizontally; altitude outside
@@ -162,7 +172,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     Stepping before ``reset()`` or after the episode ended raises ``ValueError``.
 
-    ## Info
+    Info
+    ----
 
     Every step: ``time`` (s) and ``errors`` — the true ``[e_x, e_y, e_z, e_ψ]`` (float64, ψ
     continuous). On the last step of an episode also ``end_reason`` (``"tilt"``,
@@ -171,14 +182,15 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``ise`` (∫e² dt), ``iae`` (∫|e| dt), ``max_abs``, ``mse``, ``rmse``. ``reset`` returns
     ``time`` and ``errors``.
 
-    ## Arguments
+    Arguments
+    ---------
 
-    ```python
-    import gymnasium as gym
-    import quadsmc  # registers QuadSMC-v0
+    ::
 
-    env = gym.make("QuadSMC-v0", scenario="circle", action_mode="wrench")
-    ```
+        import gymnasium as gym
+        import quadsmc  # registers QuadSMC-v0
+
+        env = gym.make("QuadSMC-v0", scenario="circle", action_mode="wrench")
 
     * ``scenario``: a preset name, a ``.json``/``.toml`` file or a dict (default ``"hover"``).
     * ``action_mode``: ``"rotor_speeds"`` (default), ``"wrench"`` or ``"attitude"``.
@@ -214,7 +226,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     seeding do not depend on the mode: env ``i`` reset with ``seed + i`` is this env reset with
     ``seed + i``.
 
-    ## Version History
+    Version History
+    ---------------
 
     * v0: Initial version. The native vector env autoresets in ``autoreset_mode``, by default
       ``NEXT_STEP`` as gymnasium 1.x (it used to be same-step only: pass

@@ -1,12 +1,10 @@
-"""stable-baselines3 adapter: the native vector env as an SB3 ``VecEnv``.
+"""stable-baselines3 adapter: the native vector env as an SB3 ``VecEnv`` (the ``sb3`` extra)::
 
-```python
-from stable_baselines3 import PPO
-from quadsmc.sb3 import make_sb3_vec_env
+    from stable_baselines3 import PPO
+    from quadsmc.sb3 import make_sb3_vec_env
 
-venv = make_sb3_vec_env(num_envs=16, scenario="hover")  # VecMonitor(QuadSMCSB3VecEnv)
-PPO("MlpPolicy", venv).learn(100_000)
-```
+    venv = make_sb3_vec_env(num_envs=16, scenario="hover")  # VecMonitor(QuadSMCSB3VecEnv)
+    PPO("MlpPolicy", venv).learn(100_000)
 
 SB3 conventions: ``step_wait`` returns ``(obs, rewards, dones, infos)`` with
 ``dones = terminated | truncated``, a list of one info dict per env; an env that ended has
