@@ -45,12 +45,20 @@ obs, reward, terminated, truncated, info = env.step(env.unwrapped.hover_action)
 assert np.isfinite(reward) and not terminated and not truncated
 env.close()
 for mode in gym.vector.AutoresetMode:
+    # 5-step episodes: all truncate at step 5; without autoreset step 6 is refused.
     venv = gym.make_vec("QuadSMC-v0", num_envs=4, autoreset_mode=mode, episode_seconds=0.05)
     assert venv.metadata["autoreset_mode"] == mode
     venv.reset(seed=1)
-    for _ in range(4):
-        out = venv.step(np.zeros((4, 4), np.float32))
-    assert out[3].all() or mode != gym.vector.AutoresetMode.DISABLED
+    hover = np.tile(env.unwrapped.hover_action, (4, 1))
+    for _ in range(5):
+        out = venv.step(hover)
+    assert out[3].all(), out[3]
+    try:
+        venv.step(hover)
+    except ValueError as e:
+        assert mode == gym.vector.AutoresetMode.DISABLED and "autoreset is disabled" in str(e)
+    else:
+        assert mode != gym.vector.AutoresetMode.DISABLED
     venv.close()
 check("gym.make + step; gym.make_vec in every autoreset mode")
 
@@ -70,15 +78,19 @@ for name in quadsmc.CONTROLLERS:
 check(f"every controller preset flies: {', '.join(quadsmc.CONTROLLERS)}")
 
 # A tiny tuning run, its gains saved as a preset file and flown again.
+# Warm-started from Table 2, so the best of so few flights still flies.
 result = quadsmc.tuning.tune(
-    "msmc", "hover", particles=4, iterations=2, duration=0.5, seed=0, progress=False
+    "msmc", "hover", particles=4, iterations=2, duration=0.5, seed=0, warm_start=True,
+    progress=False,
 )
 assert result["evaluations"] == 8 and np.isfinite(result["best_cost"])
 with tempfile.TemporaryDirectory() as tmp:
     preset = Path(tmp) / "msmc.json"
     preset.write_text(json.dumps(result["gains"]))
-    flight = quadsmc.fly("hover", "msmc", gains=str(preset), duration=0.5, ground=False)
-    assert flight.completed
+    flight = quadsmc.fly(
+        "hover", "msmc", gains=str(preset), duration=0.5, ground=False, backend="analytic"
+    )
+    assert flight.completed, flight.stop
 check("tune (4 particles x 2 iterations), gains preset written and flown")
 
 # The optional extras are absent here: each error names the extra that installs it.
