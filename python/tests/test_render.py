@@ -41,10 +41,11 @@ def test_render_without_mode_returns_none():
         assert env.unwrapped.render() is None
 
 
-def test_vector_env_tiles_the_chosen_members():
+@pytest.mark.parametrize("mode", ["same_step", "next_step"])
+def test_vector_env_tiles_the_chosen_members(mode):
     venv = gym.make_vec(
         "QuadSMC-v0", num_envs=5, render_mode="rgb_array", render_members=[0, 2, 4],
-        episode_seconds=0.1, autoreset_mode="same_step",
+        episode_seconds=0.1, autoreset_mode=mode,
     )
     assert venv.metadata["render_modes"] == ["rgb_array"]
     venv.reset(seed=0)
@@ -59,11 +60,19 @@ def test_vector_env_tiles_the_chosen_members():
     single = gym.make("QuadSMC-v0", render_mode="rgb_array", episode_seconds=0.1)
     single.reset(seed=2)
     a = np.tile(single.unwrapped.hover_action + 0.1, (5, 1)).astype(np.float32)
+    pending = False  # next-step: the single env resets in the step after its episode ends
     for _ in range(15):  # past one autoreset (10 steps an episode)
-        _, _, term, trunc, _ = venv.step(a)
+        venv.step(a)
+        if pending:
+            single.reset()
+            pending = False
+            continue
         _, _, t, u, _ = single.step(a[2])
         if t or u:
-            single.reset()
+            if mode == "same_step":
+                single.reset()
+            else:
+                pending = True
     tiles = venv.render()
     ref = single.render()
     # Same state, path and reference; only the title's "env 2: " prefix differs.
