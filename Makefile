@@ -11,7 +11,7 @@ CARGO ?= cargo
 MATURIN = VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test test-rust test-python lint doc develop develop-demo venv bench clean
+.PHONY: help demo test test-rust test-python lint doc develop develop-demo venv bench bench-peers clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/^([a-z-]+):.*## (.*)/  make \1\t\2/' | expand -t 24
@@ -56,6 +56,9 @@ doc: ## Rust API docs with warnings denied (target/doc)
 
 bench: ## Simulator throughput (steps per second), Rust
 	$(CARGO) run --release --example bench
+
+bench-peers: develop ## quadsmc against RotorPy and PyFlyt in one run (installs them in .venv-peers/): out/peers.{json,md}
+	$(VPY) -m quadsmc bench --peers --out out
 
 clean: ## Remove .venv and target/
 	rm -rf $(VENV) target

@@ -206,6 +206,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 # --- bench -------------------------------------------------------------------------------
 def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.peers:
+        return _cmd_bench_peers(args)
     from quadsmc.bench import format_table, run_bench
 
     threads: list[Optional[int]] = [None]
@@ -216,13 +218,39 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         substeps=[int(s) for s in args.substeps.split(",")],
         num_envs=[int(n) for n in args.num_envs.split(",")],
         threads=threads,
-        min_seconds=args.seconds,
+        min_seconds=args.seconds if args.seconds is not None else 1.0,
         progress=not args.quiet,
     )
     print(format_table(rows))
     if args.json:
         _write_json(args.json, [r.__dict__ | {"physics_steps_per_s": r.physics_steps_per_s}
                                 for r in rows])
+    return 0
+
+
+def _cmd_bench_peers(args: argparse.Namespace) -> int:
+    from quadsmc import peers
+
+    quick = args.quick
+    report = peers.run_peers(
+        peers=args.peer.split(","),
+        repeats=args.repeats if args.repeats is not None else (1 if quick else 3),
+        seconds=args.seconds if args.seconds is not None else (0.3 if quick else 2.0),
+        num_envs=[int(n) for n in (args.peer_num_envs or ("256" if quick else "256,4096"))
+                  .split(",")],
+        duration=2.0 if quick else 10.0,
+        # Quick mode (CI) never downloads the peers' gigabytes unless asked to.
+        install=args.install if args.install is not None else not quick,
+        peers_dir=args.peers_dir,
+        log=(lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr)),
+    )
+    print(peers.format_table(report))
+    for p, s in report["peers"].items():
+        if s["skipped"]:
+            print(f"{peers.PEERS[p].label} skipped: {s['skipped']}")
+    if args.out:
+        for path in peers.write_outputs(report, args.out):
+            print(f"wrote {path}")
     return 0
 
 
@@ -310,9 +338,26 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--substeps", default="1,10")
     b.add_argument("--num-envs", default="1,64,1024")
     b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
-    b.add_argument("--seconds", type=float, default=1.0, help="time per measurement")
+    b.add_argument("--seconds", type=float, default=None,
+                   help="time per measurement (default 1; with --peers 2, --quick 0.3)")
     b.add_argument("--json", default=None)
     b.add_argument("--quiet", action="store_true")
+    b.add_argument("--peers", action="store_true",
+                   help="measure against RotorPy and PyFlyt side by side (docs/PERFORMANCE.md); "
+                        "installs them under --peers-dir when missing")
+    b.add_argument("--quick", action="store_true",
+                   help="with --peers: one short repeat, N = 256, no install unless --install")
+    b.add_argument("--peer", default="rotorpy,pyflyt", help="with --peers: which peers")
+    b.add_argument("--peer-num-envs", default=None,
+                   help="with --peers: batched sizes (default 256,4096; --quick 256)")
+    b.add_argument("--repeats", type=int, default=None,
+                   help="with --peers: alternating repeats, median kept (default 3)")
+    b.add_argument("--install", action=argparse.BooleanOptionalAction, default=None,
+                   help="with --peers: make missing peer venvs (default: yes, --quick: no)")
+    b.add_argument("--peers-dir", default=None,
+                   help="with --peers: where the peer venvs live (default: $QUADSMC_PEERS_DIR "
+                        "or .venv-peers)")
+    b.add_argument("--out", default=None, help="with --peers: write DIR/peers.json, DIR/peers.md")
     b.set_defaults(func=_cmd_bench)
     return p
 

@@ -1,0 +1,53 @@
+"""`quadsmc bench --peers --quick`: what CI runs. Timings are reported, never asserted; the
+peers are looked for in an empty directory, so they are skipped with a clear message."""
+
+import json
+
+import pytest
+
+from quadsmc import peers
+from quadsmc.cli import main
+
+EXPECTED = {
+    ("single", "quadsmc"), ("single", "pyflyt"), ("single", "rotorpy"),
+    ("batched_8", "quadsmc"), ("batched_8", "quadsmc/analytic"), ("batched_8", "rotorpy"),
+    ("closed_loop", "quadsmc/msmc"), ("closed_loop", "quadsmc/se3"),
+    ("closed_loop", "rotorpy/se3"),
+    ("reset", "quadsmc"), ("reset", "pyflyt"), ("reset", "rotorpy"),
+}
+
+
+def test_quick_mode_skips_missing_peers_and_writes_complete_json(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["bench", "--peers", "--quick", "--seconds", "0.05", "--peer-num-envs", "8",
+                 "--peers-dir", str(tmp_path / "none"), "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "RotorPy skipped: not installed" in text and "PyFlyt skipped: not installed" in text
+    report = json.loads((out / "peers.json").read_text())
+    rows = report["rows"]
+    assert {(r["measure"], r["contender"]) for r in rows} == EXPECTED
+    for r in rows:
+        assert set(r) >= {"measure", "contender", "metric", "unit", "value", "samples",
+                          "ratios", "status"}
+        if r["contender"].startswith("quadsmc"):
+            assert r["status"] == "ok" and r["value"] > 0 and len(r["samples"]) == 1
+            assert r["ratios"] and all(v is None for v in r["ratios"].values())
+        else:
+            assert r["status"] == "skipped" and "not installed" in r["reason"]
+            assert r["value"] is None
+    assert set(report["peers"]) == {"rotorpy", "pyflyt"}
+    assert {"physics_hz", "integrator"} <= set(report["configs"]["quadsmc"])
+    md = (out / "peers.md").read_text()
+    assert "| measure |" in md and "skipped" in md and "## Configurations" in md
+
+
+def test_ratios_say_how_many_times_quadsmc_is_faster():
+    assert peers._ratio(10.0, 2.0, True) == 5.0  # rates: ours / theirs
+    assert peers._ratio(0.5, 2.0, False) == 4.0  # times (reset ms): theirs / ours
+    assert peers._ratio(None, 2.0, True) is None
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="unknown peer"):
+        peers.run_peers(peers=["gazebo"], install=False)
+    assert main(["bench", "--peers", "--quick", "--peer", "gazebo", "--quiet"]) == 2
