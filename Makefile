@@ -11,7 +11,7 @@ CARGO ?= cargo
 MATURIN = VIRTUAL_ENV=$(abspath $(VENV)) $(VENV)/bin/maturin develop --release -m python/Cargo.toml
 
 .DEFAULT_GOAL := help
-.PHONY: help demo test test-rust test-python lint doc develop develop-demo venv bench bench-peers clean
+.PHONY: help demo test test-rust test-python lint doc develop develop-demo venv bench bench-peers bench-scaling clean
 
 help: ## List the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/^([a-z-]+):.*## (.*)/  make \1\t\2/' | expand -t 24
@@ -59,6 +59,11 @@ bench: ## Simulator throughput (steps per second), Rust
 
 bench-peers: develop ## quadsmc against RotorPy and PyFlyt in one run (installs them in .venv-peers/): out/peers.{json,md}
 	$(VPY) -m quadsmc bench --peers --out out
+
+bench-scaling: develop-demo ## Vector-env throughput against N, substeps, threads, workload: out/scaling.jsonl, out/scaling.png
+	mkdir -p out
+	$(CARGO) run --release --example vec_scaling > out/scaling.jsonl
+	$(VPY) -m quadsmc.scaling out/scaling.jsonl out/scaling.png
 
 clean: ## Remove .venv and target/
 	rm -rf $(VENV) target

@@ -217,3 +217,53 @@ fn a_diverging_flight_reads_non_finite_and_does_not_poison_the_next() {
         }
     }
 }
+
+#[test]
+fn switching_the_ground_off_far_above_it_changes_no_bit() {
+    // A tumbling drop from 3 m onto the ground, a bounce and a climb back out: the plant that
+    // switches its ground collider off while far above it flies bit for bit like one that
+    // keeps it on.
+    let p = QuadParams::default();
+    let start = QuadState {
+        position: DVec3::new(0.3, -0.2, 3.0),
+        velocity: DVec3::new(0.5, 0.0, -1.0),
+        attitude: math::DQuat::from_rotation_x(0.4),
+        body_rates: DVec3::new(1.0, 2.0, 0.5),
+    };
+    let mut gated = RapierPlant::new(&p, &start, DT, RapierSettings::default());
+    let mut always = RapierPlant::new(
+        &p,
+        &start,
+        DT,
+        RapierSettings {
+            ground_wake_height: f64::INFINITY,
+            ..Default::default()
+        },
+    );
+    let mut actuator = Actuator::new(ActuatorConfig::default(), &p);
+    let (mut was_off, mut touched) = (false, false);
+    for k in 0..4000 {
+        let thrust = if k < 2500 { 0.0 } else { 1.6 * p.m * p.g };
+        let input = PlantInput {
+            actuator: actuator.step(Command::Wrench([thrust, 0.0, 0.0, 0.0]), DT),
+            disturbance: [0.0; 6],
+        };
+        gated.step(&input, DT);
+        always.step(&input, DT);
+        was_off |= !gated.ground_on();
+        touched |= always.in_contact();
+        let (a, b) = (gated.state(), always.state());
+        let bits = |s: &QuadState| {
+            [s.position.to_array(), s.velocity.to_array(), s.body_rates.to_array()]
+                .concat()
+                .into_iter()
+                .chain(s.attitude.to_array())
+                .map(f64::to_bits)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&a), bits(&b), "step {k}: {a:?} != {b:?}");
+    }
+    assert!(was_off, "the ground was never switched off");
+    assert!(touched, "the vehicle never reached the ground");
+    assert!(gated.state().position.z > 0.5, "did not climb back out");
+}

@@ -32,6 +32,12 @@ pub struct RapierSettings {
     pub allowed_penetration: f64,
     /// Friction coefficient of the ground contact.
     pub ground_friction: f64,
+    /// Height, m, of the airframe's lowest possible point above the ground beyond which the
+    /// ground collider is switched off (on again before the vehicle comes back within it; the
+    /// margin grows with the speed). No contact is possible there, so nothing changes but the
+    /// cost: the narrow phase no longer updates the airframe–ground pair every step in flight.
+    /// `f64::INFINITY` keeps the ground on always.
+    pub ground_wake_height: f64,
 }
 
 impl Default for RapierSettings {
@@ -41,6 +47,7 @@ impl Default for RapierSettings {
             solver_iterations: 1,
             allowed_penetration: 1e-3,
             ground_friction: 0.5,
+            ground_wake_height: 0.25,
         }
     }
 }
@@ -54,6 +61,8 @@ impl Default for RapierSettings {
 pub struct RapierPlant {
     world: PhysicsWorld,
     body: RigidBodyHandle,
+    /// The ground collider, when there is one, and whether it is switched on.
+    ground: Option<(ColliderHandle, bool)>,
     params: QuadParams,
     settings: RapierSettings,
     /// Set when the loads or the body went non-finite. Rapier would quarantine the body
@@ -66,10 +75,11 @@ pub struct RapierPlant {
 impl RapierPlant {
     /// A world with the vehicle `params` in `state`, stepping by `dt`, s.
     pub fn new(params: &QuadParams, state: &QuadState, dt: f64, settings: RapierSettings) -> Self {
-        let (world, body) = Self::build(params, state, dt, &settings);
+        let (world, body, ground) = Self::build(params, state, dt, &settings);
         Self {
             world,
             body,
+            ground,
             params: *params,
             settings,
             diverged: false,
@@ -81,7 +91,11 @@ impl RapierPlant {
         state: &QuadState,
         dt: f64,
         settings: &RapierSettings,
-    ) -> (PhysicsWorld, RigidBodyHandle) {
+    ) -> (
+        PhysicsWorld,
+        RigidBodyHandle,
+        Option<(ColliderHandle, bool)>,
+    ) {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -params.g);
         let ip = &mut world.integration_parameters;
@@ -114,22 +128,43 @@ impl RapierPlant {
             .restitution(0.0)
             .build();
         world.insert_collider(airframe, Some(body));
+        let mut ground = None;
         if settings.ground {
-            let ground =
+            let collider =
                 ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
                     .friction(settings.ground_friction)
                     .restitution(0.0)
                     .build();
-            world.insert_collider(ground, None);
+            ground = Some((world.insert_collider(collider, None), true));
         }
-        (world, body)
+        (world, body, ground)
+    }
+
+    /// Switches the ground collider off while the airframe is far above it and on again before
+    /// it can come within the contact margin: `ground_wake_height` plus four steps at the
+    /// current speed, measured from the lowest point the airframe box can have at any attitude.
+    #[inline]
+    fn gate_ground(&mut self, state: &QuadState, dt: f64) {
+        let Some((handle, on)) = self.ground else {
+            return;
+        };
+        let l = self.params.l;
+        let reach = (2.0 * l * l + 4.0 * BODY_HALF_HEIGHT * BODY_HALF_HEIGHT).sqrt();
+        let clearance = state.position.z - reach;
+        let want =
+            clearance < self.settings.ground_wake_height + 4.0 * state.velocity.length() * dt;
+        if want != on {
+            self.world.colliders[handle].set_enabled(want);
+            self.ground = Some((handle, want));
+        }
     }
 
     /// Rebuilds the world with the vehicle `params` in `state`, stepping by `dt`, s.
     pub fn reset(&mut self, params: &QuadParams, state: &QuadState, dt: f64) {
-        let (world, body) = Self::build(params, state, dt, &self.settings);
+        let (world, body, ground) = Self::build(params, state, dt, &self.settings);
         self.world = world;
         self.body = body;
+        self.ground = ground;
         self.params = *params;
         self.diverged = false;
     }
@@ -177,6 +212,7 @@ impl RapierPlant {
         if self.world.integration_parameters.dt != dt {
             self.world.integration_parameters.dt = dt;
         }
+        self.gate_ground(&state, dt);
         let rb = &mut self.world.bodies[self.body];
         rb.reset_forces(true);
         rb.reset_torques(true);
@@ -191,6 +227,12 @@ impl RapierPlant {
     /// Whether the flight went non-finite (the state then reads as NaN until reset).
     pub fn diverged(&self) -> bool {
         self.diverged
+    }
+
+    /// Whether the ground collider is switched on (it is off while the vehicle is far above
+    /// it, see [`RapierSettings::ground_wake_height`]; always false without a ground).
+    pub fn ground_on(&self) -> bool {
+        self.ground.is_some_and(|(_, on)| on)
     }
 
     /// Whether the airframe touches the ground.
