@@ -243,7 +243,7 @@ class _Quadsmc:
     SUBSTEPS = 10  # QuadSMC-v0's defaults: physics 1 kHz, agent 100 Hz
 
     def __init__(self) -> None:
-        import quadsmc  # noqa: F401  (registers QuadSMC-v0)
+        import quadsmc
 
         self.c = _common()
         self.config = {
@@ -264,8 +264,8 @@ class _Quadsmc:
 
         env = gym.make("QuadSMC-v0")
         env.reset(seed=0)
-        space = env.action_space
-        actions = self.c.action_block(space.low, space.high, space.shape)  # type: ignore[attr-defined]
+        space: Any = env.action_space
+        actions = self.c.action_block(space.low, space.high, space.shape)
         k = [0, 0]
 
         def step() -> None:
@@ -284,8 +284,9 @@ class _Quadsmc:
 
         venv = gym.make_vec("QuadSMC-v0", num_envs=num_envs, backend=backend)
         venv.reset(seed=0)
-        space = venv.single_action_space
-        actions = self.c.action_block(space.low, space.high, (num_envs, *space.shape))  # type: ignore[attr-defined]
+        space: Any = venv.single_action_space
+        shape = (num_envs, *space.shape)
+        actions = self.c.action_block(space.low, space.high, shape)
         k = [0, 0]
 
         def step() -> None:

@@ -32,23 +32,37 @@ def plot(rows: Sequence[dict[str, Any]], out: Path, title: Optional[str] = None)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax, mem) = plt.subplots(1, 2, figsize=(11, 4.2), width_ratios=[2.2, 1])
+    fig, (cpu, ax, mem) = plt.subplots(1, 3, figsize=(15, 4.4), width_ratios=[1.6, 1.6, 1])
     styles = {"flight": "-", "ground": "--"}
     colors = {1: "tab:blue", 10: "tab:orange"}
     markers = {1: "o", 2: "s"}
     keys = sorted({(r["workload"], r["substeps"], r["threads"]) for r in rows})
-    for w, k, t in keys:
-        pts = sorted((r["num_envs"], r["physics_steps_per_s"]) for r in rows
-                     if (r["workload"], r["substeps"], r["threads"]) == (w, k, t))
-        ax.plot([p[0] for p in pts], [p[1] / 1e6 for p in pts], styles.get(w, ":"),
-                color=colors.get(k, "tab:gray"), marker=markers.get(t, "x"),
-                label=f"{w}, {k} substep{'s' if k > 1 else ''}, {t} thread{'s' if t > 1 else ''}")
-    ax.set_xscale("log", base=2)
-    ax.set_xlabel("environments N")
-    ax.set_ylabel("physics steps / s (millions)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    ax.set_title(title or f"{rows[0].get('backend', 'rapier')} vector env throughput")
+    backend = rows[0].get("backend", "rapier")
+    panels = [(cpu, "physics_steps_per_cpu_s", "physics steps per CPU second (millions)",
+               f"{backend}: cost of a step (1 thread)"),
+              (ax, "physics_steps_per_s", "physics steps per wall second (millions)",
+               title or f"{backend}: throughput (wall clock, shared machine)")]
+    for panel, key, ylabel, ptitle in panels:
+        for w, k, t in keys:
+            if key == "physics_steps_per_cpu_s" and t != 1:
+                continue  # CPU time of a pool counts its idle spinning too
+            pts: list[tuple[int, float]] = sorted(
+                (int(r["num_envs"]), float(r[key])) for r in rows
+                if (r["workload"], r["substeps"], r["threads"]) == (w, k, t)
+                and r.get(key) is not None)
+            if not pts:
+                continue
+            panel.plot([p[0] for p in pts], [p[1] / 1e6 for p in pts], styles.get(w, ":"),
+                       color=colors.get(k, "tab:gray"), marker=markers.get(t, "x"),
+                       label=f"{w}, {k} substep{'s' if k > 1 else ''}, "
+                             f"{t} thread{'s' if t > 1 else ''}")
+        panel.set_xscale("log", base=2)
+        panel.set_xlabel("environments N")
+        panel.set_ylabel(ylabel)
+        panel.set_ylim(bottom=0)
+        panel.grid(True, which="both", alpha=0.3)
+        panel.legend(fontsize=7)
+        panel.set_title(ptitle)
     per_n: dict[int, list[float]] = {}
     for r in rows:
         if r.get("kib_per_env") is not None and r["num_envs"] >= 16:

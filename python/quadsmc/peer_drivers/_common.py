@@ -76,7 +76,7 @@ def serve(contender: str, config: Mapping[str, Any],
             if name not in measures:
                 raise ValueError(f"unknown measure {name!r}; known: {sorted(measures)}")
             reply = {"ok": True, **measures[name](**req)}
-        except Exception as e:  # noqa: BLE001 - a failed measurement is reported, not fatal
+        except Exception as e:
             reply = {"ok": False, "error": f"{type(e).__name__}: {e}",
                      "traceback": traceback.format_exc(limit=5)}
         print(json.dumps(reply), file=out, flush=True)

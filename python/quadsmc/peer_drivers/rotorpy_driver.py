@@ -13,19 +13,20 @@ from __future__ import annotations
 import os
 import sys
 import time
+from typing import Any
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-from _common import action_block, mean_time, package_version, rate, serve  # noqa: E402
-from rotorpy.controllers.quadrotor_control import SE3Control  # noqa: E402
-from rotorpy.environments import Environment  # noqa: E402
-from rotorpy.learning.quadrotor_environments import make_default_vec_env  # noqa: E402
-from rotorpy.trajectories.circular_traj import ThreeDCircularTraj  # noqa: E402
-from rotorpy.vehicles.crazyflie_params import quad_params  # noqa: E402
-from rotorpy.vehicles.multirotor import Multirotor  # noqa: E402
+import numpy as np
+import torch
+from _common import action_block, mean_time, package_version, rate, serve
+from rotorpy.controllers.quadrotor_control import SE3Control
+from rotorpy.environments import Environment
+from rotorpy.learning.quadrotor_environments import make_default_vec_env
+from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
+from rotorpy.vehicles.crazyflie_params import quad_params
+from rotorpy.vehicles.multirotor import Multirotor
 
 SIM_HZ = 100
 CONTROL_MODE = "cmd_motor_speeds"
@@ -37,7 +38,7 @@ def _vec_env(num_envs: int):
     return env
 
 
-def _stepper(env, num_envs: int):
+def _stepper(env: Any, num_envs: int):
     space = env.action_space
     actions = action_block(space.low, space.high, (num_envs, *space.shape))
     k = [0, 0]
