@@ -254,12 +254,16 @@ fn switching_the_ground_off_far_above_it_changes_no_bit() {
         touched |= always.in_contact();
         let (a, b) = (gated.state(), always.state());
         let bits = |s: &QuadState| {
-            [s.position.to_array(), s.velocity.to_array(), s.body_rates.to_array()]
-                .concat()
-                .into_iter()
-                .chain(s.attitude.to_array())
-                .map(f64::to_bits)
-                .collect::<Vec<_>>()
+            [
+                s.position.to_array(),
+                s.velocity.to_array(),
+                s.body_rates.to_array(),
+            ]
+            .concat()
+            .into_iter()
+            .chain(s.attitude.to_array())
+            .map(f64::to_bits)
+            .collect::<Vec<_>>()
         };
         assert_eq!(bits(&a), bits(&b), "step {k}: {a:?} != {b:?}");
     }
