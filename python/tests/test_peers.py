@@ -51,3 +51,30 @@ def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="unknown peer"):
         peers.run_peers(peers=["gazebo"], install=False)
     assert main(["bench", "--peers", "--quick", "--peer", "gazebo", "--quiet"]) == 2
+
+
+def test_driver_protocol_survives_native_prints(tmp_path):
+    # A driver like the peers' (same _common.serve) whose measurement writes to file
+    # descriptor 1 the way pybullet does: the protocol channel must stay clean JSON.
+    import subprocess
+    import sys
+
+    script = tmp_path / "fake_driver.py"
+    script.write_text(
+        "import os, sys\n"
+        f"sys.path.insert(0, {str(peers.DRIVERS)!r})\n"
+        "from _common import rate, serve\n"
+        "def noisy(seconds):\n"
+        "    os.write(1, b'argv[0]=\\n')\n"
+        "    r = rate(lambda: None, 1.0, seconds)\n"
+        "    return {'agent_steps_per_s': r['rate']}\n"
+        "serve('fake', {'physics_hz': 1}, {'single': noisy})\n"
+    )
+    requests = '{"measure": "single", "seconds": 0.01}\n{"measure": "nope"}\n'
+    r = subprocess.run([sys.executable, str(script)], input=requests, capture_output=True,
+                       text=True, timeout=60, check=True)
+    lines = [json.loads(line) for line in r.stdout.splitlines()]
+    assert lines[0] == {"ready": True, "contender": "fake", "config": {"physics_hz": 1}}
+    assert lines[1]["ok"] and lines[1]["agent_steps_per_s"] > 0
+    assert not lines[2]["ok"] and "unknown measure 'nope'" in lines[2]["error"]
+    assert len(lines) == 3 and "argv[0]=" in r.stderr
