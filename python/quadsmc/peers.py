@@ -24,6 +24,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
@@ -56,6 +57,7 @@ class PeerSpec:
     packages: tuple[str, ...]
     imports: tuple[str, ...]
     note: str = ""
+    disk_gib: float = 1.0  # free space the install needs (its size plus pip's unpacking)
 
 
 PEERS: dict[str, PeerSpec] = {
@@ -67,6 +69,7 @@ PEERS: dict[str, PeerSpec] = {
         ("rotorpy==3.0.0", "torch", "torchdiffeq", "roma", "opt-einsum", "stable-baselines3"),
         ("rotorpy", "torch", "torchdiffeq", "roma", "stable_baselines3"),
         "torch from PyPI is the CUDA build: about 4 GB of wheels",
+        disk_gib=8.0,
     ),
     "pyflyt": PeerSpec(
         "pyflyt",
@@ -74,6 +77,7 @@ PEERS: dict[str, PeerSpec] = {
         ("PyFlyt==0.29.0", "numpy<2", "pybullet"),
         ("PyFlyt.gym_envs", "pybullet"),
         "pybullet 3.2.7 ships a manylinux wheel for CPython 3.11 (no compile)",
+        disk_gib=1.5,
     ),
 }
 
@@ -159,6 +163,12 @@ def ensure_peer(name: str, peers_dir: Path, install: bool,
     if not install:
         status.skipped = (f"not installed: {problem}; run `quadsmc bench --peers` (installs "
                           f"it) or `make bench-peers`")
+        return status
+    venv.parent.mkdir(parents=True, exist_ok=True)
+    free_gib = shutil.disk_usage(venv.parent).free / 2**30
+    if free_gib < spec.disk_gib:
+        status.skipped = (f"not installed: {problem}, and only {free_gib:.1f} GiB are free "
+                          f"under {venv.parent} (the install needs about {spec.disk_gib:g} GiB)")
         return status
     log(f"installing {spec.label} into {venv} ({', '.join(spec.packages)}; {spec.note}) ...")
     venv.parent.mkdir(parents=True, exist_ok=True)

@@ -78,3 +78,13 @@ def test_driver_protocol_survives_native_prints(tmp_path):
     assert lines[1]["ok"] and lines[1]["agent_steps_per_s"] > 0
     assert not lines[2]["ok"] and "unknown measure 'nope'" in lines[2]["error"]
     assert len(lines) == 3 and "argv[0]=" in r.stderr
+
+
+def test_no_install_without_the_disk_space(tmp_path, monkeypatch):
+    from collections import namedtuple
+
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(peers.shutil, "disk_usage", lambda _: usage(0, 0, 2**30))
+    status = peers.ensure_peer("rotorpy", tmp_path, install=True, log=lambda s: None)
+    assert status.python is None and "only 1.0 GiB are free" in (status.skipped or "")
+    assert not (tmp_path / "rotorpy").exists()
