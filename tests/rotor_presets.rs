@@ -62,7 +62,8 @@ fn rotor_presets_fly_every_paper_scenario_on_clamped_rotors() {
 }
 
 /// Take-off from the ground collider (the env's default start) with the same gains, flown to
-/// the end; the final errors are printed (SSF-SMC's slow x/y loops, λ ≈ 10⁻³, end metres off).
+/// the end; the final errors are printed (SMC's tuned loops are slow: it ends within a few
+/// millimetres here, but metres behind the moving references).
 #[test]
 fn rotor_presets_hover_from_the_ground() {
     let specs: Vec<ControllerSpec> = LawKind::ALL.map(ControllerSpec::rotors).to_vec();

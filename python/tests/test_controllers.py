@@ -48,10 +48,7 @@ def test_rotor_presets_hover_through_predict(name):
     infos = run_policy(env, policy)
     last = infos[-1]
     assert last["end_reason"] == "time_limit", last["end_reason"]
-    # SSF-SMC's tuned x/y slopes are ~1e-3 (docs/TUNING.md, "Rotor presets"): it flies to the
-    # end but has not reached the set-point after 20 s.
-    tolerance = 3.0 if name == "ssf-smc" else 0.05
-    assert np.all(np.abs(last["errors"][:3]) < tolerance), last["errors"]
+    assert np.all(np.abs(last["errors"][:3]) < 0.05), last["errors"]
 
 
 def test_se3_hovers_in_attitude_mode():
