@@ -27,10 +27,11 @@ def load(path: Path) -> list[dict[str, Any]]:
 
 def plot(rows: Sequence[dict[str, Any]], out: Path, title: Optional[str] = None) -> Path:
     """Writes the scaling figure of `rows` to `out` (PNG)."""
-    import matplotlib
+    from quadsmc._optional import require
 
+    matplotlib = require("matplotlib", "render", "the scaling plot")
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = require("matplotlib.pyplot", "render", "the scaling plot")
 
     fig, (cpu, ax, mem) = plt.subplots(1, 3, figsize=(15, 4.4), width_ratios=[1.6, 1.6, 1])
     styles = {"flight": "-", "ground": "--"}
