@@ -49,7 +49,7 @@ pub mod env;
 pub use env::observation::{measurement_from_observation, observation, OBS_DIM};
 pub use env::{
     ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig, EpisodeStats,
-    QuadEnv, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
+    QuadEnv, RandomTask, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
 };
 pub mod vec_env;
 pub use vec_env::VecEnv;

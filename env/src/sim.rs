@@ -313,6 +313,12 @@ impl Simulator {
         &self.scenario
     }
 
+    /// The scenario, for the env's random tasks to move its start and reference before a
+    /// reset (they keep it valid: finite values only).
+    pub(crate) fn scenario_mut(&mut self) -> &mut Scenario {
+        &mut self.scenario
+    }
+
     /// The settings.
     pub fn config(&self) -> &SimConfig {
         &self.config

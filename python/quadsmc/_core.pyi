@@ -28,6 +28,7 @@ __all__ = [
     "flight_job",
     "fly_batch",
     "fly_job",
+    "metrics_of",
     "reproduce",
     "scenario_json",
     "tune",
@@ -72,6 +73,7 @@ class EnvConfig:
         ground: bool = True,
         reward: Optional[Mapping[str, float]] = None,
         termination: Optional[Mapping[str, Any]] = None,
+        task: Optional[Mapping[str, float]] = None,
     ) -> EnvConfig: ...
     @staticmethod
     def from_json(text: str) -> EnvConfig: ...
@@ -117,6 +119,8 @@ class Env:
     def hover_action(self) -> npt.NDArray[np.float32]: ...
     @property
     def end_reason(self) -> Optional[str]: ...
+    def set_recording(self, on: bool) -> None: ...
+    def recording(self) -> Optional[dict[str, Any]]: ...
     def state(self) -> dict[str, Any]: ...
     def reference_path(self, n: int = 200) -> npt.NDArray[np.float64]: ...
     def plant_params(self) -> dict[str, float]: ...
@@ -197,6 +201,14 @@ def flight_job(
 def fly_batch(
     jobs: list[dict[str, Any]], *, metrics: str = "full", signals: bool = False
 ) -> list[dict[str, Any]]: ...
+def metrics_of(
+    errors: npt.NDArray[np.float64],
+    wrench: npt.NDArray[np.float64],
+    rotor_speeds: npt.NDArray[np.float64],
+    dt: float,
+    *,
+    metrics: str = "full",
+) -> dict[str, Any]: ...
 def tune(
     controller: str = "msmc",
     scenario: _ScenarioLike | None = None,

@@ -1,4 +1,5 @@
-"""The ``quadsmc`` command: ``fly``, ``reproduce``, ``tune`` and ``bench`` over the library."""
+"""The ``quadsmc`` command: ``fly``, ``reproduce``, ``tune``, ``bench``, ``train`` and
+``benchmark`` over the library."""
 
 from __future__ import annotations
 
@@ -226,6 +227,48 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- train, benchmark (the rl extra) ------------------------------------------------------
+def _cmd_train(args: argparse.Namespace) -> int:
+    from quadsmc.train import train
+
+    r = train(
+        args.algo, args.task, args.out, timesteps=args.timesteps, seed=args.seed,
+        n_envs=args.n_envs, hyperparams=args.hyperparams, action_mode=args.action_mode,
+        max_minutes=args.max_minutes, eval_every=args.eval_every,
+        command=["quadsmc", *sys.argv[1:]] if args.argv is None else args.argv,
+        verbose=not args.quiet,
+    )
+    rec = r.record
+    print(f"trained {rec['algo']} on {rec['task']}: {rec['timesteps']} steps in "
+          f"{rec['wall_seconds']:.0f} s ({rec['steps_per_second']:.0f} steps/s); "
+          f"paper hover final error {rec['final_eval']['hover_final_error']:.4f} m; "
+          f"wrote {r.out}")
+    return 0
+
+
+def _cmd_benchmark(args: argparse.Namespace) -> int:
+    from quadsmc.benchmark import run, train_shipped
+
+    policies = None
+    if args.train:
+        policies = train_shipped(args.out, quiet=args.quiet)
+    if args.policy:
+        policies = [tuple(p.split("=", 1)) if "=" in p else (Path(p).name, p)
+                    for p in args.policy]
+    if args.quick:
+        n_random, rates, scen = 1, (100.0,), ["hover", "circle_disturbed"]
+    else:
+        n_random, rates, scen = args.random, (1000.0, 100.0), None
+    doc = run(
+        args.out, policies=policies, n_random=n_random, seed=args.seed,
+        rotor_gains=args.rotor_gains, rates=rates, ground=not args.no_ground, scenarios=scen,
+        verbose=not args.quiet,
+    )
+    print(f"wrote {Path(args.out) / 'benchmark.json'}, benchmark.md, benchmark.png "
+          f"({doc['wall_seconds']:.0f} s)")
+    return 0
+
+
 def _parser() -> argparse.ArgumentParser:
     import quadsmc
 
@@ -314,6 +357,45 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--json", default=None)
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)
+
+    tr = sub.add_parser("train", help="train PPO or SAC (stable-baselines3) on QuadSMC-v0 "
+                        "(needs pip install quadsmc[rl])")
+    tr.add_argument("--algo", default="ppo", choices=["ppo", "sac"])
+    tr.add_argument("--task", default="all", choices=["hover", "track", "all"],
+                    help="hover: random start to random set-point; track: the paper's "
+                         "references, randomised; all: both (default)")
+    tr.add_argument("--out", default="runs/ppo", help="output directory")
+    tr.add_argument("--timesteps", type=int, default=None,
+                    help="agent steps (default: the hyperparameter file's n_timesteps)")
+    tr.add_argument("--seed", type=int, default=0)
+    tr.add_argument("--n-envs", type=int, default=None)
+    tr.add_argument("--hyperparams", default=None,
+                    help="rl-zoo3 YAML file (default: the package's hyperparams/<algo>.yml)")
+    tr.add_argument("--action-mode", default="rotor_speeds",
+                    choices=["rotor_speeds", "wrench", "attitude"])
+    tr.add_argument("--max-minutes", type=float, default=15.0,
+                    help="stop at this wall time (default 15)")
+    tr.add_argument("--eval-every", type=int, default=250_000,
+                    help="agent steps between learning-curve points")
+    tr.add_argument("--quiet", action="store_true")
+    tr.set_defaults(func=_cmd_train, argv=None)
+
+    bm = sub.add_parser("benchmark", help="policies against the SMCs, PID and SE(3) on the same "
+                        "tasks and metrics (docs/BENCHMARK.md)")
+    bm.add_argument("--out", default="out/benchmark", help="output directory")
+    bm.add_argument("--policy", action="append", default=[], metavar="[NAME=]DIR",
+                    help="a quadsmc train output directory (repeatable; default: the shipped)")
+    bm.add_argument("--train", action="store_true",
+                    help="retrain the shipped policies first (into OUT/policies)")
+    bm.add_argument("--random", type=int, default=10, help="random set-point tasks")
+    bm.add_argument("--seed", type=int, default=0)
+    bm.add_argument("--rotor-gains", default=None,
+                    help="SMC gains preset on the rotors (default: rotors if present, else paper)")
+    bm.add_argument("--no-ground", action="store_true", help="fly without the ground collider")
+    bm.add_argument("--quick", action="store_true",
+                    help="hover, circle_disturbed and 1 random task at 100 Hz (for tests)")
+    bm.add_argument("--quiet", action="store_true")
+    bm.set_defaults(func=_cmd_benchmark)
     return p
 
 
@@ -322,7 +404,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = _parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ValueError, TypeError) as e:
+    except (ValueError, TypeError, ImportError) as e:
         print(f"quadsmc {args.command}: {e}", file=sys.stderr)
         return 2
 

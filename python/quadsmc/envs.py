@@ -194,6 +194,11 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       ``{"power", "sample_time", "seed"}`` sets one (``seed: None`` follows the episode seed).
     * ``randomize``: domain randomisation, in ``[0, 1)``: on every reset each plant parameter
       (not g) is scaled by an independent ``U[1 − r, 1 + r]``; the nominal model is unchanged.
+    * ``task``: random tasks, a dict of half-widths (all 0 by default): ``start`` (m) and
+      ``start_yaw`` (rad) draw the start around the scenario's, ``setpoint`` (m) and
+      ``setpoint_yaw`` (rad), when either is > 0, replace the reference by a constant set-point
+      drawn around the scenario's reference at t = 0 (a hover from a random start to a random
+      set-point); drawn on every reset from the episode seed.
     * ``render_mode``: ``None``, ``"rgb_array"`` (uint8 frames ``(480, 640, 3)``) or ``"human"``
       (a matplotlib window, redrawn at about 25 frames per simulated second).
     * Also: ``plant_params`` (overrides for the plant only: model mismatch), ``omega_max``,

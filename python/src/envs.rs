@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use quadsmc_controllers::attitude_env;
 use quadsmc_env::math::{quat_from_euler_zyx, DMat3};
 use quadsmc_env::{
-    control_substeps, ActionMode, EndReason, EnvConfig, EpisodeStats, QuadEnv, RewardWeights,
+    control_substeps, ActionMode, EndReason, EnvConfig, EpisodeStats, QuadEnv, RandomTask, RewardWeights,
     SimOptions, StepInfo, Termination, ACT_DIM,
 };
 
@@ -22,7 +22,7 @@ use crate::error::{detached, guard, Error, Result};
 /// The keyword arguments of `EnvConfig` (after the positional `scenario`), in signature order:
 /// the one list the Python signatures (`quadsmc.envs`, `quadsmc.vector`) and the stub are
 /// checked against.
-pub const ENV_KEYWORDS: [&str; 15] = [
+pub const ENV_KEYWORDS: [&str; 16] = [
     "action_mode",
     "control_hz",
     "physics_hz",
@@ -38,6 +38,7 @@ pub const ENV_KEYWORDS: [&str; 15] = [
     "ground",
     "reward",
     "termination",
+    "task",
 ];
 
 /// Everything that defines an environment (scenario, rates, action mode, backend, vehicle,
@@ -83,6 +84,7 @@ impl PyEnvConfig {
         ground = true,
         reward = None,
         termination = None,
+        task = None,
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -102,6 +104,7 @@ impl PyEnvConfig {
         ground: bool,
         reward: Option<&Bound<'_, PyAny>>,
         termination: Option<&Bound<'_, PyAny>>,
+        task: Option<&Bound<'_, PyAny>>,
     ) -> Result<Self> {
         guard("EnvConfig()", || {
             let scenario = scenario_with(scenario, noise, plant_params)?;
@@ -129,6 +132,9 @@ impl PyEnvConfig {
             }
             if let Some(t) = termination {
                 config.termination = from_dict::<Termination>(t, "termination")?;
+            }
+            if let Some(t) = task {
+                config.task = from_dict::<RandomTask>(t, "task")?;
             }
             config.validate()?;
             Ok(Self { inner: config })
@@ -328,6 +334,27 @@ impl PyEnv {
     #[getter]
     fn end_reason(&self) -> Option<&'static str> {
         self.env.ended().map(|e| e.name())
+    }
+
+    /// Starts (`True`) or stops recording every physics step; a reset clears the record.
+    fn set_recording(&mut self, on: bool) {
+        self.env.set_recording(on);
+    }
+
+    /// The physics-rate record of the episode so far (`None` when not recording): `dt`,
+    /// `errors` `(n, 6)` in `[φ, θ, ψ, x, y, z]` (φ, θ against level; the rest against the
+    /// reference), `wrench` and `rotor_speeds` `(n, 4)` as applied: `quadsmc.flight.metrics_of`
+    /// takes them.
+    fn recording<'py>(&self, py: Python<'py>) -> Result<Option<Bound<'py, PyDict>>> {
+        let Some(rec) = self.env.recording() else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("dt", rec.dt)?;
+        d.set_item("errors", crate::flight::columns(py, &rec.errors)?)?;
+        d.set_item("wrench", crate::flight::columns(py, &rec.wrench)?)?;
+        d.set_item("rotor_speeds", crate::flight::columns(py, &rec.rotor_speeds)?)?;
+        Ok(Some(d))
     }
 
     /// The true state, the reference and the actuators now, for plots and rendering.

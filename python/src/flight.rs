@@ -273,3 +273,53 @@ pub fn fly_batch<'py>(
     }
     Ok(out)
 }
+
+/// `(n, K)` float64 array → K columns, refusing other shapes.
+fn read_columns<const K: usize>(a: &Bound<'_, PyAny>, name: &str) -> Result<[Vec<f64>; K]> {
+    let arr = a
+        .cast::<PyArray2<f64>>()
+        .map_err(|_| Error::value(format!("{name} must be a float64 array of shape (n, {K})")))?;
+    let ro = arr.readonly();
+    let view = ro.as_array();
+    if view.ncols() != K {
+        return Err(Error::value(format!(
+            "{name} must have shape (n, {K}), got {:?}",
+            view.shape()
+        )));
+    }
+    Ok(std::array::from_fn(|j| view.column(j).to_vec()))
+}
+
+/// The flight metrics (as `fly` reports them) of signals recorded elsewhere (e.g. the env's
+/// physics-rate `recording()`): `errors` `(n, 6)` in `[φ, θ, ψ, x, y, z]`, `wrench` and
+/// `rotor_speeds` `(n, 4)`, sampled every `dt` seconds.
+#[pyfunction]
+#[pyo3(signature = (errors, wrench, rotor_speeds, dt, *, metrics = "full"))]
+pub fn metrics_of<'py>(
+    py: Python<'py>,
+    errors: &Bound<'py, PyAny>,
+    wrench: &Bound<'py, PyAny>,
+    rotor_speeds: &Bound<'py, PyAny>,
+    dt: f64,
+    metrics: &str,
+) -> Result<Bound<'py, PyAny>> {
+    let e = read_columns::<6>(errors, "errors")?;
+    let w = read_columns::<4>(wrench, "wrench")?;
+    let r = read_columns::<4>(rotor_speeds, "rotor_speeds")?;
+    let n = e[0].len();
+    if n == 0 || w[0].len() != n || r[0].len() != n {
+        return Err(Error::value(format!(
+            "errors, wrench and rotor_speeds need the same number of rows (> 0), got {n}, {}, {}",
+            w[0].len(),
+            r[0].len()
+        )));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::value(format!("dt must be finite and > 0, got {dt}")));
+    }
+    let opts = metric_options(metrics, false)?.expect("none refused");
+    let m = detached(py, "metrics_of()", || {
+        Ok(quadsmc_controllers::FlightMetrics::compute(&e, &w, &r, dt, &opts))
+    })?;
+    to_py(py, &m)
+}

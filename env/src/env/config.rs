@@ -73,7 +73,8 @@ impl Termination {
 }
 
 /// Weights of the reward `r = −Δt (w_p|e_p|² + w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²))
-/// − w_u Δt |a − a_hover|² − w_crash [terminated]`, all from the true state.
+/// − w_u Δt |a − a_hover|² − w_crash [terminated]`, all from the true state (`e_ψ` itself,
+/// not wrapped, with `wrap_yaw = false`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardWeights {
@@ -90,6 +91,10 @@ pub struct RewardWeights {
     pub control: f64,
     /// `w_crash`: the reward of a terminating step is `−w_crash`.
     pub crash: f64,
+    /// Whether the yaw term takes the wrapped error (`true`, the shortest turn) or the
+    /// continuous one (`false`: the turn the controllers make and Table 3's ψ ISE counts, from
+    /// ψ = 0 to ψd = 5 rad the long way).
+    pub wrap_yaw: bool,
 }
 
 impl Default for RewardWeights {
@@ -101,6 +106,7 @@ impl Default for RewardWeights {
             tilt: 0.0,
             control: 0.01,
             crash: 10.0,
+            wrap_yaw: true,
         }
     }
 }
@@ -142,10 +148,15 @@ impl RewardWeights {
             let ep: f64 = errors[..3].iter().map(|e| e * e).sum();
             let tilt = truth.euler[0].powi(2) + truth.euler[1].powi(2);
             let du: f64 = (0..ACT_DIM).map(|i| (a[i] - hover[i]).powi(2)).sum();
+            let ey = if self.wrap_yaw {
+                wrap_angle(errors[3])
+            } else {
+                errors[3]
+            };
             -control_dt
                 * (self.position * ep
                     + self.velocity * ev
-                    + self.yaw * wrap_angle(errors[3]).powi(2)
+                    + self.yaw * ey * ey
                     + self.tilt * tilt
                     + self.control * du)
         };
@@ -154,6 +165,53 @@ impl RewardWeights {
         } else {
             -self.crash
         }
+    }
+}
+
+/// Random tasks: on every reset the start and (optionally) the set-point are drawn afresh,
+/// uniformly, from boxes around the scenario's own (all zero = the scenario as written).
+///
+/// `setpoint > 0` or `setpoint_yaw > 0` turns the episode into a hover task: the reference
+/// becomes a constant set-point, the scenario's reference at t = 0 plus `U[−setpoint,
+/// setpoint]³` (m) and `U[−setpoint_yaw, setpoint_yaw]` (rad). The start is the scenario's
+/// initial position plus `U[−start, start]³` (altitude at least 0, the ground) and its yaw plus
+/// `U[−start_yaw, start_yaw]`. Truth and reference move together, so what a controller sees is
+/// an error from a random state to a random goal.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RandomTask {
+    /// Half-width of the start-position box, m.
+    pub start: f64,
+    /// Half-width of the start-yaw interval, rad.
+    pub start_yaw: f64,
+    /// Half-width of the set-point box, m (0: keep the scenario's reference).
+    pub setpoint: f64,
+    /// Half-width of the set-point yaw interval, rad.
+    pub setpoint_yaw: f64,
+}
+
+impl RandomTask {
+    /// Checks that every half-width is finite and not negative (fields named `task.*`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (name, v) in [
+            ("start", self.start),
+            ("start_yaw", self.start_yaw),
+            ("setpoint", self.setpoint),
+            ("setpoint_yaw", self.setpoint_yaw),
+        ] {
+            non_negative(&format!("task.{name}"), v)?;
+        }
+        Ok(())
+    }
+
+    /// Whether any part is random.
+    pub fn is_random(&self) -> bool {
+        *self != Self::default()
+    }
+
+    /// Whether the reference becomes a random constant set-point.
+    pub fn random_setpoint(&self) -> bool {
+        self.setpoint > 0.0 || self.setpoint_yaw > 0.0
     }
 }
 
@@ -189,6 +247,9 @@ pub struct EnvConfig {
     /// Roll/pitch set-point range of the attitude mode, rad.
     #[serde(default = "default_max_tilt_command")]
     pub max_tilt_command: f64,
+    /// Random start and set-point on every reset.
+    #[serde(default)]
+    pub task: RandomTask,
 }
 
 fn default_substeps() -> usize {
@@ -212,6 +273,7 @@ impl EnvConfig {
             reward: RewardWeights::default(),
             randomize: 0.0,
             max_tilt_command: default_max_tilt_command(),
+            task: RandomTask::default(),
         }
     }
 
@@ -235,6 +297,7 @@ impl EnvConfig {
         }
         self.termination.validate()?;
         self.reward.validate()?;
+        self.task.validate()?;
         non_negative("randomize", self.randomize)?;
         if self.randomize >= 1.0 {
             return Err(ConfigError::invalid(

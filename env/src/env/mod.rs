@@ -16,11 +16,13 @@ pub mod action;
 pub mod config;
 pub mod episode;
 pub mod observation;
+pub mod recording;
 
 pub use action::{ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, ACT_DIM};
-pub use config::{EnvConfig, RewardWeights, Termination};
+pub use config::{EnvConfig, RandomTask, RewardWeights, Termination};
 pub use episode::{EndReason, EpisodeStats, StepInfo, StepResult};
 pub use observation::{measurement_from_observation, observation, OBS_DIM};
+pub use recording::Recording;
 
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -29,7 +31,7 @@ use crate::actuator::Command;
 use crate::error::{ConfigError, StepError};
 use crate::mixer::RotorMixer;
 use crate::params::QuadParams;
-use crate::reference::RefPoint;
+use crate::reference::{RefPoint, Reference};
 use crate::sim::Simulator;
 use action::Actuation;
 use episode::tracking_errors;
@@ -61,6 +63,7 @@ pub struct QuadEnv {
     was_reset: bool,
     hover_action: [f64; ACT_DIM],
     last_obs: [f32; OBS_DIM],
+    recording: Option<Recording>,
 }
 
 impl QuadEnv {
@@ -105,6 +108,7 @@ impl QuadEnv {
             ended: None,
             was_reset: false,
             last_obs: [0.0; OBS_DIM],
+            recording: None,
         })
     }
 
@@ -152,7 +156,13 @@ impl QuadEnv {
                     .expect("a positive factor keeps parameters valid");
             }
         }
+        if self.config.task.is_random() {
+            self.draw_task(episode_seed);
+        }
         self.sim.reset_with_params(episode_seed, params);
+        if let Some(rec) = &mut self.recording {
+            rec.clear();
+        }
         self.actuation.reset();
         self.steps = 0;
         self.stats = EpisodeStats::default();
@@ -161,6 +171,48 @@ impl QuadEnv {
         let m = self.sim.measure();
         self.last_obs = observation(&m, &self.sim.reference());
         self.last_obs
+    }
+
+    /// Moves the simulator's start and set-point to this episode's draw of the random task
+    /// (from the configured scenario, so draws do not accumulate).
+    fn draw_task(&mut self, episode_seed: u64) {
+        let task = self.config.task;
+        let base = &self.config.scenario;
+        let mut rr = ChaCha8Rng::seed_from_u64(episode_seed ^ 0x007a_5c0f_05e7_u64);
+        let mut u = |half: f64| half * (2.0 * rr.random::<f64>() - 1.0);
+        let p0 = base.initial_position;
+        let start = [
+            p0[0] + u(task.start),
+            p0[1] + u(task.start),
+            (p0[2] + u(task.start)).max(0.0),
+        ];
+        let start_yaw = base.initial_yaw + u(task.start_yaw);
+        let reference = task.random_setpoint().then(|| {
+            let r0 = base.reference.sample(0.0);
+            Reference::hold(
+                r0.position[0] + u(task.setpoint),
+                r0.position[1] + u(task.setpoint),
+                r0.position[2] + u(task.setpoint),
+                r0.yaw[0] + u(task.setpoint_yaw),
+            )
+        });
+        let s = self.sim.scenario_mut();
+        s.initial_position = start;
+        s.initial_yaw = start_yaw;
+        if let Some(r) = reference {
+            s.reference = r;
+        }
+    }
+
+    /// Starts (`true`) or stops recording every physics step ([`Recording`]); a reset clears
+    /// the record.
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on.then(|| Recording::new(self.sim.dt()));
+    }
+
+    /// The physics-rate record of the episode so far, when recording.
+    pub fn recording(&self) -> Option<&Recording> {
+        self.recording.as_ref()
     }
 
     /// The latest observation.
@@ -246,7 +298,10 @@ impl QuadEnv {
         let mut decoded = self.actuation.decode(&self.scale, a);
         for _ in 0..self.config.substeps {
             let command = decoded.command(&mut self.sim);
-            self.sim.step(command);
+            let out = self.sim.step(command);
+            if let Some(rec) = &mut self.recording {
+                rec.push(&self.sim, &out);
+            }
             if let Some(end) = self.config.termination.check(&self.sim) {
                 return Some(end);
             }

@@ -1,0 +1,609 @@
+"""``quadsmc benchmark``: learned policies against the sliding-mode controllers and the
+baselines, on the same vehicle, the same seeded tasks and the same metrics (docs/BENCHMARK.md).
+
+Two ways to fly, one way to measure:
+
+* policies (and controllers in the ``env`` path) fly the Gym env's native core
+  (``quadsmc._core.Env``, what ``gymnasium.make("QuadSMC-v0")`` wraps) and record every physics
+  step (``Env.set_recording``);
+* controllers in the ``runner`` path fly the Rust closed-loop runner (``quadsmc.fly``), needed for
+  Table 2's gains with ideal, unlimited actuation (the env's normalised wrench cannot hold them).
+
+Both give the same physics-rate signals — errors ``[φ, θ, ψ, x, y, z]`` from the true state
+(φ and θ against level, since a policy commands no attitude set-point), the applied wrench and
+rotor speeds — and the same Rust function turns them into metrics
+(``quadsmc._core.metrics_of``: ISE/MSE per channel, CF1/CF2, chattering index, control energy).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from quadsmc import _core
+from quadsmc.envs import make_config
+
+__all__ = [
+    "SCENARIOS",
+    "Contender",
+    "LearnedPolicy",
+    "contenders",
+    "rollout",
+    "run",
+    "shipped_policy_dir",
+]
+
+SCENARIOS: list[str] = list(_core.SCENARIOS)
+SUCCESS_RADIUS = 0.05
+"""A task succeeds when flown to the end without a crash and the final position error is below
+this, m."""
+CHANNELS: list[str] = list(_core.CHANNELS)
+
+# Episode termination, the same for both paths (the env's defaults): tilt past 90°, ground
+# impact faster than 3 m/s.
+_MAX_TILT = math.pi / 2
+_MAX_IMPACT = 3.0
+
+
+def shipped_policy_dir(name: str) -> Path:
+    """The directory of a policy shipped with the package (``quadsmc/policies/<name>``)."""
+    from importlib import resources
+
+    return Path(str(resources.files("quadsmc").joinpath(f"policies/{name}")))
+
+
+class LearnedPolicy:
+    """A trained SB3 policy as a deterministic function ``obs (24,) → action (4,)``, with the
+    observation normaliser it was trained with. ``config`` is its env's action mode and rate."""
+
+    def __init__(
+        self,
+        model: Any,
+        mean: Optional[np.ndarray] = None,
+        var: Optional[np.ndarray] = None,
+        clip_obs: float = 10.0,
+        epsilon: float = 1e-8,
+        action_mode: str = "rotor_speeds",
+        control_hz: float = 100.0,
+        name: str = "policy",
+    ) -> None:
+        import torch
+
+        self.model = model
+        self.torch = torch
+        self.mean = None if mean is None else np.asarray(mean, dtype=np.float64)
+        self.std = None if var is None else np.sqrt(np.asarray(var, dtype=np.float64) + epsilon)
+        self.clip_obs = clip_obs
+        self.action_mode = action_mode
+        self.control_hz = control_hz
+        self.name = name
+
+    @classmethod
+    def from_model(
+        cls, model: Any, norm: Any = None, action_mode: str = "rotor_speeds", name: str = "policy"
+    ) -> LearnedPolicy:
+        """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training."""
+        if norm is None:
+            return cls(model, action_mode=action_mode, name=name)
+        rms = norm.obs_rms
+        return cls(
+            model,
+            rms.mean.copy(),
+            rms.var.copy(),
+            norm.clip_obs,
+            norm.epsilon,
+            action_mode=action_mode,
+            name=name,
+        )
+
+    @classmethod
+    def load(cls, directory: Union[str, Path], name: Optional[str] = None) -> LearnedPolicy:
+        """From a ``quadsmc train`` output directory (``model.zip``, ``normalize.json``,
+        ``training.json``)."""
+        from quadsmc.train import require_rl
+
+        require_rl()
+        from stable_baselines3 import PPO, SAC
+
+        d = Path(directory)
+        record = json.loads((d / "training.json").read_text())
+        algo = {"ppo": PPO, "sac": SAC}[record["algo"]]
+        model = algo.load(d / "model.zip", device="cpu")
+        norm_path = d / "normalize.json"
+        kw: dict[str, Any] = {}
+        if norm_path.exists():
+            n = json.loads(norm_path.read_text())
+            kw = {"mean": n["mean"], "var": n["var"], "clip_obs": n["clip_obs"],
+                  "epsilon": n["epsilon"]}
+        return cls(
+            model,
+            action_mode=record.get("action_mode", "rotor_speeds"),
+            control_hz=record.get("control_hz", 100.0),
+            name=name or d.name,
+            **kw,
+        )
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float64)
+        if self.mean is not None and self.std is not None:
+            o = np.clip((o - self.mean) / self.std, -self.clip_obs, self.clip_obs)
+        with self.torch.no_grad():
+            t = self.torch.as_tensor(o, dtype=self.torch.float32).reshape(1, -1)
+            a = self.model.policy._predict(t, deterministic=True).numpy().reshape(-1)
+        return np.clip(a, -1.0, 1.0).astype(np.float32)
+
+    def reset(self) -> None:
+        """Policies here are stateless (MLPs)."""
+
+
+def _env_kwargs(task: Mapping[str, Any], mode: str, control_hz: float, ground: bool) -> dict:
+    kw = dict(task)
+    kw.update(action_mode=mode, control_hz=control_hz, ground=ground)
+    return kw
+
+
+def rollout(
+    policy: Callable[[np.ndarray], np.ndarray],
+    task: Mapping[str, Any],
+    *,
+    seed: int = 0,
+    action_mode: Optional[str] = None,
+    control_hz: Optional[float] = None,
+    ground: bool = True,
+    metrics: str = "full",
+) -> dict[str, Any]:
+    """Flies ``policy`` (a callable ``obs → action``; ``reset()`` called if it has one) through
+    one episode of the env built from ``task`` (env arguments: ``scenario``, ``task``, ...) and
+    returns its row: metrics from the physics-rate record, crash, end reason, final error."""
+    mode = action_mode or getattr(policy, "action_mode", "rotor_speeds")
+    hz = control_hz or getattr(policy, "control_hz", 100.0)
+    config = make_config(**_env_kwargs(task, mode, hz, ground))
+    env = _core.Env(config)
+    env.set_recording(True)
+    obs, _ = env.reset(seed)
+    reset = getattr(policy, "reset", None)
+    if callable(reset):
+        reset()
+    terminated = truncated = False
+    info: dict[str, Any] = {}
+    t0 = time.perf_counter()
+    while not (terminated or truncated):
+        action = np.asarray(policy(obs), dtype=np.float32)
+        if not np.all(np.isfinite(action)):
+            info = {"end_reason": "non_finite_action", "time": info.get("time", 0.0)}
+            terminated = True
+            break
+        obs, _, terminated, truncated, info = env.step(action)
+    rec = env.recording()
+    assert rec is not None
+    return _row(
+        rec["errors"], rec["wrench"], rec["rotor_speeds"], rec["dt"],
+        duration=config.episode_seconds,
+        crashed=bool(terminated),
+        end_reason=str(info.get("end_reason", "time_limit")),
+        metrics=metrics,
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def _row(
+    errors: np.ndarray,
+    wrench: np.ndarray,
+    rotor_speeds: np.ndarray,
+    dt: float,
+    *,
+    duration: float,
+    crashed: bool,
+    end_reason: str,
+    metrics: str,
+    seconds: float,
+) -> dict[str, Any]:
+    n = errors.shape[0]
+    row: dict[str, Any] = {
+        "crashed": crashed,
+        "end_reason": end_reason,
+        "time_flown": n * dt,
+        "duration": duration,
+        "wall_seconds": seconds,
+    }
+    finite = n > 0 and bool(np.all(np.isfinite(errors)))
+    if n == 0 or not finite:
+        row.update(final_position_error=math.inf, metrics=None, success=False)
+        return row
+    m = _core.metrics_of(errors, wrench, rotor_speeds, dt, metrics=metrics)
+    final = float(np.linalg.norm(errors[-1, 3:6]))
+    row["final_position_error"] = final
+    row["success"] = (not crashed) and final < SUCCESS_RADIUS
+    row["metrics"] = m
+    return row
+
+
+def fly_runner(
+    controller: str,
+    task: Mapping[str, Any],
+    *,
+    gains: Any = None,
+    actuator: str = "wrench",
+    control_hz: Optional[float] = None,
+    ground: bool = True,
+    seed: int = 0,
+    metrics: str = "full",
+) -> dict[str, Any]:
+    """Flies a controller in the Rust runner on a preset scenario and returns its row, measured
+    as :func:`rollout` measures (φ, θ against level)."""
+    from quadsmc.flight import fly
+
+    if set(task) - {"scenario"}:
+        raise ValueError(f"the runner path flies preset scenarios only, got {dict(task)}")
+    t0 = time.perf_counter()
+    f = fly(
+        task["scenario"], controller, gains=gains, actuator=actuator, control_hz=control_hz,
+        ground=ground, seed=seed, record_every=1, metrics="none",
+        stop={"max_tilt": _MAX_TILT, "max_impact_speed": _MAX_IMPACT},
+    )
+    assert f.samples is not None
+    errors = np.array(f.errors, dtype=np.float64)
+    n = min(errors.shape[0], f.samples["euler"].shape[0])
+    errors = errors[:n]
+    errors[:, 0:2] = f.samples["euler"][:n, 0:2]
+    stop = f.stop or {}
+    return _row(
+        errors, np.ascontiguousarray(f.wrench[:n]), np.ascontiguousarray(f.rotor_speeds[:n]),
+        f.dt, duration=f.duration, crashed=not f.completed,
+        end_reason="time_limit" if f.completed else str(stop.get("reason", stop)),
+        metrics=metrics, seconds=time.perf_counter() - t0,
+    )
+
+
+@dataclass
+class Contender:
+    """One row of the benchmark: how it acts, through which path, at which rate."""
+
+    name: str
+    kind: str  # "policy", "controller" or "residual"
+    path: str  # "env" or "runner"
+    action_mode: str  # the env's action mode / the runner's actuator
+    control_hz: float
+    gains: Optional[str] = None
+    controller: Optional[str] = None
+    policy_dir: Optional[str] = None
+
+    def describe(self) -> dict[str, Any]:
+        return {k: v for k, v in self.__dict__.items() if v is not None}
+
+
+SMCS = ["smc", "s-smc", "ssf-smc", "msmc"]
+
+
+def contenders(
+    policies: Sequence[tuple[str, str]],
+    rotor_gains: Optional[str] = "rotors",
+    rates: Sequence[float] = (1000.0, 100.0),
+) -> list[Contender]:
+    """The benchmark's rows: each policy ``(name, directory)``; the four SMCs with Table 2's
+    gains and ideal actuation (runner, 1 kHz), and with ``rotor_gains`` on the rotors at each
+    rate in ``rates`` (env path, like the policies); PID and SE(3) on the rotors at each rate."""
+    out: list[Contender] = []
+    for name, d in policies:
+        rec = json.loads((Path(d) / "training.json").read_text())
+        mode = rec.get("action_mode", "rotor_speeds")
+        out.append(Contender(
+            name, "residual" if mode == "attitude" else "policy", "env", mode,
+            float(rec.get("control_hz", 100.0)), policy_dir=str(d),
+        ))
+    for c in SMCS:
+        out.append(Contender(f"{c} paper ideal", "controller", "runner", "wrench", 1000.0,
+                             gains="paper", controller=c))
+    for hz in rates:
+        for c in SMCS:
+            if rotor_gains is not None:
+                out.append(Contender(f"{c} {rotor_gains} {hz:g}Hz", "controller", "env",
+                                     "rotor_speeds", hz, gains=rotor_gains, controller=c))
+        for c in ("pid", "se3"):
+            out.append(Contender(f"{c} {hz:g}Hz", "controller", "env", "rotor_speeds", hz,
+                                 gains="default", controller=c))
+    return out
+
+
+def tasks(n_random: int, seed: int) -> list[dict[str, Any]]:
+    """The benchmark's tasks: the paper's eight scenarios (20 s, each with its own disturbance,
+    noise and parameter change) and ``n_random`` hover flights from a random start (±1 m, on or
+    above the ground) to a random set-point (±1.5 m around the paper's (1, 2, 2), ±3 rad yaw
+    around 5 rad), 10 s each, drawn from ``seed``."""
+    out: list[dict[str, Any]] = [
+        {"id": s, "env": {"scenario": s}, "seed": seed} for s in SCENARIOS
+    ]
+    for i in range(n_random):
+        out.append({
+            "id": f"random_{i}",
+            "env": {
+                "scenario": "hover",
+                "episode_seconds": 10.0,
+                "task": {"start": 1.0, "start_yaw": 0.5, "setpoint": 1.5, "setpoint_yaw": 3.0},
+            },
+            "seed": seed + 1000 + i,
+        })
+    return out
+
+
+def _drawn_scenario(task_env: Mapping[str, Any], seed: int) -> dict[str, Any]:
+    """The scenario the env flies for ``task_env`` at ``seed`` (its random start and set-point
+    drawn), as a scenario dict the runner takes."""
+    env = _core.Env(make_config(**task_env))
+    env.reset(seed)
+    st = env.state()
+    s = json.loads(_core.scenario_json(task_env.get("scenario", "hover")))
+    if task_env.get("task"):
+        rp, ry = st["ref_position"], float(st["ref_yaw"])
+        s["reference"] = {
+            k: {"type": "constant", "value": float(v)}
+            for k, v in zip(("x", "y", "z", "yaw"), (*rp, ry))
+        }
+        s["initial_position"] = [float(v) for v in st["position"]]
+        s["initial_yaw"] = float(st["euler"][2])
+    if task_env.get("episode_seconds") is not None:
+        s["duration"] = float(task_env["episode_seconds"])
+    s["name"] = f"{s['name']}_drawn"
+    return s
+
+
+def gains_available(name: str) -> bool:
+    """Whether every sliding-mode controller has a gains preset ``name``."""
+    config = make_config("hover")
+    for c in SMCS:
+        try:
+            _core.Controller(c, config, name)
+        except ValueError:
+            return False
+    return True
+
+
+def _fly(c: Contender, task: Mapping[str, Any], ground: bool, metrics: str,
+         learned: dict[str, LearnedPolicy]) -> dict[str, Any]:
+    env_kw = dict(task["env"])
+    seed = int(task["seed"])
+    if c.path == "runner":
+        scenario: Any = env_kw["scenario"] if set(env_kw) == {"scenario"} else _drawn_scenario(
+            env_kw, seed)
+        # Table 2 with ideal actuation flies the paper's world: no ground (docs/PAPER.md §1).
+        return fly_runner(c.controller or "", {"scenario": scenario}, gains=c.gains,
+                          actuator=c.action_mode, control_hz=c.control_hz, ground=False,
+                          seed=seed, metrics=metrics)
+    if c.policy_dir is not None:
+        policy: Any = learned[c.name]
+    else:
+        from quadsmc.controllers import make
+
+        config = make_config(**_env_kwargs(env_kw, c.action_mode, c.control_hz, ground))
+        try:
+            policy = make(c.controller or "", config, gains=c.gains)
+        except ValueError as e:
+            return {"crashed": True, "end_reason": f"error: {e}", "success": False,
+                    "final_position_error": math.inf, "metrics": None, "time_flown": 0.0,
+                    "duration": config.episode_seconds, "wall_seconds": 0.0}
+    return rollout(policy, env_kw, seed=seed, action_mode=c.action_mode,
+                   control_hz=c.control_hz, ground=ground, metrics=metrics)
+
+
+def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Aggregates over tasks: success and crash rates, means of the final error and costs over
+    the flights flown to the end."""
+    n = len(rows)
+    done = [r for r in rows if not r["crashed"] and r.get("metrics")]
+
+    def mean(f: Callable[[Mapping[str, Any]], float]) -> Optional[float]:
+        return float(np.mean([f(r) for r in done])) if done else None
+
+    return {
+        "tasks": n,
+        "success_rate": sum(bool(r["success"]) for r in rows) / n if n else 0.0,
+        "crash_rate": sum(bool(r["crashed"]) for r in rows) / n if n else 0.0,
+        "completed": len(done),
+        "mean_final_position_error": mean(lambda r: r["final_position_error"]),
+        "mean_cf1": mean(lambda r: r["metrics"]["cf1"]),
+        "mean_cf2": mean(lambda r: r["metrics"]["cf2"]),
+        "mean_chattering_index": mean(lambda r: r["metrics"]["chattering_index"]),
+        "mean_control_energy": mean(lambda r: float(sum(r["metrics"]["control"]["energy"]))),
+    }
+
+
+SHIPPED = ("ppo", "sac", "ppo_attitude")
+"""Policies shipped under ``quadsmc/policies/`` (those present are benchmarked by default)."""
+
+
+def run(
+    out: Union[str, Path] = "out/benchmark",
+    *,
+    policies: Optional[Sequence[tuple[str, str]]] = None,
+    n_random: int = 10,
+    seed: int = 0,
+    rotor_gains: Optional[str] = None,
+    rates: Sequence[float] = (1000.0, 100.0),
+    ground: bool = True,
+    scenarios: Optional[Sequence[str]] = None,
+    metrics: str = "full",
+    plots: bool = True,
+    verbose: bool = True,
+) -> dict[str, Any]:
+    """Flies every contender through every task and writes ``benchmark.json`` (schema in
+    docs/BENCHMARK.md), ``benchmark.md`` and plots into ``out``. ``policies`` are
+    ``(name, directory)`` pairs (default: the shipped ones); ``rotor_gains`` the SMC gains preset
+    flown on the rotors (default ``"rotors"`` when it exists, else ``"paper"``)."""
+    from quadsmc.train import require_rl
+
+    t0 = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if policies is None:
+        policies = [(n, str(shipped_policy_dir(n))) for n in SHIPPED
+                    if (shipped_policy_dir(n) / "model.zip").exists()]
+    learned: dict[str, LearnedPolicy] = {}
+    if policies:
+        require_rl()
+        learned = {name: LearnedPolicy.load(d, name) for name, d in policies}
+    if rotor_gains is None:
+        rotor_gains = "rotors" if gains_available("rotors") else "paper"
+    all_tasks = tasks(n_random, seed)
+    if scenarios is not None:
+        keep = set(scenarios)
+        all_tasks = [t for t in all_tasks if t["id"] in keep or not t["id"] in SCENARIOS]
+    rows = contenders(policies, rotor_gains, rates)
+    results: list[dict[str, Any]] = []
+    for c in rows:
+        flights = []
+        tc = time.perf_counter()
+        for task in all_tasks:
+            r = _fly(c, task, ground, metrics, learned)
+            r["task"] = task["id"]
+            flights.append(r)
+        entry = {**c.describe(), "summary": _summary(flights), "flights": flights,
+                 "wall_seconds": time.perf_counter() - tc}
+        results.append(entry)
+        if verbose:
+            s = entry["summary"]
+            print(f"  {c.name:<24} success {s['success_rate']:.2f}  crash {s['crash_rate']:.2f}"
+                  f"  ({entry['wall_seconds']:.1f} s)", flush=True)
+    doc = {
+        "schema": "quadsmc-benchmark/1",
+        "settings": {
+            "seed": seed, "n_random": n_random, "ground": ground, "rates": list(rates),
+            "rotor_gains": rotor_gains, "rotor_gains_are_tuned": rotor_gains == "rotors",
+            "success_radius": SUCCESS_RADIUS, "channels": CHANNELS,
+            "physics_hz": 1000.0, "metrics": metrics,
+        },
+        "tasks": all_tasks,
+        "contenders": results,
+        "wall_seconds": time.perf_counter() - t0,
+    }
+    (out / "benchmark.json").write_text(json.dumps(doc, indent=1, default=_json_safe))
+    (out / "benchmark.md").write_text(markdown(doc))
+    if plots:
+        write_plots(doc, out)
+    return doc
+
+
+def _json_safe(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
+
+
+def _f(x: Any, digits: int = 4) -> str:
+    if x is None:
+        return "–"
+    if isinstance(x, float):
+        if math.isinf(x):
+            return "∞"
+        return f"{x:.{digits}g}"
+    return str(x)
+
+
+def markdown(doc: Mapping[str, Any]) -> str:
+    """The benchmark as Markdown: the summary table, then hover and the disturbed circle per
+    contender (per-channel ISE/MSE, CF1/CF2)."""
+    s = doc["settings"]
+    lines = [
+        "# Benchmark: learned policies against the sliding-mode controllers",
+        "",
+        f"Tasks: the paper's {len(SCENARIOS)} scenarios and {s['n_random']} random set-points "
+        f"(seed {s['seed']}); ground {'on' if s['ground'] else 'off'}; physics 1 kHz; "
+        f"success = flown to the end without a crash and final |e_p| < {s['success_radius']} m. "
+        f"Rotor SMC gains: `{s['rotor_gains']}`"
+        + ("" if s["rotor_gains_are_tuned"] else
+           " (Table 2's: the rotor-tuned presets were not available)") + ". "
+        "φ and θ channels: the attitude itself (against level), for every contender. "
+        "Means over the flights flown to the end.",
+        "",
+        "| contender | kind | path | action mode | control rate | success | crash | "
+        "final e_p (m) | CF1 | CF2 | chattering (rad/s) | energy |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in doc["contenders"]:
+        m = c["summary"]
+        lines.append(
+            f"| {c['name']} | {c['kind']} | {c['path']} | {c['action_mode']} | "
+            f"{c['control_hz']:g} Hz | {m['success_rate']:.2f} | {m['crash_rate']:.2f} | "
+            f"{_f(m['mean_final_position_error'], 3)} | {_f(m['mean_cf1'])} | "
+            f"{_f(m['mean_cf2'])} | {_f(m['mean_chattering_index'], 3)} | "
+            f"{_f(m['mean_control_energy'])} |"
+        )
+    for scen, key, cost in (("hover", "ise", "cf1"), ("circle_disturbed", "mse", "cf2")):
+        lines += ["", f"## {scen}: {key.upper()} per channel and {cost.upper()}", "",
+                  "| contender | end | final e_p (m) | " + " | ".join(CHANNELS)
+                  + f" | {cost.upper()} |",
+                  "|---|---|---|" + "---|" * (len(CHANNELS) + 1)]
+        for c in doc["contenders"]:
+            r = next((f for f in c["flights"] if f["task"] == scen), None)
+            if r is None:
+                continue
+            m = r.get("metrics")
+            vals = ([_f(ch[key]) for ch in m["channels"]] + [_f(m[cost])]) if m else \
+                ["–"] * (len(CHANNELS) + 1)
+            end = r["end_reason"] + (f" at {r['time_flown']:.2f} s" if r["crashed"] else "")
+            lines.append(f"| {c['name']} | {end} | {_f(r['final_position_error'], 3)} | "
+                         + " | ".join(vals) + " |")
+    lines += ["", f"Wall time: {doc['wall_seconds']:.0f} s.", ""]
+    return "\n".join(lines)
+
+
+def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
+    """Bar charts: success/crash rates and mean final error per contender."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return []
+    cs = doc["contenders"]
+    names = [c["name"] for c in cs]
+    y = np.arange(len(cs))
+    fig, ax = plt.subplots(1, 2, figsize=(10, 0.3 * len(cs) + 1.5), sharey=True)
+    ax[0].barh(y - 0.2, [c["summary"]["success_rate"] for c in cs], 0.4, label="success")
+    ax[0].barh(y + 0.2, [c["summary"]["crash_rate"] for c in cs], 0.4, label="crash")
+    ax[0].set(yticks=y, yticklabels=names, xlabel="rate over tasks")
+    ax[0].legend(fontsize=7)
+    err = [c["summary"]["mean_final_position_error"] or np.nan for c in cs]
+    ax[1].barh(y, err)
+    ax[1].set(xscale="log", xlabel="mean final position error (m)")
+    ax[1].invert_yaxis()
+    fig.tight_layout()
+    p = out / "benchmark.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return [p]
+
+
+SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
+    "ppo": {"algo": "ppo", "task": "all", "seed": 0},
+    "sac": {"algo": "sac", "task": "all", "seed": 0},
+    "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude"},
+}
+"""How each shipped policy was trained (``quadsmc train`` arguments; the record of each is its
+``training.json``)."""
+
+
+def train_shipped(out: Union[str, Path], quiet: bool = False) -> list[tuple[str, str]]:
+    """Retrains the shipped policies into ``out/policies/<name>`` with their recorded
+    arguments; returns ``(name, directory)`` pairs for :func:`run`."""
+    from quadsmc.train import train
+
+    done = []
+    for name in SHIPPED:
+        kw = SHIPPED_TRAINING[name]
+        d = Path(out) / "policies" / name
+        args = ["quadsmc", "train", f"--algo={kw['algo']}", f"--task={kw['task']}",
+                f"--seed={kw['seed']}", f"--out={d}"]
+        if "action_mode" in kw:
+            args.append(f"--action-mode={kw['action_mode']}")
+        train(out=str(d), command=args, verbose=not quiet, **kw)
+        done.append((name, str(d)))
+    return done

@@ -1,0 +1,415 @@
+"""``quadsmc train``: PPO and SAC from stable-baselines3 on ``QuadSMC-v0`` over the native vector
+env, with a training record (seed, command, wall time, learning curve) beside the model.
+
+Needs the ``rl`` extra (``pip install quadsmc[rl]``: stable-baselines3, torch, PyYAML); the core
+package never imports them. Hyperparameters are rl-zoo3 YAML files keyed by env id
+(``quadsmc/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
+
+A run writes into ``out``:
+
+* ``model.zip`` — the SB3 model;
+* ``normalize.json`` — the observation normaliser's running mean and variance (VecNormalize's
+  statistics, plain numbers: no pickle), when the hyperparameters normalise;
+* ``training.json`` — algorithm, task, env arguments, hyperparameters, seed, the exact command,
+  steps, wall time, steps per second, library versions and the final evaluation;
+* ``learning_curve.csv`` / ``learning_curve.png`` — per evaluation: steps, wall time, the
+  training episodes' mean return, and the deterministic policy's final position error and
+  crash on the paper's hover (20 s), flown by the benchmark's own rollout.
+"""
+
+from __future__ import annotations
+
+import ast
+import csv
+import json
+import math
+import platform
+import shlex
+import sys
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping, Optional, Sequence
+
+import numpy as np
+
+__all__ = ["ALGOS", "TASKS", "TrainResult", "load_hyperparams", "require_rl", "train"]
+
+ALGOS = ("ppo", "sac")
+ENV_ID = "QuadSMC-v0"
+
+# The reward's yaw term on the continuous error: the turn the controllers make (ψ from 0 to
+# ψd = 5 or 10 rad the long way) and the one Table 3's ψ ISE counts.
+_REWARD = {"wrap_yaw": False}
+
+_HOVER: dict[str, Any] = {
+    "scenario": "hover",
+    "episode_seconds": 5.0,
+    "randomize": 0.05,
+    "reward": _REWARD,
+    # Start within ±1 m of the origin (on or above the ground) and ±1 rad; set-point within
+    # ±1.5 m of the paper's (1, 2, 2) and ±6 rad of its 5 rad yaw.
+    "task": {"start": 1.0, "start_yaw": 1.0, "setpoint": 1.5, "setpoint_yaw": 6.0},
+}
+
+
+def _track(scenario: str) -> dict[str, Any]:
+    return {
+        "scenario": scenario,
+        "randomize": 0.1,
+        "reward": _REWARD,
+        "task": {"start": 0.3, "start_yaw": 0.5},
+    }
+
+
+TASKS: dict[str, list[tuple[float, dict[str, Any]]]] = {
+    # (share of the vector env's envs, env arguments)
+    "hover": [(1.0, _HOVER)],
+    "track": [
+        (0.4, _track("input_variation")),
+        (0.3, _track("circle_disturbed")),
+        (0.3, _track("noise")),
+    ],
+    "all": [
+        (0.5, _HOVER),
+        (0.2, _track("input_variation")),
+        (0.15, _track("circle_disturbed")),
+        (0.15, _track("noise")),
+    ],
+}
+"""Training tasks: (a) ``hover``, from a random start to a random set-point (5 s episodes,
+domain randomisation ±5 %); (b) ``track``, the paper's disturbed references from a randomised
+start with ±10 % parameters; ``all``, both in one vector env. Each entry is a share of the
+``n_envs`` envs and the env arguments (:class:`quadsmc.QuadSMCEnv`'s) of that share."""
+
+
+def require_rl() -> None:
+    """Raises ``ImportError`` naming the extra when stable-baselines3, torch or PyYAML is
+    missing."""
+    missing = []
+    for mod in ("stable_baselines3", "torch", "yaml"):
+        try:
+            __import__(mod)
+        except ImportError:
+            missing.append(mod)
+    if missing:
+        raise ImportError(
+            f"training and learned policies need {', '.join(missing)}: "
+            "pip install quadsmc[rl]"
+        )
+
+
+def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
+    """The hyperparameters of ``algo`` for ``QuadSMC-v0`` from an rl-zoo3 YAML file (the
+    package's ``hyperparams/<algo>.yml`` by default)."""
+    require_rl()
+    import yaml
+
+    if path is None:
+        text = resources.files("quadsmc").joinpath(f"hyperparams/{algo}.yml").read_text()
+    else:
+        text = Path(path).read_text()
+    data = yaml.safe_load(text)
+    if not isinstance(data, dict) or ENV_ID not in data:
+        raise ValueError(f"hyperparameter file {path or algo + '.yml'} has no {ENV_ID} entry")
+    return dict(data[ENV_ID])
+
+
+def _literal(v: Any) -> Any:
+    """rl-zoo3 writes dicts as Python expressions in strings (``"dict(net_arch=[64])"``)."""
+    if not isinstance(v, str):
+        return v
+    return _eval_node(ast.parse(v, mode="eval").body)
+
+
+def _eval_node(node: ast.expr) -> Any:
+    """A literal, or ``dict(key=literal, ...)`` nested: no other code is evaluated."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict":
+        if node.args:
+            raise ValueError("dict(...) in a hyperparameter takes keyword arguments only")
+        return {k.arg: _eval_node(k.value) for k in node.keywords}
+    if isinstance(node, ast.List):
+        return [_eval_node(e) for e in node.elts]
+    return ast.literal_eval(node)
+
+
+class MultiTaskVecEnv:
+    """Several native vector envs (one per task share) as one SB3 ``VecEnv``: env indices run
+    through the shares in order; ``seed(s)`` seeds env ``i`` with ``s + i`` across all."""
+
+    def __new__(cls, parts: Sequence[Any]) -> Any:
+        from stable_baselines3.common.vec_env import VecEnv
+
+        class _MultiTask(VecEnv):
+            def __init__(self, parts: Sequence[Any]) -> None:
+                self.parts = list(parts)
+                n = sum(p.num_envs for p in self.parts)
+                self._offsets = np.cumsum([0] + [p.num_envs for p in self.parts])
+                super().__init__(n, self.parts[0].observation_space, self.parts[0].action_space)
+
+            def reset(self) -> np.ndarray:
+                out = []
+                for k, p in enumerate(self.parts):
+                    seeds = self._seeds[self._offsets[k] : self._offsets[k + 1]]
+                    p._seeds = list(seeds)
+                    out.append(p.reset())
+                self.reset_infos = [d for p in self.parts for d in p.reset_infos]
+                self._reset_seeds()
+                return np.concatenate(out)
+
+            def step_async(self, actions: np.ndarray) -> None:
+                for k, p in enumerate(self.parts):
+                    p.step_async(actions[self._offsets[k] : self._offsets[k + 1]])
+
+            def step_wait(self) -> Any:
+                res = [p.step_wait() for p in self.parts]
+                return (
+                    np.concatenate([r[0] for r in res]),
+                    np.concatenate([r[1] for r in res]),
+                    np.concatenate([r[2] for r in res]),
+                    [d for r in res for d in r[3]],
+                )
+
+            def close(self) -> None:
+                for p in self.parts:
+                    p.close()
+
+            def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+                return [getattr(self.parts[0], attr_name)] * len(self._idx(indices))
+
+            def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+                raise AttributeError("the native envs are configured once, at construction")
+
+            def env_method(self, method_name: str, *a: Any, indices: Any = None, **k: Any) -> Any:
+                raise AttributeError(f"no per-env method {method_name!r}")
+
+            def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:
+                return [False] * len(self._idx(indices))
+
+            def _idx(self, indices: Any) -> list[int]:
+                if indices is None:
+                    return list(range(self.num_envs))
+                return [indices] if isinstance(indices, int) else list(indices)
+
+        return _MultiTask(parts)
+
+
+def make_task_env(task: str, n_envs: int, action_mode: str = "rotor_speeds") -> Any:
+    """The training vector env of ``task`` (:data:`TASKS`) with ``n_envs`` envs, in an
+    SB3 ``VecMonitor``."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from quadsmc.sb3 import QuadSMCSB3VecEnv
+
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r} (expected one of: {', '.join(TASKS)})")
+    shares = TASKS[task]
+    counts = [max(1, round(share * n_envs)) for share, _ in shares]
+    counts[0] += n_envs - sum(counts)
+    if counts[0] < 1:
+        raise ValueError(f"n_envs={n_envs} is too few for the {len(shares)} parts of {task!r}")
+    parts = [
+        QuadSMCSB3VecEnv(num_envs=c, action_mode=action_mode, **kw)
+        for c, (_, kw) in zip(counts, shares)
+    ]
+    venv = parts[0] if len(parts) == 1 else MultiTaskVecEnv(parts)
+    return VecMonitor(venv)
+
+
+@dataclass
+class TrainResult:
+    """What a training run produced (also in ``out/training.json``)."""
+
+    out: Path
+    record: dict[str, Any]
+    curve: list[dict[str, float]] = field(default_factory=list)
+
+
+def _hover_eval(model: Any, norm: Any, action_mode: str, seed: int) -> dict[str, Any]:
+    from quadsmc.benchmark import LearnedPolicy, rollout
+
+    policy = LearnedPolicy.from_model(model, norm, action_mode=action_mode)
+    r = rollout(policy, {"scenario": "hover"}, seed=seed, metrics="cheap")
+    return {"hover_final_error": r["final_position_error"], "hover_crashed": r["crashed"]}
+
+
+def train(
+    algo: str = "ppo",
+    task: str = "all",
+    out: str = "runs/ppo",
+    *,
+    timesteps: Optional[int] = None,
+    seed: int = 0,
+    n_envs: Optional[int] = None,
+    hyperparams: Optional[str] = None,
+    action_mode: str = "rotor_speeds",
+    max_minutes: Optional[float] = 15.0,
+    eval_every: int = 250_000,
+    command: Optional[Sequence[str]] = None,
+    verbose: bool = True,
+) -> TrainResult:
+    """Trains ``algo`` (``ppo`` or ``sac``) on ``task`` (:data:`TASKS`) and writes the model and
+    its record into ``out``. ``timesteps`` and ``n_envs`` override the hyperparameter file's;
+    ``max_minutes`` stops the run at that wall time (the record says so); ``action_mode`` is
+    the env's (``attitude``: the policy commands thrust and attitude to the MSMC inner loop)."""
+    require_rl()
+    import stable_baselines3
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algorithm {algo!r} (expected one of: {', '.join(ALGOS)})")
+    hp = load_hyperparams(algo, hyperparams)
+    hp_record = dict(hp)
+    total = int(timesteps if timesteps is not None else hp.pop("n_timesteps"))
+    hp.pop("n_timesteps", None)
+    n = int(n_envs if n_envs is not None else hp.pop("n_envs", 16))
+    hp.pop("n_envs", None)
+    policy_name = hp.pop("policy", "MlpPolicy")
+    normalize = _literal(hp.pop("normalize", False))
+    if "policy_kwargs" in hp:
+        hp["policy_kwargs"] = _literal(hp["policy_kwargs"])
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    torch.manual_seed(seed)
+    torch.set_num_threads(1)  # the env's rayon pool has the cores; small nets gain nothing
+    venv = make_task_env(task, n, action_mode)
+    norm = None
+    if normalize:
+        kw = normalize if isinstance(normalize, dict) else {}
+        venv = norm = VecNormalize(venv, **kw)
+    venv.seed(seed)
+    cls = {"ppo": PPO, "sac": SAC}[algo]
+    model = cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
+
+    t0 = time.perf_counter()
+    curve: list[dict[str, float]] = []
+    deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
+
+    class _Curve(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.next_eval = eval_every
+            self.stopped_at_deadline = False
+
+        def _point(self) -> None:
+            rets = [e["r"] for e in self.model.ep_info_buffer] if self.model.ep_info_buffer else []
+            point = {
+                "steps": float(self.num_timesteps),
+                "seconds": time.perf_counter() - t0,
+                "episode_return": float(np.mean(rets)) if rets else math.nan,
+                **_hover_eval(self.model, norm, action_mode, seed),
+            }
+            curve.append(point)
+            if verbose:
+                print(
+                    f"  {point['steps']:>10.0f} steps  {point['seconds']:6.0f} s  "
+                    f"return {point['episode_return']:8.3f}  "
+                    f"hover final error {point['hover_final_error']:.4f} m"
+                    f"{'  CRASH' if point['hover_crashed'] else ''}",
+                    flush=True,
+                )
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next_eval:
+                self.next_eval += eval_every
+                self._point()
+            if deadline is not None and time.perf_counter() > deadline:
+                self.stopped_at_deadline = True
+                return False
+            return True
+
+    cb = _Curve()
+    model.learn(total_timesteps=total, callback=cb, progress_bar=False)
+    wall = time.perf_counter() - t0
+    steps = int(model.num_timesteps)
+    if not curve or curve[-1]["steps"] != steps:
+        cb._point()
+    final = {k: v for k, v in curve[-1].items() if k.startswith("hover")}
+
+    model.save(out_dir / "model.zip")
+    if norm is not None:
+        rms = norm.obs_rms
+        (out_dir / "normalize.json").write_text(
+            json.dumps(
+                {
+                    "mean": rms.mean.tolist(),
+                    "var": rms.var.tolist(),
+                    "clip_obs": norm.clip_obs,
+                    "epsilon": norm.epsilon,
+                },
+                indent=1,
+            )
+        )
+    record = {
+        "algo": algo,
+        "task": task,
+        "env_id": ENV_ID,
+        "action_mode": action_mode,
+        "control_hz": 100.0,
+        "env_parts": [
+            {"share": share, "env_kwargs": kw} for share, kw in TASKS[task]
+        ],
+        "n_envs": n,
+        "hyperparams": hp_record,
+        "seed": seed,
+        "command": " ".join(shlex.quote(a) for a in (command or sys.argv)),
+        "timesteps_requested": total,
+        "timesteps": steps,
+        "stopped_at_deadline": cb.stopped_at_deadline,
+        "max_minutes": max_minutes,
+        "wall_seconds": wall,
+        "steps_per_second": steps / wall if wall > 0 else math.nan,
+        "final_eval": final,
+        "versions": {
+            "python": platform.python_version(),
+            "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__,
+            "numpy": np.__version__,
+        },
+        "machine": {"cpus": _cpus(), "platform": platform.platform()},
+    }
+    (out_dir / "training.json").write_text(json.dumps(record, indent=2))
+    _write_curve(curve, out_dir)
+    return TrainResult(out_dir, record, curve)
+
+
+def _cpus() -> int:
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+def _write_curve(curve: list[dict[str, Any]], out_dir: Path) -> None:
+    keys = ["steps", "seconds", "episode_return", "hover_final_error", "hover_crashed"]
+    with open(out_dir / "learning_curve.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys)
+        w.writeheader()
+        for p in curve:
+            w.writerow({k: p[k] for k in keys})
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:  # the figure is optional (the render extra)
+        return
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.2))
+    steps = [p["steps"] / 1e6 for p in curve]
+    ax[0].plot(steps, [p["episode_return"] for p in curve])
+    ax[0].set(xlabel="agent steps (M)", ylabel="training episode return")
+    ax[1].semilogy(steps, [max(p["hover_final_error"], 1e-4) for p in curve])
+    ax[1].axhline(0.02, color="k", lw=0.8, ls="--")
+    ax[1].set(xlabel="agent steps (M)", ylabel="paper hover: final |e_p| (m)")
+    fig.tight_layout()
+    fig.savefig(out_dir / "learning_curve.png", dpi=110)
+    plt.close(fig)
+
+
+def record_of(directory: str) -> Mapping[str, Any]:
+    """The ``training.json`` of a trained policy's directory."""
+    return json.loads((Path(directory) / "training.json").read_text())
