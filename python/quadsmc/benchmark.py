@@ -214,7 +214,7 @@ def _row(
     }
     finite = n > 0 and bool(np.all(np.isfinite(errors)))
     if n == 0 or not finite:
-        row.update(final_position_error=math.inf, metrics=None, success=False)
+        row.update(final_position_error=None, metrics=None, success=False)
         return row
     m = _core.metrics_of(errors, wrench, rotor_speeds, dt, metrics=metrics)
     final = float(np.linalg.norm(errors[-1, 3:6]))
@@ -385,7 +385,7 @@ def _fly(c: Contender, task: Mapping[str, Any], ground: bool, metrics: str,
             policy = make(c.controller or "", config, gains=c.gains)
         except ValueError as e:
             return {"crashed": True, "end_reason": f"error: {e}", "success": False,
-                    "final_position_error": math.inf, "metrics": None, "time_flown": 0.0,
+                    "final_position_error": None, "metrics": None, "time_flown": 0.0,
                     "duration": config.episode_seconds, "wall_seconds": 0.0}
     return rollout(policy, env_kw, seed=seed, action_mode=c.action_mode,
                    control_hz=c.control_hz, ground=ground, metrics=metrics)

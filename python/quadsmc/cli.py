@@ -234,6 +234,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
     r = train(
         args.algo, args.task, args.out, timesteps=args.timesteps, seed=args.seed,
         n_envs=args.n_envs, hyperparams=args.hyperparams, action_mode=args.action_mode,
+        backend=args.backend,
         max_minutes=args.max_minutes, eval_every=args.eval_every,
         command=["quadsmc", *sys.argv[1:]] if args.argv is None else args.argv,
         verbose=not args.quiet,
@@ -373,6 +374,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="rl-zoo3 YAML file (default: the package's hyperparams/<algo>.yml)")
     tr.add_argument("--action-mode", default="rotor_speeds",
                     choices=["rotor_speeds", "wrench", "attitude"])
+    tr.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS,
+                    help="training plant (default analytic: rapier's force model by RK4, 20x "
+                         "faster; evaluation flies rapier)")
     tr.add_argument("--max-minutes", type=float, default=15.0,
                     help="stop at this wall time (default 15)")
     tr.add_argument("--eval-every", type=int, default=250_000,

@@ -195,9 +195,11 @@ class MultiTaskVecEnv:
         return _MultiTask(parts)
 
 
-def make_task_env(task: str, n_envs: int, action_mode: str = "rotor_speeds") -> Any:
-    """The training vector env of ``task`` (:data:`TASKS`) with ``n_envs`` envs, in an
-    SB3 ``VecMonitor``."""
+def make_task_env(
+    task: str, n_envs: int, action_mode: str = "rotor_speeds", backend: str = "analytic"
+) -> Any:
+    """The training vector env of ``task`` (:data:`TASKS`) with ``n_envs`` envs on ``backend``,
+    in an SB3 ``VecMonitor``."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from quadsmc.sb3 import QuadSMCSB3VecEnv
@@ -210,7 +212,7 @@ def make_task_env(task: str, n_envs: int, action_mode: str = "rotor_speeds") -> 
     if counts[0] < 1:
         raise ValueError(f"n_envs={n_envs} is too few for the {len(shares)} parts of {task!r}")
     parts = [
-        QuadSMCSB3VecEnv(num_envs=c, action_mode=action_mode, **kw)
+        QuadSMCSB3VecEnv(num_envs=c, action_mode=action_mode, backend=backend, **kw)
         for c, (_, kw) in zip(counts, shares)
     ]
     venv = parts[0] if len(parts) == 1 else MultiTaskVecEnv(parts)
@@ -244,6 +246,7 @@ def train(
     n_envs: Optional[int] = None,
     hyperparams: Optional[str] = None,
     action_mode: str = "rotor_speeds",
+    backend: str = "analytic",
     max_minutes: Optional[float] = 15.0,
     eval_every: int = 250_000,
     command: Optional[Sequence[str]] = None,
@@ -252,7 +255,10 @@ def train(
     """Trains ``algo`` (``ppo`` or ``sac``) on ``task`` (:data:`TASKS`) and writes the model and
     its record into ``out``. ``timesteps`` and ``n_envs`` override the hyperparameter file's;
     ``max_minutes`` stops the run at that wall time (the record says so); ``action_mode`` is
-    the env's (``attitude``: the policy commands thrust and attitude to the MSMC inner loop)."""
+    the env's (``attitude``: the policy commands thrust and attitude to the MSMC inner loop).
+    ``backend``: the training plant, ``analytic`` by default (the same force model as rapier,
+    integrated by RK4, 20x faster); the learning curve's evaluation and the benchmark fly
+    rapier."""
     require_rl()
     import stable_baselines3
     import torch
@@ -277,7 +283,7 @@ def train(
 
     torch.manual_seed(seed)
     torch.set_num_threads(1)  # the env's rayon pool has the cores; small nets gain nothing
-    venv = make_task_env(task, n, action_mode)
+    venv = make_task_env(task, n, action_mode, backend)
     norm = None
     if normalize:
         kw = normalize if isinstance(normalize, dict) else {}
@@ -351,6 +357,8 @@ def train(
         "env_id": ENV_ID,
         "action_mode": action_mode,
         "control_hz": 100.0,
+        "backend": backend,
+        "eval_backend": "rapier",
         "env_parts": [
             {"share": share, "env_kwargs": kw} for share, kw in TASKS[task]
         ],

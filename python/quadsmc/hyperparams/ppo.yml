@@ -3,12 +3,14 @@
 # this file; the tasks' env arguments (rl-zoo3's --env-kwargs) are in quadsmc.train.TASKS.
 # Versioned with the shipped policies: a change here is a change of their training record.
 QuadSMC-v0:
-  n_envs: 16
-  n_timesteps: !!float 8e6
+  # 64 envs: one Python step drives 64 native envs (the per-step overhead of SB3 and the net's
+  # forward pass is shared), 2.5x the agent steps/s of 16 on this machine.
+  n_envs: 64
+  n_timesteps: !!float 6e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True, 'gamma': 0.99}"
-  n_steps: 256
-  batch_size: 1024
+  n_steps: 128
+  batch_size: 2048
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95

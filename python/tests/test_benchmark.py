@@ -1,0 +1,119 @@
+"""Training, the shipped policies and the benchmark (docs/BENCHMARK.md)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from quadsmc import _core, benchmark, controllers
+from quadsmc.envs import make_config
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("yaml")
+
+
+def _numbers(x, path=""):
+    """Every number in a JSON document, with its path."""
+    if isinstance(x, dict):
+        for k, v in x.items():
+            yield from _numbers(v, f"{path}.{k}")
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            yield from _numbers(v, f"{path}[{i}]")
+    elif isinstance(x, (int, float)) and not isinstance(x, bool):
+        yield path, x
+
+
+def test_both_paths_measure_the_same_flight_the_same_way():
+    # PID on the rotors at 100 Hz: the Rust runner and the env's recording + metrics_of.
+    config = make_config("hover", action_mode="rotor_speeds", control_hz=100.0)
+    env_row = benchmark.rollout(controllers.make("pid", config), {"scenario": "hover"},
+                                action_mode="rotor_speeds", control_hz=100.0)
+    run_row = benchmark.fly_runner("pid", {"scenario": "hover"}, actuator="rotor_speeds",
+                                   control_hz=100.0)
+    assert not env_row["crashed"] and not run_row["crashed"]
+    assert env_row["time_flown"] == pytest.approx(run_row["time_flown"])
+    assert env_row["final_position_error"] == pytest.approx(
+        run_row["final_position_error"], abs=1e-4)
+    for a, b in zip(env_row["metrics"]["channels"], run_row["metrics"]["channels"]):
+        assert a["ise"] == pytest.approx(b["ise"], rel=0.01, abs=1e-5)
+    assert env_row["metrics"]["cf1"] == pytest.approx(run_row["metrics"]["cf1"], rel=0.01)
+
+
+def test_metrics_of_refuses_bad_signals():
+    e, w = np.zeros((10, 6)), np.zeros((10, 4))
+    with pytest.raises(ValueError, match="errors"):
+        _core.metrics_of(np.zeros((10, 5)), w, w, 0.001)
+    with pytest.raises(ValueError, match="same number of rows"):
+        _core.metrics_of(e, w[:9], w, 0.001)
+    with pytest.raises(ValueError, match="dt"):
+        _core.metrics_of(e, w, w, 0.0)
+
+
+def test_smoke_training_flies_through_the_benchmark_path(tmp_path):
+    from quadsmc.train import train
+
+    r = train("ppo", "all", str(tmp_path / "ppo"), timesteps=4096, n_envs=8, seed=3,
+              eval_every=2048, max_minutes=None, verbose=False)
+    rec = json.loads((tmp_path / "ppo" / "training.json").read_text())
+    assert rec["timesteps"] >= 4096 and rec["seed"] == 3 and rec["wall_seconds"] > 0
+    assert rec["hyperparams"]["policy"] == "MlpPolicy"
+    for name in ("model.zip", "normalize.json", "learning_curve.csv"):
+        assert (tmp_path / "ppo" / name).is_file(), name
+    assert len(r.curve) >= 2
+    policy = benchmark.LearnedPolicy.load(tmp_path / "ppo")
+    row = benchmark.rollout(policy, {"scenario": "hover", "episode_seconds": 1.0}, seed=0)
+    assert row["time_flown"] > 0
+    assert row["metrics"] is None or math.isfinite(row["metrics"]["cf1"])
+
+
+def test_sac_trains_too(tmp_path):
+    from quadsmc.train import train
+
+    train("sac", "hover", str(tmp_path / "sac"), timesteps=600, n_envs=4, seed=0,
+          eval_every=10**9, max_minutes=None, verbose=False,
+          hyperparams=None)
+    policy = benchmark.LearnedPolicy.load(tmp_path / "sac")
+    assert policy(np.zeros(24, dtype=np.float32)).shape == (4,)
+
+
+def _shipped(name):
+    d = benchmark.shipped_policy_dir(name)
+    if not (d / "model.zip").exists():
+        pytest.fail(f"the shipped policy {name} is missing from {d}")
+    return benchmark.LearnedPolicy.load(d)
+
+
+def test_shipped_ppo_hovers_within_the_target_and_never_crashes():
+    policy = _shipped("ppo")
+    hover = benchmark.rollout(policy, {"scenario": "hover"}, seed=0)
+    assert hover["time_flown"] == pytest.approx(20.0)
+    assert not hover["crashed"]
+    assert hover["final_position_error"] < 0.02, hover["final_position_error"]
+    for s in benchmark.SCENARIOS:
+        r = benchmark.rollout(policy, {"scenario": s}, seed=0, metrics="cheap")
+        assert not r["crashed"], (s, r["end_reason"], r["time_flown"])
+
+
+def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
+    doc = benchmark.run(tmp_path, n_random=1, rates=(100.0,),
+                        scenarios=["hover", "circle_disturbed"], verbose=False)
+    names = {c["name"] for c in doc["contenders"]}
+    for p in benchmark.SHIPPED:
+        if (benchmark.shipped_policy_dir(p) / "model.zip").exists():
+            assert p in names
+    for c in benchmark.SMCS:
+        assert f"{c} paper ideal" in names
+        assert any(n.startswith(f"{c} ") and n.endswith("100Hz") for n in names)
+    assert {"pid 100Hz", "se3 100Hz"} <= names
+    text = (tmp_path / "benchmark.json").read_text()
+    data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-finite {c} in the JSON"))
+    for path, v in _numbers(data):
+        assert math.isfinite(v), path
+    for c in data["contenders"]:
+        assert len(c["flights"]) == 3
+        assert c["action_mode"] and c["control_hz"] > 0
+    assert (tmp_path / "benchmark.md").read_text().count("|") > 50
