@@ -224,6 +224,30 @@ def _row(
     return row
 
 
+_RUNNER_STOP = {
+    "max_tilt": _MAX_TILT,
+    "max_impact_speed": _MAX_IMPACT,
+    # The env's bounds: 50 m horizontally (per axis here) and altitude within [-1, 50] m.
+    "max_abs_error": [1e9, 1e9, 1e9, 50.0, 50.0, 50.0],
+}
+
+
+def _runner_row(f: Any, metrics: str, seconds: float) -> dict[str, Any]:
+    """A runner flight (with samples every physics step) measured as :func:`rollout` does."""
+    assert f.samples is not None
+    errors = np.array(f.errors, dtype=np.float64)
+    n = min(errors.shape[0], f.samples["euler"].shape[0])
+    errors = errors[:n]
+    errors[:, 0:2] = f.samples["euler"][:n, 0:2]
+    stop = f.stop or {}
+    return _row(
+        errors, np.ascontiguousarray(f.wrench[:n]), np.ascontiguousarray(f.rotor_speeds[:n]),
+        f.dt, duration=f.duration, crashed=not f.completed,
+        end_reason="time_limit" if f.completed else str(stop.get("reason", stop)),
+        metrics=metrics, seconds=seconds,
+    )
+
+
 def fly_runner(
     controller: str,
     task: Mapping[str, Any],
@@ -235,30 +259,23 @@ def fly_runner(
     seed: int = 0,
     metrics: str = "full",
 ) -> dict[str, Any]:
-    """Flies a controller in the Rust runner on a preset scenario and returns its row, measured
-    as :func:`rollout` measures (φ, θ against level)."""
-    from quadsmc.flight import fly
+    """Flies a controller in the Rust runner on ``task["scenario"]`` (a preset name or a
+    scenario dict) and returns its row, measured as :func:`rollout` measures."""
+    return fly_runner_batch([dict(controller=controller, scenario=task["scenario"], gains=gains,
+                                  actuator=actuator, control_hz=control_hz, ground=ground,
+                                  seed=seed)], metrics)[0]
 
-    if set(task) - {"scenario"}:
-        raise ValueError(f"the runner path flies preset scenarios only, got {dict(task)}")
+
+def fly_runner_batch(jobs: Sequence[Mapping[str, Any]], metrics: str = "full") -> list[dict]:
+    """Several runner flights in parallel (Rust, all cores); each job has :func:`fly_runner`'s
+    arguments."""
+    from quadsmc.flight import fly_batch
+
     t0 = time.perf_counter()
-    f = fly(
-        task["scenario"], controller, gains=gains, actuator=actuator, control_hz=control_hz,
-        ground=ground, seed=seed, record_every=1, metrics="none",
-        stop={"max_tilt": _MAX_TILT, "max_impact_speed": _MAX_IMPACT},
-    )
-    assert f.samples is not None
-    errors = np.array(f.errors, dtype=np.float64)
-    n = min(errors.shape[0], f.samples["euler"].shape[0])
-    errors = errors[:n]
-    errors[:, 0:2] = f.samples["euler"][:n, 0:2]
-    stop = f.stop or {}
-    return _row(
-        errors, np.ascontiguousarray(f.wrench[:n]), np.ascontiguousarray(f.rotor_speeds[:n]),
-        f.dt, duration=f.duration, crashed=not f.completed,
-        end_reason="time_limit" if f.completed else str(stop.get("reason", stop)),
-        metrics=metrics, seconds=time.perf_counter() - t0,
-    )
+    prepared = [{**j, "record_every": 1, "stop": _RUNNER_STOP} for j in jobs]
+    flights = fly_batch(prepared, metrics="cheap", signals=True)
+    per = (time.perf_counter() - t0) / max(1, len(jobs))
+    return [_runner_row(f, metrics, per) for f in flights]
 
 
 @dataclass
@@ -286,9 +303,9 @@ def contenders(
     rotor_gains: Optional[str] = "rotors",
     rates: Sequence[float] = (1000.0, 100.0),
 ) -> list[Contender]:
-    """The benchmark's rows: each policy ``(name, directory)``; the four SMCs with Table 2's
-    gains and ideal actuation (runner, 1 kHz), and with ``rotor_gains`` on the rotors at each
-    rate in ``rates`` (env path, like the policies); PID and SE(3) on the rotors at each rate."""
+    """The benchmark's rows: each policy ``(name, directory)`` (env path); the four SMCs with
+    Table 2's gains and ideal actuation (1 kHz), and with ``rotor_gains`` on the rotors at each
+    rate in ``rates``; PID and SE(3) on the rotors at each rate (controllers: runner path)."""
     out: list[Contender] = []
     for name, d in policies:
         rec = json.loads((Path(d) / "training.json").read_text())
@@ -303,10 +320,10 @@ def contenders(
     for hz in rates:
         for c in SMCS:
             if rotor_gains is not None:
-                out.append(Contender(f"{c} {rotor_gains} {hz:g}Hz", "controller", "env",
+                out.append(Contender(f"{c} {rotor_gains} rotors {hz:g}Hz", "controller", "runner",
                                      "rotor_speeds", hz, gains=rotor_gains, controller=c))
         for c in ("pid", "se3"):
-            out.append(Contender(f"{c} {hz:g}Hz", "controller", "env", "rotor_speeds", hz,
+            out.append(Contender(f"{c} rotors {hz:g}Hz", "controller", "runner", "rotor_speeds", hz,
                                  gains="default", controller=c))
     return out
 
@@ -364,52 +381,84 @@ def gains_available(name: str) -> bool:
     return True
 
 
-def _fly(c: Contender, task: Mapping[str, Any], ground: bool, metrics: str,
-         learned: dict[str, LearnedPolicy]) -> dict[str, Any]:
-    env_kw = dict(task["env"])
-    seed = int(task["seed"])
-    if c.path == "runner":
+def _runner_jobs(c: Contender, tasks_: Sequence[Mapping[str, Any]], ground: bool) -> list[dict]:
+    jobs = []
+    for task in tasks_:
+        env_kw, seed = dict(task["env"]), int(task["seed"])
         scenario: Any = env_kw["scenario"] if set(env_kw) == {"scenario"} else _drawn_scenario(
             env_kw, seed)
-        # Table 2 with ideal actuation flies the paper's world: no ground (docs/PAPER.md §1).
-        return fly_runner(c.controller or "", {"scenario": scenario}, gains=c.gains,
-                          actuator=c.action_mode, control_hz=c.control_hz, ground=False,
-                          seed=seed, metrics=metrics)
+        jobs.append(dict(controller=c.controller, scenario=scenario, gains=c.gains,
+                         actuator=c.action_mode, control_hz=c.control_hz, ground=ground,
+                         seed=seed))
+    return jobs
+
+
+def _fly_env(c: Contender, task: Mapping[str, Any], ground: bool, metrics: str,
+             learned: dict[str, LearnedPolicy]) -> dict[str, Any]:
+    env_kw = dict(task["env"])
+    seed = int(task["seed"])
     if c.policy_dir is not None:
         policy: Any = learned[c.name]
     else:
         from quadsmc.controllers import make
 
         config = make_config(**_env_kwargs(env_kw, c.action_mode, c.control_hz, ground))
-        try:
-            policy = make(c.controller or "", config, gains=c.gains)
-        except ValueError as e:
-            return {"crashed": True, "end_reason": f"error: {e}", "success": False,
-                    "final_position_error": None, "metrics": None, "time_flown": 0.0,
-                    "duration": config.episode_seconds, "wall_seconds": 0.0}
+        policy = make(c.controller or "", config, gains=c.gains)
     return rollout(policy, env_kw, seed=seed, action_mode=c.action_mode,
                    control_hz=c.control_hz, ground=ground, metrics=metrics)
 
 
+def _flights(c: Contender, tasks_: Sequence[Mapping[str, Any]], ground: bool, metrics: str,
+             learned: dict[str, LearnedPolicy]) -> list[dict[str, Any]]:
+    if c.path == "runner":
+        # Table 2 with ideal actuation flies the paper's world: no ground (docs/PAPER.md §1).
+        g = False if c.action_mode == "wrench" else ground
+        rows = fly_runner_batch(_runner_jobs(c, tasks_, g), metrics)
+    else:
+        rows = [_fly_env(c, t, ground, metrics, learned) for t in tasks_]
+    for r, t in zip(rows, tasks_):
+        r["task"] = t["id"]
+    return rows
+
+
 def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """Aggregates over tasks: success and crash rates, means of the final error and costs over
-    the flights flown to the end."""
-    n = len(rows)
-    done = [r for r in rows if not r["crashed"] and r.get("metrics")]
+    """Aggregates: over the paper's scenarios and over the random set-points separately, the
+    success and crash rates and the mean final position error (over flights flown to the end);
+    hover's CF1, the mean CF2 of the seven trajectory scenarios, and the mean chattering index
+    and control energy over the paper's scenarios flown to the end."""
 
-    def mean(f: Callable[[Mapping[str, Any]], float]) -> Optional[float]:
-        return float(np.mean([f(r) for r in done])) if done else None
+    def ok(r: Mapping[str, Any]) -> bool:
+        return not r["crashed"] and r.get("metrics") is not None
 
+    def mean(xs: list[float]) -> Optional[float]:
+        return float(np.mean(xs)) if xs else None
+
+    def rates(group: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        n = len(group)
+        return {
+            "tasks": n,
+            "success_rate": sum(bool(r["success"]) for r in group) / n if n else None,
+            "crash_rate": sum(bool(r["crashed"]) for r in group) / n if n else None,
+            "mean_final_position_error": mean(
+                [r["final_position_error"] for r in group if ok(r)]),
+        }
+
+    paper = [r for r in rows if r["task"] in SCENARIOS]
+    random = [r for r in rows if r["task"] not in SCENARIOS]
+    done = [r for r in paper if ok(r)]
+    hover = next((r for r in paper if r["task"] == "hover"), None)
+    track = [r for r in done if r["task"] != "hover"]
     return {
-        "tasks": n,
-        "success_rate": sum(bool(r["success"]) for r in rows) / n if n else 0.0,
-        "crash_rate": sum(bool(r["crashed"]) for r in rows) / n if n else 0.0,
-        "completed": len(done),
-        "mean_final_position_error": mean(lambda r: r["final_position_error"]),
-        "mean_cf1": mean(lambda r: r["metrics"]["cf1"]),
-        "mean_cf2": mean(lambda r: r["metrics"]["cf2"]),
-        "mean_chattering_index": mean(lambda r: r["metrics"]["chattering_index"]),
-        "mean_control_energy": mean(lambda r: float(sum(r["metrics"]["control"]["energy"]))),
+        "paper": rates(paper),
+        "random": rates(random),
+        "hover_cf1": hover["metrics"]["cf1"] if hover is not None and ok(hover) else None,
+        "hover_final_position_error": (
+            hover["final_position_error"] if hover is not None and ok(hover) else None),
+        "mean_tracking_cf2": mean([r["metrics"]["cf2"] for r in track]),
+        "tracking_completed": len(track),
+        "mean_chattering_index": mean([r["metrics"]["chattering_index"] for r in done]),
+        "mean_control_energy": mean(
+            [float(sum(r["metrics"]["control"]["energy"])) for r in done]),
     }
 
 
@@ -456,19 +505,17 @@ def run(
     rows = contenders(policies, rotor_gains, rates)
     results: list[dict[str, Any]] = []
     for c in rows:
-        flights = []
         tc = time.perf_counter()
-        for task in all_tasks:
-            r = _fly(c, task, ground, metrics, learned)
-            r["task"] = task["id"]
-            flights.append(r)
+        flights = _flights(c, all_tasks, ground, metrics, learned)
         entry = {**c.describe(), "summary": _summary(flights), "flights": flights,
                  "wall_seconds": time.perf_counter() - tc}
         results.append(entry)
         if verbose:
             s = entry["summary"]
-            print(f"  {c.name:<24} success {s['success_rate']:.2f}  crash {s['crash_rate']:.2f}"
-                  f"  ({entry['wall_seconds']:.1f} s)", flush=True)
+            print(f"  {c.name:<24} paper: crash {s['paper']['crash_rate']:.2f}, hover final "
+                  f"{_f(s['hover_final_position_error'], 3)} m; random: success "
+                  f"{_f(s['random']['success_rate'], 2)}  ({entry['wall_seconds']:.1f} s)",
+                  flush=True)
     doc = {
         "schema": "quadsmc-benchmark/1",
         "settings": {
@@ -522,17 +569,21 @@ def markdown(doc: Mapping[str, Any]) -> str:
         "φ and θ channels: the attitude itself (against level), for every contender. "
         "Means over the flights flown to the end.",
         "",
-        "| contender | kind | path | action mode | control rate | success | crash | "
-        "final e_p (m) | CF1 | CF2 | chattering (rad/s) | energy |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| contender | kind | path | action mode | control rate | paper: crash | paper: "
+        "success | hover final e_p (m) | hover CF1 | tracking CF2 (mean) | random: success | "
+        "random: crash | random: final e_p (m) | chattering (rad/s) | energy |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in doc["contenders"]:
         m = c["summary"]
+        p, r = m["paper"], m["random"]
         lines.append(
             f"| {c['name']} | {c['kind']} | {c['path']} | {c['action_mode']} | "
-            f"{c['control_hz']:g} Hz | {m['success_rate']:.2f} | {m['crash_rate']:.2f} | "
-            f"{_f(m['mean_final_position_error'], 3)} | {_f(m['mean_cf1'])} | "
-            f"{_f(m['mean_cf2'])} | {_f(m['mean_chattering_index'], 3)} | "
+            f"{c['control_hz']:g} Hz | {_f(p['crash_rate'], 2)} | {_f(p['success_rate'], 2)} | "
+            f"{_f(m['hover_final_position_error'], 3)} | {_f(m['hover_cf1'])} | "
+            f"{_f(m['mean_tracking_cf2'])} ({m['tracking_completed']}) | "
+            f"{_f(r['success_rate'], 2)} | {_f(r['crash_rate'], 2)} | "
+            f"{_f(r['mean_final_position_error'], 3)} | {_f(m['mean_chattering_index'], 3)} | "
             f"{_f(m['mean_control_energy'])} |"
         )
     for scen, key, cost in (("hover", "ise", "cf1"), ("circle_disturbed", "mse", "cf2")):
@@ -567,13 +618,17 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
     names = [c["name"] for c in cs]
     y = np.arange(len(cs))
     fig, ax = plt.subplots(1, 2, figsize=(10, 0.3 * len(cs) + 1.5), sharey=True)
-    ax[0].barh(y - 0.2, [c["summary"]["success_rate"] for c in cs], 0.4, label="success")
-    ax[0].barh(y + 0.2, [c["summary"]["crash_rate"] for c in cs], 0.4, label="crash")
+    ax[0].barh(y - 0.2, [c["summary"]["paper"]["crash_rate"] or 0.0 for c in cs], 0.4,
+               label="crash, paper scenarios")
+    ax[0].barh(y + 0.2, [c["summary"]["random"]["success_rate"] or 0.0 for c in cs], 0.4,
+               label="success, random set-points")
     ax[0].set(yticks=y, yticklabels=names, xlabel="rate over tasks")
     ax[0].legend(fontsize=7)
-    err = [c["summary"]["mean_final_position_error"] or np.nan for c in cs]
-    ax[1].barh(y, err)
-    ax[1].set(xscale="log", xlabel="mean final position error (m)")
+    for k, key, lab in ((-0.2, "paper", "paper scenarios"), (0.2, "random", "random")):
+        err = [c["summary"][key]["mean_final_position_error"] or np.nan for c in cs]
+        ax[1].barh(y + k, err, 0.4, label=lab)
+    ax[1].legend(fontsize=7)
+    ax[1].set(xscale="log", xlabel="mean final position error (m), flights flown to the end")
     ax[1].invert_yaxis()
     fig.tight_layout()
     p = out / "benchmark.png"

@@ -108,7 +108,7 @@ def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
     for c in benchmark.SMCS:
         assert f"{c} paper ideal" in names
         assert any(n.startswith(f"{c} ") and n.endswith("100Hz") for n in names)
-    assert {"pid 100Hz", "se3 100Hz"} <= names
+    assert {"pid rotors 100Hz", "se3 rotors 100Hz"} <= names
     text = (tmp_path / "benchmark.json").read_text()
     data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-finite {c} in the JSON"))
     for path, v in _numbers(data):
