@@ -91,7 +91,7 @@ class LearnedPolicy:
         """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training."""
         if norm is None:
             return cls(model, action_mode=action_mode, name=name)
-        rms = norm.obs_rms
+        rms: Any = norm.obs_rms
         return cls(
             model,
             rms.mean.copy(),
@@ -113,7 +113,7 @@ class LearnedPolicy:
 
         d = Path(directory)
         record = json.loads((d / "training.json").read_text())
-        algo = {"ppo": PPO, "sac": SAC}[record["algo"]]
+        algo: Any = {"ppo": PPO, "sac": SAC}[record["algo"]]
         model = algo.load(d / "model.zip", device="cpu")
         norm_path = d / "normalize.json"
         kw: dict[str, Any] = {}
@@ -161,8 +161,8 @@ def rollout(
     """Flies ``policy`` (a callable ``obs → action``; ``reset()`` called if it has one) through
     one episode of the env built from ``task`` (env arguments: ``scenario``, ``task``, ...) and
     returns its row: metrics from the physics-rate record, crash, end reason, final error."""
-    mode = action_mode or getattr(policy, "action_mode", "rotor_speeds")
-    hz = control_hz or getattr(policy, "control_hz", 100.0)
+    mode = str(action_mode or getattr(policy, "action_mode", "rotor_speeds"))
+    hz = float(control_hz if control_hz is not None else getattr(policy, "control_hz", 100.0))
     config = make_config(**_env_kwargs(task, mode, hz, ground))
     env = _core.Env(config)
     env.set_recording(True)
@@ -501,7 +501,7 @@ def run(
     all_tasks = tasks(n_random, seed)
     if scenarios is not None:
         keep = set(scenarios)
-        all_tasks = [t for t in all_tasks if t["id"] in keep or not t["id"] in SCENARIOS]
+        all_tasks = [t for t in all_tasks if t["id"] in keep or t["id"] not in SCENARIOS]
     rows = contenders(policies, rotor_gains, rates)
     results: list[dict[str, Any]] = []
     for c in rows:

@@ -256,6 +256,7 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
     if args.policy:
         policies = [tuple(p.split("=", 1)) if "=" in p else (Path(p).name, p)
                     for p in args.policy]
+    rates: tuple[float, ...]
     if args.quick:
         n_random, rates, scen = 1, (100.0,), ["hover", "circle_disturbed"]
     else:

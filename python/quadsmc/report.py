@@ -741,4 +741,28 @@ def write_report(results: dict[str, Any], path: Path, figures: Sequence[Path] = 
             ["controller", "", *[SYMBOLS[c] for c in CHANNELS]], rows))
     if results.get("convergence"):
         o.append("\n" + render_convergence(results["convergence"]))
+    o.append(_benchmark_link(base))
     path.write_text("".join(o))
+
+
+def _benchmark_link(base: Path) -> str:
+    """A section linking ``quadsmc benchmark``'s output when it sits beside the report
+    (``<out>/benchmark/benchmark.md``), with its headline numbers."""
+    md = base / "benchmark" / "benchmark.md"
+    js = base / "benchmark" / "benchmark.json"
+    if not (md.is_file() and js.is_file()):
+        return ""
+    import json
+
+    doc = json.loads(js.read_text())
+    rows = [[c["name"], c["action_mode"], f"{fmt(c['control_hz'])} Hz",
+             fmt(c["summary"]["paper"]["crash_rate"]),
+             fmt(c["summary"]["hover_final_position_error"]),
+             fmt(c["summary"]["random"]["success_rate"])] for c in doc["contenders"]]
+    return ("\n## Learned policies against the controllers\n\n"
+            f"From `quadsmc benchmark --out {base / 'benchmark'}` "
+            "([benchmark.md](benchmark/benchmark.md), schema in docs/BENCHMARK.md): the same "
+            "vehicle and rotors, the same seeded tasks and metrics (φ, θ against level there, so "
+            "its CF1 is not Table 3's).\n\n"
+            + _md_table(["contender", "action mode", "rate", "paper: crash rate",
+                         "hover final e_p (m)", "random: success"], rows))

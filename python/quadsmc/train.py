@@ -339,7 +339,7 @@ def train(
 
     model.save(out_dir / "model.zip")
     if norm is not None:
-        rms = norm.obs_rms
+        rms: Any = norm.obs_rms
         (out_dir / "normalize.json").write_text(
             json.dumps(
                 {
