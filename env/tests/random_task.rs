@@ -34,10 +34,16 @@ fn random_tasks_draw_in_their_boxes_from_the_seed() {
     }
     // Seeded: the same seed draws the same task (draws do not accumulate), others differ.
     env.reset(Some(7));
-    let a = (env.simulator().state().position.x, env.simulator().reference().position);
+    let a = (
+        env.simulator().state().position.x,
+        env.simulator().reference().position,
+    );
     env.reset(Some(3));
     env.reset(Some(7));
-    let b = (env.simulator().state().position.x, env.simulator().reference().position);
+    let b = (
+        env.simulator().state().position.x,
+        env.simulator().reference().position,
+    );
     assert_eq!(a, b);
     draws.sort_by(|x, y| x.partial_cmp(y).unwrap());
     draws.dedup();
@@ -73,7 +79,11 @@ fn bad_tasks_name_the_field() {
     let e = c.validate().unwrap_err().to_string();
     assert!(e.contains("task.setpoint"), "{e}");
     c.task.setpoint = f64::NAN;
-    assert!(c.validate().unwrap_err().to_string().contains("task.setpoint"));
+    assert!(c
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("task.setpoint"));
 }
 
 #[test]
@@ -96,7 +106,10 @@ fn continuous_yaw_reward_counts_the_long_turn() {
     };
     let dt = 0.01;
     let (wrapped, continuous) = (first_reward(true), first_reward(false));
-    assert!((wrapped + dt * (5.0 - std::f64::consts::TAU).powi(2)).abs() < 1e-3, "{wrapped}");
+    assert!(
+        (wrapped + dt * (5.0 - std::f64::consts::TAU).powi(2)).abs() < 1e-3,
+        "{wrapped}"
+    );
     assert!((continuous + dt * 25.0).abs() < 1e-2, "{continuous}");
 }
 
@@ -121,8 +134,14 @@ fn recording_holds_every_physics_step_of_the_episode() {
     let truth = env.simulator().truth();
     let r = env.simulator().reference();
     assert_eq!(*rec.errors[0].last().unwrap(), truth.euler[0]);
-    assert_eq!(*rec.errors[3].last().unwrap(), truth.position[0] - r.position[0]);
+    assert_eq!(
+        *rec.errors[3].last().unwrap(),
+        truth.position[0] - r.position[0]
+    );
     assert_eq!(*rec.errors[2].last().unwrap(), truth.euler[2] - r.yaw[0]);
     env.reset(Some(2));
-    assert!(env.recording().unwrap().is_empty(), "a reset clears the record");
+    assert!(
+        env.recording().unwrap().is_empty(),
+        "a reset clears the record"
+    );
 }

@@ -40,8 +40,10 @@ ALGOS = ("ppo", "sac")
 ENV_ID = "QuadSMC-v0"
 
 # The reward's yaw term on the continuous error: the turn the controllers make (ψ from 0 to
-# ψd = 5 or 10 rad the long way) and the one Table 3's ψ ISE counts.
-_REWARD = {"wrap_yaw": False}
+# ψd = 5 or 10 rad the long way) and the one Table 3's ψ ISE counts. A crash costs 200, not the
+# default 10: 3 m and 10 rad of error cost 19 per second, so with 10 an early crash is the
+# cheapest way out of a 20 s episode (a first run learnt exactly that).
+_REWARD = {"wrap_yaw": False, "crash": 200.0}
 
 _HOVER: dict[str, Any] = {
     "scenario": "hover",

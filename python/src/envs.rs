@@ -12,8 +12,8 @@ use pyo3::types::PyDict;
 use quadsmc_controllers::attitude_env;
 use quadsmc_env::math::{quat_from_euler_zyx, DMat3};
 use quadsmc_env::{
-    control_substeps, ActionMode, EndReason, EnvConfig, EpisodeStats, QuadEnv, RandomTask, RewardWeights,
-    SimOptions, StepInfo, Termination, ACT_DIM,
+    control_substeps, ActionMode, EndReason, EnvConfig, EpisodeStats, QuadEnv, RandomTask,
+    RewardWeights, SimOptions, StepInfo, Termination, ACT_DIM,
 };
 
 use crate::convert::{from_dict, params_dict, read_action, scenario_with, seed_from_py};
@@ -353,7 +353,10 @@ impl PyEnv {
         d.set_item("dt", rec.dt)?;
         d.set_item("errors", crate::flight::columns(py, &rec.errors)?)?;
         d.set_item("wrench", crate::flight::columns(py, &rec.wrench)?)?;
-        d.set_item("rotor_speeds", crate::flight::columns(py, &rec.rotor_speeds)?)?;
+        d.set_item(
+            "rotor_speeds",
+            crate::flight::columns(py, &rec.rotor_speeds)?,
+        )?;
         Ok(Some(d))
     }
 

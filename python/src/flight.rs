@@ -319,7 +319,9 @@ pub fn metrics_of<'py>(
     }
     let opts = metric_options(metrics, false)?.expect("none refused");
     let m = detached(py, "metrics_of()", || {
-        Ok(quadsmc_controllers::FlightMetrics::compute(&e, &w, &r, dt, &opts))
+        Ok(quadsmc_controllers::FlightMetrics::compute(
+            &e, &w, &r, dt, &opts,
+        ))
     })?;
     to_py(py, &m)
 }
