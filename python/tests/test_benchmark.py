@@ -99,8 +99,14 @@ def test_shipped_ppo_hovers_within_the_target_and_never_crashes():
 
 
 def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
-    doc = benchmark.run(tmp_path, n_random=1, rates=(100.0,),
+    from quadsmc.report import _benchmark_link
+
+    assert _benchmark_link(tmp_path) == ""
+    doc = benchmark.run(tmp_path / "benchmark", n_random=1, rates=(100.0,),
                         scenarios=["hover", "circle_disturbed"], verbose=False)
+    link = _benchmark_link(tmp_path)  # what the reproduction report appends
+    assert all(c["name"] in link for c in doc["contenders"])
+    tmp_path = tmp_path / "benchmark"
     names = {c["name"] for c in doc["contenders"]}
     for p in benchmark.SHIPPED:
         if (benchmark.shipped_policy_dir(p) / "model.zip").exists():
