@@ -462,7 +462,7 @@ def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     }
 
 
-SHIPPED = ("ppo", "sac", "ppo_attitude")
+SHIPPED = ("ppo", "ppo_attitude")
 """Policies shipped under ``quadsmc/policies/`` (those present are benchmarked by default)."""
 
 
@@ -639,7 +639,6 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
 
 SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
     "ppo": {"algo": "ppo", "task": "all", "seed": 0},
-    "sac": {"algo": "sac", "task": "all", "seed": 0},
     "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude"},
 }
 """How each shipped policy was trained (``quadsmc train`` arguments; the record of each is its
