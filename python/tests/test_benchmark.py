@@ -136,3 +136,24 @@ def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
         assert len(c["flights"]) == 3
         assert c["action_mode"] and c["control_hz"] > 0
     assert (tmp_path / "benchmark.md").read_text().count("|") > 50
+
+
+def test_a_missing_rl_stack_names_the_extra(monkeypatch):
+    import sys
+
+    from quadsmc.train import require_rl
+
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # import raises ImportError
+    with pytest.raises(ImportError, match=r"pip install quadsmc\[rl\]"):
+        require_rl()
+
+
+def test_the_core_package_does_not_import_the_rl_stack():
+    import subprocess
+    import sys
+
+    code = ("import sys, quadsmc, quadsmc.benchmark, quadsmc.train, quadsmc.cli; "
+            "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True).stdout
+    assert out.strip() == "[]"
