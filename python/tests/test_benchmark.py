@@ -27,13 +27,17 @@ def _numbers(x, path=""):
         yield path, x
 
 
-def test_both_paths_measure_the_same_flight_the_same_way():
-    # PID on the rotors at 100 Hz: the Rust runner and the env's recording + metrics_of.
-    config = make_config("hover", action_mode="rotor_speeds", control_hz=100.0)
-    env_row = benchmark.rollout(controllers.make("pid", config), {"scenario": "hover"},
+@pytest.mark.parametrize("task_id", ["hover", "random_0"])
+def test_both_paths_measure_the_same_flight_the_same_way(task_id):
+    # PID on the rotors at 100 Hz: the Rust runner and the env's recording + metrics_of, on a
+    # paper scenario and on a random set-point (the runner flies the env's draw).
+    task = next(t for t in benchmark.tasks(1, 0) if t["id"] == task_id)
+    config = make_config(action_mode="rotor_speeds", control_hz=100.0, **task["env"])
+    env_row = benchmark.rollout(controllers.make("pid", config), task["env"], seed=task["seed"],
                                 action_mode="rotor_speeds", control_hz=100.0)
-    run_row = benchmark.fly_runner("pid", {"scenario": "hover"}, actuator="rotor_speeds",
-                                   control_hz=100.0)
+    pid = benchmark.Contender("pid", "controller", "runner", "rotor_speeds", 100.0,
+                              gains="default", controller="pid")
+    run_row = benchmark.fly_runner_batch(benchmark._runner_jobs(pid, [task], True))[0]
     assert not env_row["crashed"] and not run_row["crashed"]
     assert env_row["time_flown"] == pytest.approx(run_row["time_flown"])
     assert env_row["final_position_error"] == pytest.approx(
