@@ -320,7 +320,8 @@ def contenders(
     for hz in rates:
         for c in SMCS:
             if rotor_gains is not None:
-                out.append(Contender(f"{c} {rotor_gains} rotors {hz:g}Hz", "controller", "runner",
+                label = "tuned" if rotor_gains == "rotors" else rotor_gains
+                out.append(Contender(f"{c} {label} rotors {hz:g}Hz", "controller", "runner",
                                      "rotor_speeds", hz, gains=rotor_gains, controller=c))
         for c in ("pid", "se3"):
             out.append(Contender(f"{c} rotors {hz:g}Hz", "controller", "runner", "rotor_speeds", hz,
