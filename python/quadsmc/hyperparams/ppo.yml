@@ -3,8 +3,8 @@
 # this file; the tasks' env arguments (rl-zoo3's --env-kwargs) are in quadsmc.train.TASKS.
 # Versioned with the shipped policies: a change here is a change of their training record.
 QuadSMC-v0:
-  # 64 envs: one Python step drives 64 native envs (the per-step overhead of SB3 and the net's
-  # forward pass is shared), 2.5x the agent steps/s of 16 on this machine.
+  # 64 envs: one Python step drives 64 native envs, sharing SB3's per-step overhead and the
+  # net's forward pass among them.
   n_envs: 64
   n_timesteps: !!float 6e6
   policy: 'MlpPolicy'
