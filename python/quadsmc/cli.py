@@ -414,7 +414,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="training plant (default analytic: rapier's force model by RK4, 20x "
                          "faster; evaluation flies rapier)")
     tr.add_argument("--max-minutes", type=float, default=15.0,
-                    help="stop at this wall time (default 15)")
+                    help="stop at this wall time (default 15; 0: no cap)")
     tr.add_argument("--eval-every", type=int, default=250_000,
                     help="agent steps between learning-curve points")
     tr.add_argument("--quiet", action="store_true")

@@ -296,6 +296,8 @@ def train(
 
     t0 = time.perf_counter()
     curve: list[dict[str, float]] = []
+    if max_minutes is not None and max_minutes <= 0:
+        max_minutes = None  # no cap: a run of --timesteps steps, the same on any machine
     deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
 
     class _Curve(BaseCallback):
