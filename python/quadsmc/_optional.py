@@ -11,6 +11,9 @@ extra        distribution         what needs it
 ``video``    moviepy              :func:`quadsmc.render.record_video` (gymnasium's
                                   ``RecordVideo``)
 ``sb3``      stable-baselines3    :mod:`quadsmc.sb3`
+``rl``       stable-baselines3,   ``quadsmc train``, the learned policies of
+             torch, PyYAML        ``quadsmc benchmark`` (:mod:`quadsmc.train`,
+                                  :mod:`quadsmc.benchmark`)
 ===========  ===================  ==========================================================
 """
 
@@ -25,6 +28,8 @@ EXTRAS: dict[str, str] = {
     "matplotlib": "render",
     "moviepy": "video",
     "stable_baselines3": "sb3",
+    "torch": "rl",
+    "yaml": "rl",
 }
 """The extra that installs each optional top-level module."""
 

@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from quadsmc import _core
+from quadsmc._optional import require
 from quadsmc.envs import make_config
 
 __all__ = [
@@ -73,7 +74,7 @@ class LearnedPolicy:
         control_hz: float = 100.0,
         name: str = "policy",
     ) -> None:
-        import torch
+        torch = require("torch", "rl", "learned policies")
 
         self.model = model
         self.torch = torch
@@ -109,7 +110,8 @@ class LearnedPolicy:
         from quadsmc.train import require_rl
 
         require_rl()
-        from stable_baselines3 import PPO, SAC
+        sb3 = require("stable_baselines3", "rl", "learned policies")
+        PPO, SAC = sb3.PPO, sb3.SAC
 
         d = Path(directory)
         record = json.loads((d / "training.json").read_text())
@@ -609,10 +611,9 @@ def markdown(doc: Mapping[str, Any]) -> str:
 def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
     """Bar charts: success/crash rates and mean final error per contender."""
     try:
-        import matplotlib
-
+        matplotlib = require("matplotlib", "render")
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = require("matplotlib.pyplot", "render")
     except ImportError:
         return []
     cs = doc["contenders"]

@@ -467,19 +467,22 @@ def _parser() -> argparse.ArgumentParser:
 
     tr = sub.add_parser("train", help="train PPO or SAC (stable-baselines3) on QuadSMC-v0 "
                         "(needs pip install quadsmc[rl])")
-    tr.add_argument("--algo", default="ppo", choices=["ppo", "sac"])
+    tr.add_argument("--algo", default="ppo", choices=["ppo", "sac"],
+                    help="stable-baselines3 algorithm (default: ppo)")
     tr.add_argument("--task", default="all", choices=["hover", "track", "all"],
                     help="hover: random start to random set-point; track: the paper's "
                          "references, randomised; all: both (default)")
     tr.add_argument("--out", default="runs/ppo", help="output directory")
     tr.add_argument("--timesteps", type=int, default=None,
                     help="agent steps (default: the hyperparameter file's n_timesteps)")
-    tr.add_argument("--seed", type=int, default=0)
-    tr.add_argument("--n-envs", type=int, default=None)
+    tr.add_argument("--seed", type=int, default=0, help="training seed (default: 0)")
+    tr.add_argument("--n-envs", type=int, default=None,
+                    help="native vector envs (default: the hyperparameter file's n_envs)")
     tr.add_argument("--hyperparams", default=None,
                     help="rl-zoo3 YAML file (default: the package's hyperparams/<algo>.yml)")
     tr.add_argument("--action-mode", default="rotor_speeds",
-                    choices=["rotor_speeds", "wrench", "attitude"])
+                    choices=["rotor_speeds", "wrench", "attitude"],
+                    help="what the policy commands (default: rotor_speeds)")
     tr.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS,
                     help="training plant (default analytic: rapier's force model by RK4, 20x "
                          "faster; evaluation flies rapier)")
@@ -487,7 +490,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="stop at this wall time (default 15; 0: no cap)")
     tr.add_argument("--eval-every", type=int, default=250_000,
                     help="agent steps between learning-curve points")
-    tr.add_argument("--quiet", action="store_true")
+    tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.set_defaults(func=_cmd_train, argv=None)
 
     bm = sub.add_parser("benchmark", help="policies against the SMCs, PID and SE(3) on the same "
@@ -498,13 +501,14 @@ def _parser() -> argparse.ArgumentParser:
     bm.add_argument("--train", action="store_true",
                     help="retrain the shipped policies first (into OUT/policies)")
     bm.add_argument("--random", type=int, default=10, help="random set-point tasks")
-    bm.add_argument("--seed", type=int, default=0)
+    bm.add_argument("--seed", type=int, default=0,
+                    help="seed of the random tasks and the noise (default: 0)")
     bm.add_argument("--rotor-gains", default=None,
                     help="SMC gains preset on the rotors (default: rotors if present, else paper)")
     bm.add_argument("--no-ground", action="store_true", help="fly without the ground collider")
     bm.add_argument("--quick", action="store_true",
                     help="hover, circle_disturbed and 1 random task at 100 Hz (for tests)")
-    bm.add_argument("--quiet", action="store_true")
+    bm.add_argument("--quiet", action="store_true", help="no progress output")
     bm.set_defaults(func=_cmd_benchmark)
     return p
 

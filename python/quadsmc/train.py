@@ -34,6 +34,8 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
+from quadsmc._optional import require
+
 __all__ = ["ALGOS", "TASKS", "TrainResult", "load_hyperparams", "require_rl", "train"]
 
 ALGOS = ("ppo", "sac")
@@ -89,24 +91,15 @@ start with ±10 % parameters; ``all``, both in one vector env. Each entry is a s
 def require_rl() -> None:
     """Raises ``ImportError`` naming the extra when stable-baselines3, torch or PyYAML is
     missing."""
-    missing = []
     for mod in ("stable_baselines3", "torch", "yaml"):
-        try:
-            __import__(mod)
-        except ImportError:
-            missing.append(mod)
-    if missing:
-        raise ImportError(
-            f"training and learned policies need {', '.join(missing)}: "
-            "pip install quadsmc[rl]"
-        )
+        require(mod, "rl", "training and learned policies")
 
 
 def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
     """The hyperparameters of ``algo`` for ``QuadSMC-v0`` from an rl-zoo3 YAML file (the
     package's ``hyperparams/<algo>.yml`` by default)."""
     require_rl()
-    import yaml
+    yaml = require("yaml", "rl")
 
     if path is None:
         text = resources.files("quadsmc").joinpath(f"hyperparams/{algo}.yml").read_text()
@@ -141,9 +134,9 @@ class MultiTaskVecEnv:
     through the shares in order; ``seed(s)`` seeds env ``i`` with ``s + i`` across all."""
 
     def __new__(cls, parts: Sequence[Any]) -> Any:
-        from stable_baselines3.common.vec_env import VecEnv
+        VecEnv = require("stable_baselines3.common.vec_env", "rl").VecEnv
 
-        class _MultiTask(VecEnv):
+        class _MultiTask(VecEnv):  # type: ignore[misc, valid-type]
             def __init__(self, parts: Sequence[Any]) -> None:
                 self.parts = list(parts)
                 n = sum(p.num_envs for p in self.parts)
@@ -202,9 +195,9 @@ def make_task_env(
 ) -> Any:
     """The training vector env of ``task`` (:data:`TASKS`) with ``n_envs`` envs on ``backend``,
     in an SB3 ``VecMonitor``."""
-    from stable_baselines3.common.vec_env import VecMonitor
-
     from quadsmc.sb3 import QuadSMCSB3VecEnv
+
+    VecMonitor = require("stable_baselines3.common.vec_env", "rl").VecMonitor
 
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r} (expected one of: {', '.join(TASKS)})")
@@ -262,11 +255,11 @@ def train(
     integrated by RK4, 20x faster); the learning curve's evaluation and the benchmark fly
     rapier."""
     require_rl()
-    import stable_baselines3
-    import torch
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.vec_env import VecNormalize
+    stable_baselines3 = require("stable_baselines3", "rl")
+    torch = require("torch", "rl")
+    PPO, SAC = stable_baselines3.PPO, stable_baselines3.SAC
+    BaseCallback = require("stable_baselines3.common.callbacks", "rl").BaseCallback
+    VecNormalize = require("stable_baselines3.common.vec_env", "rl").VecNormalize
 
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r} (expected one of: {', '.join(ALGOS)})")
@@ -300,7 +293,7 @@ def train(
         max_minutes = None  # no cap: a run of --timesteps steps, the same on any machine
     deadline = None if max_minutes is None else t0 + 60.0 * max_minutes
 
-    class _Curve(BaseCallback):
+    class _Curve(BaseCallback):  # type: ignore[misc, valid-type]
         def __init__(self) -> None:
             super().__init__()
             self.next_eval = eval_every
@@ -404,10 +397,9 @@ def _write_curve(curve: list[dict[str, Any]], out_dir: Path) -> None:
         for p in curve:
             w.writerow({k: p[k] for k in keys})
     try:
-        import matplotlib
-
+        matplotlib = require("matplotlib", "render")
         matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        plt = require("matplotlib.pyplot", "render")
     except ImportError:  # the figure is optional (the render extra)
         return
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.2))

@@ -148,7 +148,7 @@ def test_a_missing_rl_stack_names_the_extra(monkeypatch):
     from quadsmc.train import require_rl
 
     monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # import raises ImportError
-    with pytest.raises(ImportError, match=r"pip install quadsmc\[rl\]"):
+    with pytest.raises(ImportError, match=r'pip install "quadsmc\[rl\]"'):
         require_rl()
 
 
