@@ -35,6 +35,9 @@ pub enum ControlError {
         /// Why it could not be used.
         reason: String,
     },
+    /// The call was cancelled ([`quadsmc_env::Cancel`]) before it finished.
+    #[error("interrupted")]
+    Interrupted,
     /// The simulator refused its configuration.
     #[error(transparent)]
     Env(#[from] ConfigError),

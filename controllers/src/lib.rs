@@ -60,7 +60,7 @@ pub use reaching::{
     SmoothSignLaw,
 };
 pub use runner::{
-    check_flight_size, fly, fly_batch, fly_batch_map, paper_sim, Flight, FlightJob, FlightOptions,
+    check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim, Flight, FlightJob, FlightOptions,
     Record, Signals, StopConditions, StopReason,
 };
 pub use se3::{Se3Controller, Se3Gains};

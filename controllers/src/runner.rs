@@ -5,8 +5,9 @@
 //! (zero-order hold) until the next control instant; the errors of `t_k` are taken from the true
 //! state; the simulator steps. Early-stop checks run on the state at `t_k` and after each step.
 
+use quadsmc_env::limits::{at_most, count, MAX_BATCH_FLIGHTS, MAX_BATCH_STEPS, MAX_SUBSTEPS};
 use quadsmc_env::{
-    ActuatorMode, BackendKind, Measurement, RefPoint, Scenario, SimConfig, Simulator, Wrench,
+    ActuatorMode, Cancel, BackendKind, Measurement, RefPoint, Scenario, SimConfig, Simulator, Wrench,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -40,6 +41,33 @@ pub struct StopConditions {
 pub const RUNAWAY_BODY_RATE: f64 = 1e4;
 
 impl StopConditions {
+    /// Checks that every bound is a number > 0 (a negative or NaN bound would stop every
+    /// flight at its first step; +∞ is allowed and means no bound).
+    pub fn validate(&self) -> Result<(), ControlError> {
+        let bound = |field: &str, v: f64| {
+            if v > 0.0 {
+                Ok(())
+            } else {
+                Err(ControlError::invalid(field, format!("must be > 0, got {v}")))
+            }
+        };
+        if let Some(b) = &self.max_abs_error {
+            for (i, v) in b.iter().enumerate() {
+                bound(&format!("stop.max_abs_error[{i}]"), *v)?;
+            }
+        }
+        for (field, v) in [
+            ("stop.max_tilt", self.max_tilt),
+            ("stop.max_impact_speed", self.max_impact_speed),
+            ("stop.max_body_rate", self.max_body_rate),
+        ] {
+            if let Some(v) = v {
+                bound(field, v)?;
+            }
+        }
+        Ok(())
+    }
+
     /// None but non-finite: the paper flies without limits.
     pub fn none() -> Self {
         Self::default()
@@ -125,6 +153,10 @@ pub struct FlightOptions {
     pub duration: Option<f64>,
     /// Controller output; `None` takes [`OutputMode::for_actuator`] of the simulator.
     pub output: Option<OutputMode>,
+    /// Polled every [`Cancel::POLL_STEPS`] physics steps: a cancelled flight returns
+    /// [`ControlError::Interrupted`]. Not part of the flight's definition (never serialised).
+    #[serde(skip)]
+    pub cancel: Cancel,
 }
 
 impl Default for FlightOptions {
@@ -136,16 +168,17 @@ impl Default for FlightOptions {
             seed: 0,
             duration: None,
             output: None,
+            cancel: Cancel::never(),
         }
     }
 }
 
 impl FlightOptions {
-    /// Checks `control_every`, the recording interval, the duration and the output mode.
+    /// Checks `control_every` (at most [`MAX_SUBSTEPS`]), the recording interval, the
+    /// duration, the stop bounds and the output mode.
     pub fn validate(&self) -> Result<(), ControlError> {
-        if self.control_every == 0 {
-            return Err(ControlError::invalid("control_every", "must be >= 1"));
-        }
+        count("control_every", self.control_every, MAX_SUBSTEPS)?;
+        self.stop.validate()?;
         if self.record == Record::Every(0) {
             return Err(ControlError::invalid("record.every", "must be >= 1"));
         }
@@ -257,10 +290,22 @@ impl Flight {
         self.steps as f64 * self.signals.dt
     }
 
-    /// Metrics of the flown part.
+    /// Metrics of the flown part. A flight stopped before its first step has none: its costs
+    /// and channel integrals are NaN (not the 0 of an empty integral, which would read as a
+    /// perfect flight).
     pub fn metrics(&self, opts: &MetricOptions) -> FlightMetrics {
         let s = &self.signals;
-        FlightMetrics::compute(&s.errors, &s.wrench, &s.rotor_speeds, s.dt, opts)
+        let mut m = FlightMetrics::compute(&s.errors, &s.wrench, &s.rotor_speeds, s.dt, opts);
+        if self.steps == 0 {
+            m.cf1 = f64::NAN;
+            m.cf2 = f64::NAN;
+            for c in &mut m.channels {
+                c.ise = f64::NAN;
+                c.mse = f64::NAN;
+                c.iae = f64::NAN;
+            }
+        }
+        m
     }
 }
 
@@ -276,7 +321,7 @@ pub fn fly(
     controller.reset();
     let dt = sim.dt();
     let duration = opts.duration.unwrap_or(sim.scenario().duration);
-    let n = (duration / dt).round() as usize;
+    let n = flight_steps(duration, dt)?;
     let control_dt = dt * opts.control_every as f64;
     // Reserve for the planned flight, but no more than a bound: `n` comes from user input (a
     // very long duration or a tiny step would make the reservation itself fail); longer
@@ -293,6 +338,9 @@ pub fn fly(
     let mut reason = None;
     let mut steps = 0;
     for k in 0..n {
+        if k as u64 % Cancel::POLL_STEPS == 0 && opts.cancel.is_cancelled() {
+            return Err(ControlError::Interrupted);
+        }
         let truth = sim.truth();
         let reference = sim.reference();
         if k % opts.control_every == 0 {
@@ -397,12 +445,33 @@ pub fn paper_sim(backend: BackendKind) -> SimConfig {
     sim
 }
 
-/// Largest number of physics steps one flight records (its signals take 112 bytes a step:
-/// 5.6 GB at the limit, almost 14 h at 1 kHz). Longer flights would exhaust memory, and a failed
-/// allocation aborts the process instead of returning an error.
-pub const MAX_FLIGHT_STEPS: f64 = 5e7;
-/// Largest number of full samples one flight keeps (about 400 bytes each).
-pub const MAX_FLIGHT_SAMPLES: f64 = 5e6;
+pub use quadsmc_env::limits::{MAX_FLIGHT_SAMPLES, MAX_FLIGHT_STEPS};
+
+/// Physics steps of a flight of `duration` s at step `dt`: the duration rounded to the nearest
+/// whole step (so a flight lasts `steps × dt`), at least one (an empty flight would score a
+/// perfect cost without flying) and at most [`MAX_FLIGHT_STEPS`].
+pub fn flight_steps(duration: f64, dt: f64) -> Result<usize, ControlError> {
+    positive("duration", duration)?;
+    let n = (duration / dt).round();
+    if n < 1.0 {
+        return Err(ControlError::invalid(
+            "duration",
+            format!(
+                "{duration} s is shorter than one physics step ({dt} s): the flight would be empty"
+            ),
+        ));
+    }
+    if n > MAX_FLIGHT_STEPS {
+        return Err(ControlError::invalid(
+            "duration",
+            format!(
+                "{duration} s at {} Hz is {n:.3e} physics steps, more than the {MAX_FLIGHT_STEPS:.0e} a flight can record",
+                1.0 / dt
+            ),
+        ));
+    }
+    Ok(n as usize)
+}
 
 /// Rejects a flight of `seconds` at physics step `dt` (s), keeping a full sample every
 /// `record_every` steps, that would be too long to record ([`MAX_FLIGHT_STEPS`],
@@ -418,16 +487,7 @@ pub fn check_flight_size(
             format!("must be finite and > 0, got {seconds}"),
         ));
     }
-    let steps = seconds / dt;
-    if steps > MAX_FLIGHT_STEPS {
-        return Err(ControlError::invalid(
-            "duration",
-            format!(
-                "{seconds} s at {} Hz is {steps:.3e} physics steps, more than the {MAX_FLIGHT_STEPS:.0e} a flight can record",
-                1.0 / dt
-            ),
-        ));
-    }
+    let steps = flight_steps(seconds, dt)? as f64;
     if let Some(every) = record_every.filter(|e| *e > 0) {
         if steps / every as f64 > MAX_FLIGHT_SAMPLES {
             return Err(ControlError::invalid(
@@ -506,5 +566,34 @@ where
     T: Send,
     F: Fn(Flight) -> T + Sync,
 {
-    jobs.par_iter().map(|job| job.fly().map(&map)).collect()
+    jobs.par_iter()
+        .map(|job| {
+            if job.options.cancel.is_cancelled() {
+                return Err(ControlError::Interrupted);
+            }
+            job.fly().map(&map)
+        })
+        .collect()
+}
+
+/// Refuses a batch that would not fit in memory: more than [`MAX_BATCH_FLIGHTS`] jobs, a job
+/// too long to record ([`FlightJob::check_size`], the error prefixed with its index) or more
+/// than [`MAX_BATCH_STEPS`] physics steps in all.
+pub fn check_batch_size(jobs: &[FlightJob]) -> Result<(), ControlError> {
+    at_most("jobs", jobs.len(), MAX_BATCH_FLIGHTS)?;
+    let mut total = 0.0;
+    for (i, job) in jobs.iter().enumerate() {
+        job.check_size().map_err(|e| match e {
+            ControlError::Invalid(f) => ControlError::invalid(format!("jobs[{i}].{}", f.field), f.reason),
+            e => e,
+        })?;
+        total += job.options.duration.unwrap_or(job.scenario.duration) / job.sim.physics_dt;
+    }
+    if total > MAX_BATCH_STEPS {
+        return Err(ControlError::invalid(
+            "jobs",
+            format!("{total:.3e} physics steps in all, more than the {MAX_BATCH_STEPS:.0e} a batch can hold"),
+        ));
+    }
+    Ok(())
 }

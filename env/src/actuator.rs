@@ -72,8 +72,18 @@ impl ActuatorConfig {
     /// Checks `omega_max` and the motor time constant (fields named `actuator.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("actuator.omega_max", self.omega_max)?;
+        crate::limits::real_at_most(
+            "actuator.omega_max",
+            self.omega_max,
+            crate::limits::MAX_OMEGA,
+        )?;
         if let Some(tau) = self.motor_time_constant {
             positive("actuator.motor_time_constant", tau)?;
+            crate::limits::real_at_most(
+                "actuator.motor_time_constant",
+                tau,
+                crate::limits::MAX_MOTOR_TIME_CONSTANT,
+            )?;
         }
         Ok(())
     }

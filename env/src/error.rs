@@ -115,6 +115,10 @@ pub enum StepError {
     /// `step` before the first `reset`.
     #[error("step() called before reset()")]
     NotReset,
+    /// A cancelled call stopped before every env had stepped ([`Cancel`](crate::Cancel)):
+    /// reset before the next step.
+    #[error("interrupted before every env had stepped; call reset()")]
+    Interrupted,
     /// `step` after the episode ended (terminated or truncated).
     #[error("step() called after the episode ended ({reason}); call reset()")]
     EpisodeOver {

@@ -14,12 +14,15 @@
 //! * [`QuadEnv`] / [`VecEnv`]: the reinforcement-learning interface, single and vectorised.
 //! * [`error`]: [`ConfigError`], [`StepError`] and the [`FieldError`] every crate shares;
 //!   [`named_enum!`]: the names of the unit enums.
+//! * [`limits`]: the maxima of every size and rate; [`cancel`]: stopping long calls.
 
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod cancel;
 pub mod dynamics;
 pub mod error;
+pub mod limits;
 pub mod math;
 pub mod mixer;
 mod named;
@@ -27,6 +30,7 @@ pub mod params;
 pub mod plant;
 pub mod state;
 
+pub use cancel::{Cancel, CancelScope};
 pub use actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
 pub use dynamics::{loads, Loads, PlantInput};
 pub use error::{ConfigError, FieldError, StepError};

@@ -37,10 +37,25 @@ impl NoiseSpec {
         (self.power / self.sample_time).sqrt()
     }
 
-    /// Checks `power >= 0` and `sample_time > 0` (fields named `noise.*`).
+    /// Checks `power >= 0`, `sample_time > 0` and a sample standard deviation of at most
+    /// [`MAX_NOISE_STD`](crate::limits::MAX_NOISE_STD) (fields named `noise.*`), so that every
+    /// noisy measurement is finite.
     pub fn validate(&self) -> Result<(), ConfigError> {
         non_negative("noise.power", self.power)?;
-        Ok(positive("noise.sample_time", self.sample_time)?)
+        positive("noise.sample_time", self.sample_time)?;
+        let std = self.std_dev();
+        if !(std <= crate::limits::MAX_NOISE_STD) {
+            return Err(ConfigError::invalid(
+                "noise.power",
+                format!(
+                    "a power of {:e} held for {:e} s gives samples of standard deviation {std:e}, more than {:e}",
+                    self.power,
+                    self.sample_time,
+                    crate::limits::MAX_NOISE_STD
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 

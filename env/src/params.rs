@@ -144,6 +144,10 @@ impl QuadParams {
         ] {
             non_negative(&format!("params.{name}"), v)?;
         }
+        for (name, max) in crate::limits::MAX_PARAMS {
+            let v = self.get(name)?;
+            crate::limits::real_at_most(&format!("params.{name}"), v, max)?;
+        }
         Ok(())
     }
 

@@ -111,7 +111,22 @@ impl Signal {
                 finite(&format!("{field}.offset"), *offset)?;
                 finite(&format!("{field}.amplitude"), *amplitude)?;
                 positive(&format!("{field}.period"), *period)?;
-                Ok(finite(&format!("{field}.phase"), *phase)?)
+                finite(&format!("{field}.phase"), *phase)?;
+                finite(&format!("{field}.offset + amplitude"), offset.abs() + amplitude.abs())?;
+                // The closed-form derivatives scale with ω = 2π/T: a tiny period makes them
+                // (and then the observation) overflow.
+                let w = std::f64::consts::TAU / period;
+                let accel = amplitude.abs() * w * w;
+                if !w.is_finite() || !(accel <= crate::limits::MAX_REFERENCE_ACCELERATION) {
+                    return Err(ConfigError::invalid(
+                        format!("{field}.period"),
+                        format!(
+                            "{period:e} s is too short for amplitude {amplitude:e}: the reference's acceleration A (2π/T)² = {accel:e} is above {:e}",
+                            crate::limits::MAX_REFERENCE_ACCELERATION
+                        ),
+                    ));
+                }
+                Ok(())
             }
             Signal::PiecewiseLinear { points } => {
                 if points.is_empty() {
@@ -127,6 +142,12 @@ impl Signal {
                         return Err(ConfigError::invalid(
                             format!("{field}.points[{i}]"),
                             "times must be strictly increasing",
+                        ));
+                    }
+                    if i > 0 && !((p[1] - points[i - 1][1]) / (p[0] - points[i - 1][0])).is_finite() {
+                        return Err(ConfigError::invalid(
+                            format!("{field}.points[{i}]"),
+                            "the slope from the previous point is not finite (times too close)",
                         ));
                     }
                 }
@@ -148,6 +169,18 @@ pub struct RefPoint {
     pub acceleration: [f64; 3],
     /// `[ψd, ψd', ψd'']`.
     pub yaw: [f64; 3],
+}
+
+impl RefPoint {
+    /// Whether every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.position
+            .iter()
+            .chain(&self.velocity)
+            .chain(&self.acceleration)
+            .chain(&self.yaw)
+            .all(|v| v.is_finite())
+    }
 }
 
 /// The four tracked references of a flight: x, y, z and yaw ψ.

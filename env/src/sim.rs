@@ -11,6 +11,9 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
 use crate::dynamics::PlantInput;
 use crate::error::{positive, ConfigError};
+use crate::limits::{
+    real_at_most, MAX_MOTOR_TIME_CONSTANT, MAX_OMEGA, MAX_PHYSICS_HZ, MAX_SUBSTEPS, MIN_PHYSICS_HZ,
+};
 use crate::math::{quat_from_euler_zyx, yaw_zyx, DVec3};
 use crate::noise::NoiseStream;
 use crate::params::QuadParams;
@@ -52,6 +55,17 @@ impl SimConfig {
     /// Checks the physics step, actuator and nominal parameters.
     pub fn validate(&self) -> Result<(), ConfigError> {
         positive("physics_dt", self.physics_dt)?;
+        if !(1.0 / MAX_PHYSICS_HZ..=1.0 / MIN_PHYSICS_HZ).contains(&self.physics_dt) {
+            return Err(ConfigError::invalid(
+                "physics_dt",
+                format!(
+                    "must be between {:e} s and {} s (physics rates {MIN_PHYSICS_HZ} Hz to {MAX_PHYSICS_HZ:e} Hz), got {}",
+                    1.0 / MAX_PHYSICS_HZ,
+                    1.0 / MIN_PHYSICS_HZ,
+                    self.physics_dt
+                ),
+            ));
+        }
         self.actuator.validate()?;
         self.nominal.validate()
     }
@@ -98,7 +112,16 @@ impl Default for SimOptions {
 impl SimOptions {
     /// The validated simulator configuration; the error names the offending field.
     pub fn build(&self) -> Result<SimConfig, ConfigError> {
-        positive("physics_hz", self.physics_hz)?;
+        physics_rate("physics_hz", self.physics_hz)?;
+        if let Some(w) = self.omega_max {
+            // Named as the user passed it, not as the actuator's field.
+            positive("omega_max", w)?;
+            real_at_most("omega_max", w, MAX_OMEGA)?;
+        }
+        if let Some(tau) = self.motor_time_constant {
+            positive("motor_time_constant", tau)?;
+            real_at_most("motor_time_constant", tau, MAX_MOTOR_TIME_CONSTANT)?;
+        }
         let mut sim = SimConfig {
             physics_dt: 1.0 / self.physics_hz,
             ..SimConfig::default()
@@ -118,9 +141,23 @@ impl SimOptions {
     }
 }
 
+/// Checks a physics rate `value` (Hz) of argument `field`: finite, between [`MIN_PHYSICS_HZ`]
+/// and [`MAX_PHYSICS_HZ`].
+pub fn physics_rate(field: &str, value: f64) -> Result<(), ConfigError> {
+    positive(field, value)?;
+    if !(MIN_PHYSICS_HZ..=MAX_PHYSICS_HZ).contains(&value) {
+        return Err(ConfigError::invalid(
+            field,
+            format!("must be between {MIN_PHYSICS_HZ} and {MAX_PHYSICS_HZ:e} Hz, got {value}"),
+        ));
+    }
+    Ok(())
+}
+
 /// Physics steps per control step for rates `physics_hz` and `control_hz`, Hz: both finite and
-/// positive, the physics rate a whole multiple of the control rate (the controller acts on
-/// physics steps). The one place this check is written: the env, the runner and the Python
+/// positive, the physics rate within [`physics_rate`]'s range and a whole multiple of the
+/// control rate (the controller acts on physics steps), at most [`MAX_SUBSTEPS`] physics steps
+/// per control step. The one place this check is written: the env, the runner and the Python
 /// front ends all call it.
 ///
 /// ```
@@ -129,7 +166,7 @@ impl SimOptions {
 /// assert!(control_substeps(1000.0, 300.0).unwrap_err().to_string().contains("whole multiple"));
 /// ```
 pub fn control_substeps(physics_hz: f64, control_hz: f64) -> Result<usize, ConfigError> {
-    positive("physics_hz", physics_hz)?;
+    physics_rate("physics_hz", physics_hz)?;
     positive("control_hz", control_hz)?;
     let ratio = physics_hz / control_hz;
     if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 {
@@ -140,7 +177,16 @@ pub fn control_substeps(physics_hz: f64, control_hz: f64) -> Result<usize, Confi
             ),
         ));
     }
-    Ok(ratio.round() as usize)
+    let substeps = ratio.round();
+    if substeps > MAX_SUBSTEPS as f64 {
+        return Err(ConfigError::invalid(
+            "control_hz",
+            format!(
+                "physics_hz / control_hz = {substeps:e} physics steps per control step, more than {MAX_SUBSTEPS}"
+            ),
+        ));
+    }
+    Ok(substeps as usize)
 }
 
 /// A quadcopter flying one scenario.

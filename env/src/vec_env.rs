@@ -3,6 +3,7 @@
 use rayon::prelude::*;
 
 use crate::env::{AttitudeLoop, EnvConfig, QuadEnv, StepInfo, ACT_DIM, OBS_DIM};
+use crate::cancel::Cancel;
 use crate::error::{ConfigError, StepError};
 
 /// One env's slice of the vector env's buffers, as rayon's zips hand it over.
@@ -45,9 +46,7 @@ impl VecEnv {
         n: usize,
         attitude_loop: Option<&dyn AttitudeLoop>,
     ) -> Result<Self, ConfigError> {
-        if n == 0 {
-            return Err(ConfigError::invalid("num_envs", "must be >= 1"));
-        }
+        crate::limits::count("num_envs", n, crate::limits::MAX_NUM_ENVS)?;
         let envs = (0..n)
             .map(|_| {
                 QuadEnv::with_attitude_loop(config.clone(), attitude_loop.map(|l| l.boxed_clone()))
@@ -107,6 +106,13 @@ impl VecEnv {
     /// Steps every env with its row of `actions` (`num_envs × 4`, row-major). All actions are
     /// checked before any env moves.
     pub fn step(&mut self, actions: &[f32]) -> Result<(), StepError> {
+        self.step_cancellable(actions, Cancel::never())
+    }
+
+    /// [`step`](Self::step) that stops early when `cancel` is cancelled: envs not yet stepped
+    /// are skipped and the call returns [`StepError::Interrupted`]; the vector env is then in
+    /// a mixed state and must be reset.
+    pub fn step_cancellable(&mut self, actions: &[f32], cancel: Cancel) -> Result<(), StepError> {
         let n = self.envs.len();
         if actions.len() != n * ACT_DIM {
             return Err(StepError::ActionShape {
@@ -125,7 +131,9 @@ impl VecEnv {
         }
         #[allow(clippy::type_complexity)]
         let step_one = |(((((((env, a), obs), fin), rew), term), trunc), info): Row<'_>| {
-            step_env(env, a, obs, fin, rew, term, trunc, info)
+            if !cancel.is_cancelled() {
+                step_env(env, a, obs, fin, rew, term, trunc, info)
+            }
         };
         if n == 1 {
             // No thread hand-off for a single env.
@@ -150,6 +158,10 @@ impl VecEnv {
                 .zip(self.truncated.par_iter_mut())
                 .zip(self.infos.par_iter_mut())
                 .for_each(step_one);
+        }
+        if cancel.is_cancelled() {
+            self.was_reset = false;
+            return Err(StepError::Interrupted);
         }
         Ok(())
     }

@@ -42,6 +42,8 @@ BACKENDS: list[str]
 PARAM_NAMES: list[str]
 CHANNELS: list[str]
 ENV_CHANNELS: list[str]
+LIMITS: dict[str, float]
+"""The bounded sizes and rates and their maxima (docs/LIMITS.md)."""
 ENV_KEYWORDS: list[str]
 CONTROLLERS: list[str]
 
@@ -91,6 +93,10 @@ class EnvConfig:
     def substeps(self) -> int: ...
     @property
     def max_steps(self) -> int: ...
+    @property
+    def episode_rounding(self) -> Optional[float]:
+        """Seconds between the episode (a whole number of control steps) and the length
+        asked for; ``None`` when exact (``make_config`` warns otherwise)."""
     @property
     def episode_seconds(self) -> float: ...
     @property

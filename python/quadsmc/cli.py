@@ -5,10 +5,20 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
+
+from quadsmc._cliargs import (
+    finite_float,
+    list_of,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    writable_dir,
+    writable_file,
+    write_atomic,
+)
 
 __all__ = ["main"]
 
@@ -22,10 +32,7 @@ def _json_default(o: Any) -> Any:
 
 
 def _write_json(path: str, data: Any) -> None:
-    p = Path(path)
-    if p.parent != Path():
-        p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(data, indent=2, default=_json_default))
+    p = write_atomic(path, json.dumps(data, indent=2, default=_json_default))
     print(f"wrote {p}")
 
 
@@ -74,6 +81,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         print(_table(rows, ["channel", "ise", "mse", "iae", "max_abs", "final_abs"]))
         print(f"CF1 {m['cf1']:.6g}  CF2 {m['cf2']:.6g}  chattering index "
               f"{m.get('chattering_index', float('nan')):.4g}")
+        if flight.metrics_issue:
+            print(f"metrics {flight.metrics_issue}")
     if args.json:
         _write_json(args.json, flight.__dict__)
     if args.plot:
@@ -102,7 +111,11 @@ def _plot_flight(flight: Any, path: str) -> None:
     ax.set_ylabel("error")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    write_atomic(path, buf.getvalue())
     print(f"wrote {path}")
 
 
@@ -210,11 +223,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     threads: list[Optional[int]] = [None]
     if args.threads:
-        threads = [None if t == "all" else int(t) for t in args.threads.split(",")]
+        try:
+            threads = [None if t == "all" else positive_int(t) for t in args.threads.split(",")]
+        except argparse.ArgumentTypeError as e:
+            raise ValueError(f"--threads: {e}") from None
     rows = run_bench(
         backends=args.backends.split(","),
-        substeps=[int(s) for s in args.substeps.split(",")],
-        num_envs=[int(n) for n in args.num_envs.split(",")],
+        substeps=args.substeps,
+        num_envs=args.num_envs,
         threads=threads,
         min_seconds=args.seconds,
         progress=not args.quiet,
@@ -242,16 +258,19 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--gains", default=None, help="gains .json file (sliding-mode controllers)")
     f.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS)
     f.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
-    f.add_argument("--physics-hz", type=float, default=1000.0)
-    f.add_argument("--duration", type=float, default=None)
-    f.add_argument("--seed", type=int, default=0)
-    f.add_argument("--json", default=None, help="write the flight (signals, metrics) here")
-    f.add_argument("--plot", default=None, help="write a PNG of the path and errors here")
+    f.add_argument("--physics-hz", type=positive_float, default=1000.0)
+    f.add_argument("--duration", type=positive_float, default=None)
+    f.add_argument("--seed", type=non_negative_int, default=0)
+    f.add_argument("--json", type=writable_file, default=None,
+                   help="write the flight (signals, metrics) here")
+    f.add_argument("--plot", type=writable_file, default=None,
+                   help="write a PNG of the path and errors here")
     f.set_defaults(func=_cmd_fly)
 
     r = sub.add_parser("reproduce", help="fly the paper's comparison; write results.json, "
                        "figures and report.md")
-    r.add_argument("--out", default="out", help="output directory (default: out)")
+    r.add_argument("--out", type=writable_dir, default="out",
+                   help="output directory (default: out)")
     r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
     r.add_argument("--controllers", default="all",
                    help="'all' or a comma-separated list of smc, s-smc, ssf-smc, msmc, pid, se3")
@@ -260,7 +279,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="ideal: the wrench as commanded (the paper's); rotors: clamped speeds")
     r.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
-    r.add_argument("--tilt-limit", type=float, default=0.6,
+    r.add_argument("--tilt-limit", type=positive_float, default=0.6,
                    help="set-point clamp of the tilt-limited candidates, rad")
     r.add_argument("--no-variants", action="store_true",
                    help="only the main section (no simplified model, no boundary variant)")
@@ -268,9 +287,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="skip the study of hover at 1-10 kHz physics on both backends")
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
-    r.add_argument("--particles", type=int, default=200, help="with --tune")
-    r.add_argument("--iterations", type=int, default=50, help="with --tune")
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--particles", type=positive_int, default=200, help="with --tune")
+    r.add_argument("--iterations", type=positive_int, default=50, help="with --tune")
+    r.add_argument("--seed", type=non_negative_int, default=0)
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(func=_cmd_reproduce)
 
@@ -281,14 +300,14 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"])
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
-    t.add_argument("--particles", type=int, default=200)
-    t.add_argument("--iterations", type=int, default=50)
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--duration", type=float, default=None, help="flight length, s")
+    t.add_argument("--particles", type=positive_int, default=200)
+    t.add_argument("--iterations", type=positive_int, default=50)
+    t.add_argument("--seed", type=non_negative_int, default=0)
+    t.add_argument("--duration", type=positive_float, default=None, help="flight length, s")
     t.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
-    t.add_argument("--lower", type=float, default=None, help="lower bound of every gain")
-    t.add_argument("--upper", type=float, default=None, help="upper bound of every gain")
+    t.add_argument("--lower", type=finite_float, default=None, help="lower bound of every gain")
+    t.add_argument("--upper", type=finite_float, default=None, help="upper bound of every gain")
     t.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
                    help="bounds of one gain or group (lambda, k, r), after --lower/--upper; "
                         "repeatable")
@@ -299,19 +318,21 @@ def _parser() -> argparse.ArgumentParser:
                    help="search: paper (the paper's PSO, default), auto (best cold start: "
                         "CMA-ES on log-scaled gains), log-pso, feasible-pso, staged, restarts, "
                         "cmaes")
-    t.add_argument("--threads", type=int, default=None)
-    t.add_argument("--out", default=None, help="write the best gains (.json preset) here")
-    t.add_argument("--report", default=None, help="write the full report (.json) here")
+    t.add_argument("--threads", type=positive_int, default=None)
+    t.add_argument("--out", type=writable_file, default=None,
+                   help="write the best gains (.json preset) here")
+    t.add_argument("--report", type=writable_file, default=None,
+                   help="write the full report (.json) here")
     t.add_argument("--quiet", action="store_true")
     t.set_defaults(func=_cmd_tune)
 
     b = sub.add_parser("bench", help="steps per second of the env layers")
     b.add_argument("--backends", default="rapier,analytic")
-    b.add_argument("--substeps", default="1,10")
-    b.add_argument("--num-envs", default="1,64,1024")
+    b.add_argument("--substeps", type=list_of(positive_int), default=[1, 10])
+    b.add_argument("--num-envs", type=list_of(positive_int), default=[1, 64, 1024])
     b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
-    b.add_argument("--seconds", type=float, default=1.0, help="time per measurement")
-    b.add_argument("--json", default=None)
+    b.add_argument("--seconds", type=positive_float, default=1.0, help="time per measurement")
+    b.add_argument("--json", type=writable_file, default=None)
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)
     return p
@@ -325,6 +346,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (ValueError, TypeError) as e:
         print(f"quadsmc {args.command}: {e}", file=sys.stderr)
         return 2
+    except OSError as e:
+        print(f"quadsmc {args.command}: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"quadsmc {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from typing import Any, Mapping, Optional, SupportsFloat, Union
 
 import gymnasium as gym
@@ -10,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from quadsmc import _core
+from quadsmc import _args, _core
 
 __all__ = ["ENV_KEYWORDS", "QuadSMCEnv", "action_space", "make_config", "observation_space"]
 
@@ -58,7 +59,15 @@ def make_config(scenario: ScenarioLike = "hover", **kwargs: Any) -> _core.EnvCon
     for key in ("params", "plant_params"):
         if kwargs.get(key) is not None:
             kwargs[key] = dict(kwargs[key])
-    return _core.EnvConfig(scenario, **kwargs)
+    config = _args.call(_core.EnvConfig, _args.plain(scenario), **kwargs)
+    rounding = config.episode_rounding
+    if rounding is not None:
+        warnings.warn(
+            f"the episode lasts a whole number of control steps: {config.max_steps} steps, "
+            f"{rounding:+.3g} s from the seconds asked for",
+            stacklevel=2,
+        )
+    return config
 
 
 def check_seed(seed: Any) -> Optional[int]:
@@ -73,6 +82,15 @@ def check_seed(seed: Any) -> Optional[int]:
     if not 0 <= seed < 2**64:
         raise ValueError(f"seed must be in [0, 2**64), got {seed}")
     return seed
+
+
+def check_options(options: Optional[dict[str, Any]]) -> None:
+    """``reset`` takes no options: a non-empty ``options`` is refused (``ValueError``), not
+    ignored."""
+    if options:
+        raise ValueError(
+            f"unknown reset option(s) {sorted(map(str, options))}: reset takes no options"
+        )
 
 
 class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
@@ -153,12 +171,13 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     *Termination* (checked after every physics step): tilt above ``π/2``; touching the ground
     faster than 3 m/s; more than 50 m from the origin horizontally; altitude outside
-    ``[-1, 50]`` m; a non-finite state (the observation is then all zeros). Change the limits
+    ``[-1, 50]`` m; a non-finite state, reference, noisy measurement or reward (``non_finite``:
+    the observation is then all zeros, the reward ``-reward.crash``). Change the limits
     with ``termination={"max_tilt": ..., "max_impact_speed": ..., "max_horizontal": ...,
     "altitude": [min, max]}``.
 
     *Truncation*: after ``episode_seconds`` (the scenario's duration, 20 s for the presets:
-    2000 steps at 100 Hz). The env truncates by itself; it is registered without a ``TimeLimit``.
+    2000 steps at 100 Hz), rounded to whole control steps (with a warning when that changes it). The env truncates by itself; it is registered without a ``TimeLimit``.
 
     Stepping before ``reset()`` or after the episode ended raises ``ValueError``.
 
@@ -199,6 +218,9 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * Also: ``plant_params`` (overrides for the plant only: model mismatch), ``omega_max``,
       ``motor_time_constant`` (first-order motor lag, s), ``max_tilt_command``, ``ground``,
       ``reward`` and ``termination`` (dicts, see above).
+
+    Rates, sizes and physical parameters have maxima (``quadsmc._core.LIMITS``,
+    docs/LIMITS.md); ``reset`` takes no ``options``.
 
     Bad arguments raise ``ValueError`` (naming the argument) or ``TypeError``; bad actions
     (wrong shape → ``ValueError``, non-float dtype → ``TypeError``, NaN/inf → ``ValueError``) too.
@@ -243,6 +265,7 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Starts an episode; ``seed`` seeds it (``None``: the next episode of the generator)."""
+        check_options(options)
         seed = check_seed(seed)
         super().reset(seed=seed)
         out = self._env.reset(seed)

@@ -8,7 +8,7 @@ from typing import Any, Iterable, Mapping, Optional, Union
 
 import numpy as np
 
-from quadsmc import _core
+from quadsmc import _args, _core
 from quadsmc.controllers import ControllerPolicy, _kind_and_gains
 
 __all__ = ["CHANNELS", "Flight", "fly", "fly_batch"]
@@ -57,6 +57,19 @@ class Flight:
         """The paper's cost CF2 (NaN without metrics)."""
         return float(self.metrics["cf2"]) if self.metrics else float("nan")
 
+    @property
+    def metrics_issue(self) -> Optional[str]:
+        """Why some metrics are not finite (``None`` when all are): the names of the NaN or
+        infinite figures (``metrics["non_finite"]``) and how the flight ended."""
+        bad = list(self.metrics.get("non_finite", [])) if self.metrics else []
+        if not bad:
+            return None
+        how = f"stopped: {self.stop.get('reason')}" if self.stop else "completed"
+        return (
+            f"not finite: {', '.join(bad)} (the errors or controls overflowed; the flight "
+            f"{how} after {self.time_flown:g} s)"
+        )
+
     def error(self, channel: str) -> np.ndarray:
         """The error signal of one channel (``"x"``, ``"psi"``, ...)."""
         return self.errors[:, CHANNELS.index(channel)]
@@ -70,6 +83,7 @@ class Flight:
             "time_flown": self.time_flown,
             "cf1": self.cf1,
             "cf2": self.cf2,
+            "metrics_issue": self.metrics_issue,
         }
         if self.metrics:
             for name, ch in zip(CHANNELS, self.metrics["channels"]):
@@ -118,7 +132,7 @@ def fly(
     Raises ``ValueError`` / ``TypeError`` naming a bad argument.
     """
     prepared = _prepare(scenario, controller, dict(kwargs))
-    job = _core.flight_job(**prepared)
+    job = _args.call(_core.flight_job, **prepared)
     return _flight(_core.fly_job(job, metrics=prepared.get("metrics", "full")))
 
 
@@ -134,5 +148,5 @@ def fly_batch(
         scenario = kw.pop("scenario", "hover")
         controller = kw.pop("controller", "msmc")
         kw.pop("metrics", None)
-        prepared.append(_core.flight_job(**_prepare(scenario, controller, kw)))
+        prepared.append(_args.call(_core.flight_job, **_prepare(scenario, controller, kw)))
     return [_flight(d) for d in _core.fly_batch(prepared, metrics=metrics, signals=signals)]

@@ -12,7 +12,7 @@ import threading
 import time
 from typing import Any, Callable, Optional, TypeVar
 
-from quadsmc import _core
+from quadsmc import _args, _core
 
 __all__ = ["tune"]
 
@@ -58,8 +58,8 @@ def tune(
     was run and what the gains ask of the rotors. Deterministic for a seed, whatever the
     thread count.
     """
-    particles = 200 if particles is None else particles
-    iterations = 50 if iterations is None else iterations
+    particles = 200 if particles is None else _args.count("particles", particles)
+    iterations = 50 if iterations is None else _args.count("iterations", iterations)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -76,7 +76,8 @@ def tune(
             callback(event, info)
 
     try:
-        return _core.tune(
+        return _args.call(
+            _core.tune,
             controller,
             scenario,
             backend=backend,

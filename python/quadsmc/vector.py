@@ -8,8 +8,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from quadsmc import _core
-from quadsmc.envs import action_space, check_seed, make_config, observation_space
+from quadsmc import _args, _core
+from quadsmc.envs import (
+    action_space,
+    check_options,
+    check_seed,
+    make_config,
+    observation_space,
+)
 
 __all__ = ["QuadSMCVectorEnv"]
 
@@ -58,8 +64,9 @@ class QuadSMCVectorEnv(VectorEnv):
                 f"the vector env does not render (render_mode={render_mode!r}); "
                 "render a single QuadSMC-v0 env instead"
             )
-        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
-            raise TypeError(f"num_envs must be an int, got {type(num_envs).__name__}")
+        num_envs = _args.count("num_envs", num_envs)
+        if num_threads is not None:
+            num_threads = _args.count("num_threads", num_threads)
         self.config = make_config(**kwargs)
         self._kwargs = dict(kwargs)
         self._venv = _core.VecEnv(self.config, int(num_envs), num_threads)
@@ -78,11 +85,17 @@ class QuadSMCVectorEnv(VectorEnv):
         options: Optional[dict[str, Any]] = None,
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets every env (env ``i`` with ``seed + i``, or ``seed[i]`` for a list)."""
+        check_options(options)
         if isinstance(seed, (list, tuple)):
             seeds = [check_seed(s) for s in seed]
             super().reset(seed=None)
             return self._venv.reset(seeds=seeds)
         seed = check_seed(seed)
+        if seed is not None and seed + self.num_envs > 2**64:
+            raise ValueError(
+                f"invalid value for `seed`: env i is reset with seed + i, and {seed} + "
+                f"{self.num_envs - 1} is past 2**64 - 1 (pass a list of seeds instead)"
+            )
         super().reset(seed=seed)
         return self._venv.reset(seed)
 

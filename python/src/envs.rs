@@ -198,6 +198,13 @@ impl PyEnvConfig {
         self.inner.max_steps()
     }
 
+    /// How far the episode (a whole number of control steps) is from the seconds asked for,
+    /// s, or `None` when it is exact.
+    #[getter]
+    fn episode_rounding(&self) -> Option<f64> {
+        self.inner.episode_rounding()
+    }
+
     /// Episode length, s.
     #[getter]
     fn episode_seconds(&self) -> f64 {
@@ -393,6 +400,8 @@ pub fn reference_path<'py>(
     if n < 2 {
         return Err(Error::value(format!("n must be >= 2, got {n}")));
     }
+    quadsmc_env::limits::at_most("n", n, quadsmc_env::limits::MAX_PATH_POINTS)
+        .map_err(|e| Error::value(e.to_string()))?;
     let c = env.config();
     let seconds = c.episode_seconds.unwrap_or(c.scenario.duration);
     let reference = &c.scenario.reference;

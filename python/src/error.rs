@@ -13,7 +13,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::{PyErr, Python};
 use quadsmc_controllers::tuning::TuningError;
 use quadsmc_controllers::ControlError;
-use quadsmc_env::{ConfigError, StepError};
+use quadsmc_env::{Cancel, CancelScope, ConfigError, StepError};
 
 /// An error on its way to Python: an exception, or a caught panic (a `RuntimeError`).
 #[derive(Debug)]
@@ -101,6 +101,54 @@ pub fn guard<T>(what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
         Err(Error::Panic {
             what: what.to_string(),
             message: panic_message(&*p),
+        })
+    })
+}
+
+/// How often [`interruptible`] looks for a pending signal while the work runs.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Runs a long `f` on a worker thread with the GIL released while the calling thread looks for
+/// signals every 20 ms (`Python::check_signals`). On Ctrl-C (or any exception a signal handler
+/// raises) it cancels the token `f` was given, waits for `f` to stop (the core polls the token
+/// between flights, evaluations and every 1024 physics steps) and raises that exception, a
+/// plain `KeyboardInterrupt`. A panic becomes [`Error::Panic`] naming `what`. Costs a thread
+/// start (tens of µs): for calls that may run long, not for a single env step.
+pub fn interruptible<T, F>(py: Python<'_>, what: &str, f: F) -> Result<T>
+where
+    T: Send,
+    F: FnOnce(Cancel) -> Result<T> + Send,
+{
+    let scope = CancelScope::new();
+    let token = scope.token();
+    std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let worker = s.spawn(move || {
+            let out = guard(what, || f(token));
+            // The receiver outlives the worker; a send cannot fail while it waits.
+            let _ = tx.send(());
+            out
+        });
+        let mut rx = Some(rx);
+        loop {
+            let r = rx.take().expect("put back each turn");
+            let (done, r) = py.detach(move || (r.recv_timeout(SIGNAL_POLL).is_ok(), r));
+            rx = Some(r);
+            if done || worker.is_finished() {
+                break;
+            }
+            if let Err(e) = py.check_signals() {
+                scope.cancel();
+                // The work stops at its next poll; its result is dropped.
+                let _ = py.detach(|| worker.join());
+                return Err(e.into());
+            }
+        }
+        worker.join().unwrap_or_else(|p| {
+            Err(Error::Panic {
+                what: what.to_string(),
+                message: panic_message(&*p),
+            })
         })
     })
 }

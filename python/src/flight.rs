@@ -7,13 +7,14 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quadsmc_controllers::{
-    check_flight_size, Flight, FlightJob, FlightOptions, MetricOptions, Record, StopConditions,
+    check_flight_size, Flight, FlightJob, FlightMetrics, FlightOptions, MetricOptions, Record,
+    StopConditions,
 };
 use quadsmc_env::{control_substeps, ActuatorMode, SimOptions};
 
 use crate::controllers::controller_spec;
 use crate::convert::{from_dict, scenario_with, to_py};
-use crate::error::{detached, guard, Error, Result};
+use crate::error::{guard, interruptible, Error, Result};
 
 pub(crate) fn columns<'py, const K: usize>(
     py: Python<'py>,
@@ -33,6 +34,42 @@ fn rows<'py, const K: usize>(
     let flat: Vec<f64> = items.flatten().collect();
     let n = flat.len() / K;
     Ok(PyArray1::from_vec(py, flat).reshape([n, K])?)
+}
+
+/// Metrics as a dict. JSON has no NaN or infinity (the conversion would make them `None`), so
+/// the non-finite figures are put back as floats and named in `non_finite` (empty when every
+/// figure is finite): a diverged flight's CF1 is `inf` or `nan`, not `None`.
+pub fn metrics_dict<'py>(py: Python<'py>, m: &FlightMetrics) -> Result<Bound<'py, PyAny>> {
+    let d = to_py(py, m)?;
+    let mut bad: Vec<String> = Vec::new();
+    for (name, v) in [
+        ("cf1", m.cf1),
+        ("cf2", m.cf2),
+        ("rotor_peak", m.rotor_peak),
+        ("chattering_index", m.chattering_index),
+    ] {
+        if !v.is_finite() {
+            d.set_item(name, v)?;
+            bad.push(name.to_string());
+        }
+    }
+    let channels = d.get_item("channels")?;
+    for (i, c) in m.channels.iter().enumerate() {
+        for (name, v) in [
+            ("ise", c.ise),
+            ("mse", c.mse),
+            ("iae", c.iae),
+            ("max_abs", c.max_abs),
+            ("final_abs", c.final_abs),
+        ] {
+            if !v.is_finite() {
+                channels.get_item(i)?.set_item(name, v)?;
+                bad.push(format!("channels[{i}].{name}"));
+            }
+        }
+    }
+    d.set_item("non_finite", bad)?;
+    Ok(d)
 }
 
 /// A flight as a dict of numpy arrays and plain values.
@@ -67,7 +104,7 @@ pub fn flight_dict<'py>(
     d.set_item("wrench", columns(py, &s.wrench)?)?;
     d.set_item("rotor_speeds", columns(py, &s.rotor_speeds)?)?;
     match metrics {
-        Some(opts) => d.set_item("metrics", to_py(py, &f.metrics(opts))?)?,
+        Some(opts) => d.set_item("metrics", metrics_dict(py, &f.metrics(opts))?)?,
         None => d.set_item("metrics", py.None())?,
     }
     if !f.samples.is_empty() {
@@ -133,7 +170,11 @@ pub fn fly_job<'py>(
     let job: FlightJob = from_dict(job, "job")?;
     job.check_size()?;
     let metric_opts = metric_options(metrics, true)?;
-    let flight = detached(py, "fly()", || Ok(job.fly()?))?;
+    let flight = interruptible(py, "fly()", |cancel| {
+        let mut job = job;
+        job.options.cancel = cancel;
+        Ok(job.fly()?)
+    })?;
     flight_dict(py, &flight, metric_opts.as_ref())
 }
 
@@ -227,6 +268,7 @@ pub fn flight_job<'py>(
                 seed,
                 duration,
                 output: None,
+                cancel: Default::default(),
             },
         };
         job.options.validate()?;
@@ -250,11 +292,13 @@ pub fn fly_batch<'py>(
         .enumerate()
         .map(|(i, j)| from_dict(&j, &format!("jobs[{i}]")))
         .collect::<Result<_>>()?;
-    for job in &jobs {
-        job.check_size()?;
-    }
+    quadsmc_controllers::check_batch_size(&jobs)?;
     let opts = metric_options(metrics, false)?.expect("\"none\" refused");
-    let results = detached(py, "fly_batch()", || {
+    let results = interruptible(py, "fly_batch()", |cancel| {
+        let mut jobs = jobs;
+        for job in &mut jobs {
+            job.options.cancel = cancel;
+        }
         Ok(quadsmc_controllers::fly_batch_map(&jobs, |mut f| {
             let m = f.metrics(&opts);
             if !signals {
@@ -268,7 +312,7 @@ pub fn fly_batch<'py>(
     for r in results {
         let (f, m) = r?;
         let d = flight_dict(py, &f, None)?;
-        d.set_item("metrics", to_py(py, &m)?)?;
+        d.set_item("metrics", metrics_dict(py, &m)?)?;
         out.append(d)?;
     }
     Ok(out)

@@ -59,6 +59,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CHANNELS", quadsmc_controllers::CHANNELS.to_vec())?;
     m.add("ENV_CHANNELS", ENV_CHANNELS.to_vec())?;
     m.add("ENV_KEYWORDS", envs::ENV_KEYWORDS.to_vec())?;
+    m.add("LIMITS", limits(m.py())?)?;
     m.add(
         "CONTROLLERS",
         quadsmc_controllers::ControllerSpec::NAMES.to_vec(),
@@ -76,4 +77,33 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
     Ok(())
+}
+
+/// The bounded quantities and their maxima (`quadsmc_env::limits`), for docs and tests.
+fn limits(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
+    use quadsmc_env::limits::*;
+    let d = pyo3::types::PyDict::new(py);
+    for (k, v) in [
+        ("MAX_PHYSICS_HZ", MAX_PHYSICS_HZ),
+        ("MIN_PHYSICS_HZ", MIN_PHYSICS_HZ),
+        ("MAX_SUBSTEPS", MAX_SUBSTEPS as f64),
+        ("MAX_EPISODE_STEPS", MAX_EPISODE_STEPS),
+        ("MAX_NUM_ENVS", MAX_NUM_ENVS as f64),
+        ("MAX_PATH_POINTS", MAX_PATH_POINTS as f64),
+        ("MAX_FLIGHT_STEPS", MAX_FLIGHT_STEPS),
+        ("MAX_FLIGHT_SAMPLES", MAX_FLIGHT_SAMPLES),
+        ("MAX_BATCH_FLIGHTS", MAX_BATCH_FLIGHTS as f64),
+        ("MAX_BATCH_STEPS", MAX_BATCH_STEPS),
+        ("MAX_PARTICLES", MAX_PARTICLES as f64),
+        ("MAX_ITERATIONS", MAX_ITERATIONS as f64),
+        ("MAX_EVALUATIONS", MAX_EVALUATIONS),
+        ("MAX_THREADS", MAX_THREADS as f64),
+        ("MAX_OMEGA", MAX_OMEGA),
+        ("MAX_MOTOR_TIME_CONSTANT", MAX_MOTOR_TIME_CONSTANT),
+        ("MAX_NOISE_STD", MAX_NOISE_STD),
+        ("MAX_REFERENCE_ACCELERATION", MAX_REFERENCE_ACCELERATION),
+    ] {
+        d.set_item(k, v)?;
+    }
+    Ok(d)
 }

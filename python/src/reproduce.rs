@@ -10,7 +10,7 @@ use quadsmc_controllers::reproduce::{run, OrderedMap, ReproduceOptions, Series};
 use quadsmc_controllers::SmcGains;
 
 use crate::convert::to_py;
-use crate::error::{detached, Result};
+use crate::error::{interruptible, Result};
 use crate::flight::columns;
 
 /// A series as a dict of numpy arrays: `t` `(n,)`, `outputs`/`targets` `(n, 6)`,
@@ -87,7 +87,11 @@ pub fn reproduce<'py>(
         }
         opts.gains = m;
     }
-    let rep = detached(py, "reproduce()", || Ok(run(&opts)?))?;
+    let rep = interruptible(py, "reproduce()", |cancel| {
+        let mut opts = opts;
+        opts.cancel = cancel;
+        Ok(run(&opts)?)
+    })?;
     let summary = rep.results.summary();
     let results = to_py(py, &rep.results)?;
     let series = rep

@@ -11,7 +11,7 @@ use quadsmc_controllers::check_flight_size;
 use quadsmc_controllers::tuning::{ActuatorDemand, Cost, Observer, Progress, TuneOptions};
 
 use crate::convert::{scenario_from_py, to_py, type_error};
-use crate::error::{detached, Result};
+use crate::error::{detached, interruptible, Result};
 
 /// Reports to a Python callback `callback(event, info)`: `"evaluation"` (throttled) with the
 /// evaluations done, `"iteration"` with the iteration's record. An exception in the callback
@@ -223,7 +223,11 @@ pub fn tune<'py>(
         every: (particles / 10).max(1),
         error: Mutex::new(None),
     };
-    let result = detached(py, "tune()", || Ok(opts.run(&problem, &pso, &mut observer)));
+    let result = interruptible(py, "tune()", |cancel| {
+        let mut problem = problem.clone();
+        problem.flight.cancel = cancel;
+        Ok(opts.run(&problem, &pso, &mut observer))
+    });
     if let Some(e) = observer.error.lock().expect("not poisoned").take() {
         return Err(e.into());
     }

@@ -13,15 +13,19 @@ use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quadsmc_controllers::attitude_vec_env;
-use quadsmc_env::{StepInfo, VecEnv, ACT_DIM, OBS_DIM};
+use quadsmc_env::{Cancel, StepInfo, VecEnv, ACT_DIM, OBS_DIM};
 
 use crate::convert::{read_action, seed_from_py};
 use crate::envs::{reference_path, state_dict, PyEnvConfig};
-use crate::error::{detached, guard, Error, Result};
+use crate::error::{detached, guard, interruptible, Error, Result};
+
+/// Physics steps (envs × substeps) from which a vector step watches for Ctrl-C (below it a step
+/// takes milliseconds at most and a watcher thread would cost more than the step).
+const INTERRUPTIBLE_STEPS: usize = 20_000;
 
 /// Most envs one vector env holds: each is a rapier world; far more would exhaust memory (and a
 /// failed allocation aborts instead of raising).
-pub const MAX_ENVS: usize = 1 << 16;
+pub const MAX_ENVS: usize = quadsmc_env::limits::MAX_NUM_ENVS;
 
 /// What `VecEnv.step` returns.
 type StepOut<'py> = (
@@ -199,6 +203,12 @@ impl PyVecEnv {
         let pool = match num_threads {
             None => None,
             Some(0) => return Err(Error::value("num_threads must be >= 1, got 0")),
+            Some(k) if k > quadsmc_env::limits::MAX_THREADS => {
+                return Err(Error::value(format!(
+                    "num_threads must be <= {}, got {k}",
+                    quadsmc_env::limits::MAX_THREADS
+                )))
+            }
             Some(k) => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(k)
@@ -297,17 +307,25 @@ impl PyVecEnv {
             )
             .into());
         }
+        let physics_steps = n * self.venv.envs()[0].config().substeps;
         let venv = &mut self.venv;
         let pool = &self.pool;
         let acts = &self.actions;
-        detached(py, "VecEnv.step()", || {
+        let mut run = |cancel| -> Result<()> {
             match pool {
-                Some(p) => p.install(|| venv.step(acts)),
-                None => venv.step(acts),
+                Some(p) => p.install(|| venv.step_cancellable(acts, cancel)),
+                None => venv.step_cancellable(acts, cancel),
             }?;
             Ok(())
-        })
-        .inspect_err(|e| self.poisoned |= e.is_panic())?;
+        };
+        // A step of many envs × many substeps can take seconds: watch for Ctrl-C then (an
+        // interrupted step leaves the envs mixed, so the vector env needs a reset).
+        let stepped = if physics_steps >= INTERRUPTIBLE_STEPS {
+            interruptible(py, "VecEnv.step()", run)
+        } else {
+            detached(py, "VecEnv.step()", || run(Cancel::never()))
+        };
+        stepped.inspect_err(|e| self.poisoned |= e.is_panic())?;
         let v = &self.venv;
         let obs = PyArray1::from_slice(py, v.obs()).reshape([n, OBS_DIM])?;
         let rewards = PyArray1::from_slice(py, v.rewards());

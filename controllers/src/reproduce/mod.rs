@@ -144,6 +144,10 @@ pub struct ReproduceOptions {
     pub convergence: bool,
     /// How the errors are scored (ISE, MSE, step figures, chattering).
     pub metrics: MetricOptions,
+    /// Polled between flights and inside the simulator flights: a cancelled run returns
+    /// [`ControlError::Interrupted`]. Never serialised.
+    #[serde(skip)]
+    pub cancel: quadsmc_env::Cancel,
 }
 
 impl Default for ReproduceOptions {
@@ -166,6 +170,7 @@ impl Default for ReproduceOptions {
             series: true,
             convergence: true,
             metrics: MetricOptions::default(),
+            cancel: quadsmc_env::Cancel::never(),
         }
     }
 }
@@ -412,6 +417,7 @@ fn fly_job(
                 stop: job.setup.stop,
                 seed: opts.seed,
                 record: Record::Every(SERIES_EVERY),
+                cancel: opts.cancel,
                 ..Default::default()
             },
         }
@@ -472,7 +478,14 @@ fn fly_job(
 type Flown = Vec<(FlightResult, Option<Series>)>;
 
 fn fly_all(jobs: &[Job], opts: &ReproduceOptions, sim: &SimConfig) -> Result<Flown, ControlError> {
-    jobs.par_iter().map(|j| fly_job(j, opts, sim)).collect()
+    jobs.par_iter()
+        .map(|j| {
+            if opts.cancel.is_cancelled() {
+                return Err(ControlError::Interrupted);
+            }
+            fly_job(j, opts, sim)
+        })
+        .collect()
 }
 
 /// The flights of each set-up, grouped by set-up name, scenarios and controllers in job order.

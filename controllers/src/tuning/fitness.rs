@@ -200,6 +200,11 @@ impl TuningProblem {
         self.cost.validate()?;
         self.penalty.validate()?;
         self.flight.validate()?;
+        // At least one physics step: an empty flight would cost nothing (a free lunch).
+        crate::runner::flight_steps(
+            self.flight.duration.unwrap_or(self.scenario.duration),
+            self.sim.physics_dt,
+        )?;
         self.metrics.validate()?;
         self.cascade.validate()?;
         let sim = Simulator::new(self.sim, self.scenario.clone())?;
@@ -209,6 +214,15 @@ impl TuningProblem {
             cascade: self.cascade,
         }
         .build(sim.nominal_params(), &self.scenario, output)?;
+        Ok(())
+    }
+
+    /// [`ControlError::Interrupted`](crate::ControlError::Interrupted) once the flights'
+    /// cancellation token (`flight.cancel`) is cancelled: the run stops after the batch.
+    pub fn check_cancelled(&self) -> Result<(), TuningError> {
+        if self.flight.cancel.is_cancelled() {
+            return Err(crate::ControlError::Interrupted.into());
+        }
         Ok(())
     }
 

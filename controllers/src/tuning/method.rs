@@ -266,6 +266,7 @@ impl<'a, O: Observer> Tracker<'a, O> {
             return Ok(None);
         }
         let evals = pso::evaluate_parallel(xs, &*self.observer, |x| stage.evaluate(x));
+        stage.check_cancelled()?;
         self.evaluations += xs.len();
         if let Some(Outcome::Infeasible { reason }) = evals
             .iter()

@@ -221,6 +221,7 @@ pub fn tune<O: Observer>(
     let mut last_infeasible = None;
     let result = pso::run(pso, observer, |positions, obs| {
         let evals = pso::evaluate_parallel(positions, obs, |x| problem.evaluate(x));
+        problem.check_cancelled()?;
         let failed = evals.iter().filter(|e| e.failed()).count();
         if let Some(Outcome::Infeasible { reason }) = evals
             .iter()

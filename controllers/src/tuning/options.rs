@@ -114,8 +114,8 @@ impl TuneOptions {
     /// The validated problem and PSO settings for `scenario`; the error names the offending
     /// option.
     pub fn build(&self, scenario: Scenario) -> Result<(TuningProblem, PsoConfig), TuningError> {
-        if self.threads == Some(0) {
-            return Err(TuningError::invalid("threads", "must be >= 1, got 0"));
+        if let Some(t) = self.threads {
+            quadsmc_env::limits::count("threads", t, quadsmc_env::limits::MAX_THREADS)?;
         }
         let law = self.controller;
         let mut problem = TuningProblem::paper(law, scenario, self.backend);

@@ -158,6 +158,20 @@ impl PsoConfig {
                 "must be at least 1, got 0",
             ));
         }
+        {
+            use quadsmc_env::limits::{at_most, MAX_EVALUATIONS, MAX_ITERATIONS, MAX_PARTICLES};
+            at_most("particles", self.particles, MAX_PARTICLES)?;
+            at_most("iterations", self.iterations, MAX_ITERATIONS)?;
+            let flights = self.particles as f64 * self.iterations as f64;
+            if flights > MAX_EVALUATIONS {
+                return Err(TuningError::invalid(
+                    "iterations",
+                    format!(
+                        "particles × iterations = {flights:e} evaluations, more than {MAX_EVALUATIONS:e}"
+                    ),
+                ));
+            }
+        }
         if self.bounds.is_empty() {
             return Err(TuningError::invalid(
                 "bounds",

@@ -149,11 +149,7 @@ impl RewardWeights {
                     + self.tilt * tilt
                     + self.control * du)
         };
-        if reward.is_finite() {
-            reward
-        } else {
-            -self.crash
-        }
+        reward
     }
 }
 
@@ -227,11 +223,26 @@ impl EnvConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.scenario.validate()?;
         self.sim.validate()?;
-        if self.substeps == 0 {
-            return Err(ConfigError::invalid("substeps", "must be >= 1"));
-        }
+        crate::limits::count("substeps", self.substeps, crate::limits::MAX_SUBSTEPS)?;
         if let Some(s) = self.episode_seconds {
             positive("episode_seconds", s)?;
+        }
+        let seconds = self.episode_seconds.unwrap_or(self.scenario.duration);
+        let steps = seconds / self.control_dt();
+        let field = if self.episode_seconds.is_some() {
+            "episode_seconds"
+        } else {
+            "scenario.duration"
+        };
+        if !(steps <= crate::limits::MAX_EPISODE_STEPS) {
+            return Err(ConfigError::invalid(
+                field,
+                format!(
+                    "{seconds} s is {steps:e} control steps of {} s, more than {:e}",
+                    self.control_dt(),
+                    crate::limits::MAX_EPISODE_STEPS
+                ),
+            ));
         }
         self.termination.validate()?;
         self.reward.validate()?;
@@ -260,10 +271,22 @@ impl EnvConfig {
         Ok(positive("max_tilt_command", self.max_tilt_command)?)
     }
 
-    /// Episode length in environment steps.
+    /// Episode length in environment steps: the episode's seconds over the control period,
+    /// rounded to the nearest whole step and at least one (so an episode always lasts
+    /// `max_steps × control_dt`, which [`episode_rounding`](Self::episode_rounding) reports
+    /// when it differs from the seconds asked for).
     pub fn max_steps(&self) -> u64 {
         let seconds = self.episode_seconds.unwrap_or(self.scenario.duration);
         (seconds / self.control_dt()).round().max(1.0) as u64
+    }
+
+    /// How far the episode's length (`max_steps × control_dt`) is from the seconds asked
+    /// for, s (positive: longer), when it is not a whole number of control steps.
+    pub fn episode_rounding(&self) -> Option<f64> {
+        let seconds = self.episode_seconds.unwrap_or(self.scenario.duration);
+        let flown = self.max_steps() as f64 * self.control_dt();
+        let diff = flown - seconds;
+        (diff.abs() > 1e-9 * seconds.max(self.control_dt())).then_some(diff)
     }
 
     /// Control period (one environment step), s.

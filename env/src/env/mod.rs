@@ -29,7 +29,6 @@ use crate::actuator::Command;
 use crate::error::{ConfigError, StepError};
 use crate::mixer::RotorMixer;
 use crate::params::QuadParams;
-use crate::reference::RefPoint;
 use crate::sim::Simulator;
 use action::Actuation;
 use episode::tracking_errors;
@@ -190,20 +189,31 @@ impl QuadEnv {
         self.steps += 1;
         let truth = self.sim.truth();
         let r = self.sim.reference();
+        let m = self.sim.measure();
+        // A non-finite reference or (noisy) measurement ends the episode like a diverged state:
+        // a learner never sees a NaN, nor a placeholder without `terminated`.
+        if end.is_none() && !(r.is_finite() && m.is_finite()) {
+            end = Some(EndReason::NonFinite);
+        }
         let control_dt = self.config.control_dt();
-        let errors = if truth.is_finite() {
+        let errors = if truth.is_finite() && r.is_finite() {
             tracking_errors(&truth, &r)
         } else {
             [f64::NAN; 4]
         };
-        let terminated = end.is_some();
-        let reward = self.config.reward.reward(
+        let mut reward = self.config.reward.reward(
             (&truth, &r, &errors),
             &a,
             &self.hover_action,
             control_dt,
-            terminated,
+            end.is_some(),
         );
+        if !reward.is_finite() {
+            // Huge but finite errors can overflow the squared sum: the episode ends here.
+            end = Some(EndReason::NonFinite);
+            reward = -self.config.reward.crash;
+        }
+        let terminated = end.is_some();
         self.stats
             .record(self.steps, control_dt, &errors, reward, terminated);
         let truncated = !terminated && self.steps >= self.max_steps;
@@ -211,7 +221,11 @@ impl QuadEnv {
             end = Some(EndReason::TimeLimit);
         }
         self.ended = end;
-        self.last_obs = self.observe(&r);
+        self.last_obs = if terminated && !(m.is_finite() && r.is_finite()) {
+            [0.0; OBS_DIM]
+        } else {
+            observation(&m, &r)
+        };
         Ok(StepResult {
             obs: self.last_obs,
             reward,
@@ -252,17 +266,6 @@ impl QuadEnv {
             }
         }
         None
-    }
-
-    /// The observation now against reference `r`; a diverged state gives a finite placeholder
-    /// (zeros) so no NaN reaches a learner (the episode has ended with `non_finite`).
-    fn observe(&mut self, r: &RefPoint) -> [f32; OBS_DIM] {
-        let m = self.sim.measure();
-        if m.is_finite() {
-            observation(&m, r)
-        } else {
-            [0.0; OBS_DIM]
-        }
     }
 
     /// The true tracking errors `[x, y, z, ψ]` now (ψ continuous), as `info.errors` reports them.

@@ -1,0 +1,118 @@
+"""Argument types of the ``quadsmc`` command (argparse ``type=`` functions) and its atomic
+writes: every bad argument is a one-line usage error before any work starts, and every output
+path is checked writable before the flights run (docs/LIMITS.md)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Callable, Union
+
+
+def _int(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def non_negative_int(text: str) -> int:
+    """An integer in ``[0, 2**64)`` (seeds)."""
+    v = _int(text)
+    if not 0 <= v < 2**64:
+        raise argparse.ArgumentTypeError(f"must be in [0, 2**64), got {v}")
+    return v
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (counts)."""
+    v = _int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def finite_float(text: str) -> float:
+    """A finite real number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    """A finite real number > 0."""
+    v = finite_float(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def list_of(item: Callable[[str], int]) -> Callable[[str], list[int]]:
+    """A comma-separated list of ``item``s."""
+
+    def parse(text: str) -> list[int]:
+        parts = [p.strip() for p in text.split(",")]
+        if not all(parts):
+            raise argparse.ArgumentTypeError(f"expected a comma-separated list, got {text!r}")
+        return [item(p) for p in parts]
+
+    return parse
+
+
+def _writable_parent(p: Path) -> None:
+    ancestor = p.parent.absolute()
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise argparse.ArgumentTypeError(f"cannot write {str(p)!r}: {str(ancestor)!r} is a file")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot write {str(p)!r}: {str(ancestor)!r} is read-only")
+
+
+def writable_file(text: str) -> str:
+    """A file path that can be written (not a directory, not under a file, in a writable
+    directory; missing directories are created when it is written)."""
+    p = Path(text)
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"cannot write {text!r}: it is a directory")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise argparse.ArgumentTypeError(f"cannot write {text!r}: it is read-only")
+    _writable_parent(p)
+    return text
+
+
+def writable_dir(text: str) -> str:
+    """A directory that exists and is writable, or can be created."""
+    p = Path(text)
+    if p.exists():
+        if not p.is_dir():
+            raise argparse.ArgumentTypeError(f"cannot write into {text!r}: it is a file")
+        if not os.access(p, os.W_OK | os.X_OK):
+            raise argparse.ArgumentTypeError(f"cannot write into {text!r}: it is read-only")
+    else:
+        _writable_parent(p)
+    return text
+
+
+def write_atomic(path: Union[str, Path], data: Union[str, bytes]) -> Path:
+    """Writes ``data`` to ``path`` through a temporary file in the same directory and a rename,
+    so a reader never sees half a file and a failed write leaves the old one."""
+    p = Path(path)
+    if p.parent != Path():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return p
