@@ -49,7 +49,25 @@ pub fn from_dict<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> Res
         )));
     }
     let text = to_json(obj, what)?;
-    serde_json::from_str(&text).map_err(|e| Error::invalid(what, e))
+    serde_json::from_str(&text).map_err(|e| {
+        // serde_json names the position, not the field (a 3-element pair says "trailing
+        // characters"): name the key the error is in.
+        let field = match key_before(&text, e.column()) {
+            Some(k) if e.line() == 1 && !e.to_string().contains(&format!("`{k}`")) => {
+                format!("{what}.{k}")
+            }
+            _ => what.to_string(),
+        };
+        Error::invalid(&field, e)
+    })
+}
+
+/// The last object key that starts before `column` (1-based) of one-line JSON `text`.
+fn key_before(text: &str, column: usize) -> Option<String> {
+    let head = text.get(..column.min(text.len()))?;
+    let end = head.rfind("\":")?;
+    let start = head[..end].rfind('"')?;
+    Some(head[start + 1..end].to_string())
 }
 
 /// A serde value as a Python object (through JSON).

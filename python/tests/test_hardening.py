@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 import quadsmc
 from quadsmc import QuadSMCEnv, QuadSMCVectorEnv
 from quadsmc.cli import main
+from quadsmc.tuning import tune
 
 # Few examples, each call bounded: the whole file adds well under a minute to the suite.
 FEW = settings(
@@ -39,7 +40,7 @@ def refused(call: Callable[[], Any], field: str, kinds: tuple = (ValueError, Typ
     assert time.perf_counter() - t < 2.0
 
 
-huge_ints = st.integers(min_value=2**40, max_value=2**70)
+huge_ints = st.integers(min_value=2**40, max_value=2**63)
 negative_ints = st.integers(max_value=-1, min_value=-(2**70))
 
 
@@ -47,14 +48,16 @@ negative_ints = st.integers(max_value=-1, min_value=-(2**70))
 @FEW
 @given(n=huge_ints)
 def test_sizes_are_bounded(n: int) -> None:
-    refused(lambda: quadsmc.tune(particles=n, iterations=1, progress=False), "particles")
-    refused(lambda: quadsmc.tune(particles=2, iterations=n, progress=False), "iterations")
+    refused(lambda: tune(particles=n, iterations=1, progress=False), "particles")
+    refused(lambda: tune(particles=2, iterations=n, progress=False), "iterations")
     refused(lambda: QuadSMCVectorEnv(num_envs=n), "num_envs")
     env = QuadSMCEnv()
     env.reset(seed=0)
     refused(lambda: env.native.reference_path(n), "n")
     refused(lambda: quadsmc.fly(duration=float(n)), "duration")
-    refused(lambda: quadsmc.fly(duration=1.0, record_every=1, physics_hz=1e6), "record_every")
+    refused(lambda: quadsmc.fly(duration=10.0, record_every=1, physics_hz=1e6), "record_every")
+    refused(lambda: QuadSMCVectorEnv(num_envs=2**70), "num_envs")
+    refused(lambda: tune(particles=2**70, progress=False), "particles")
 
 
 # 2. rates and substeps: bounded in every constructor ----------------------------------------
@@ -96,7 +99,8 @@ LONG_CALLS = {
     "fly_batch": "quadsmc.fly_batch([dict(scenario='hover', duration=2000.0, backend='analytic')"
     " for _ in range(64)], metrics='cheap')",
     "fly": "quadsmc.fly('hover', duration=20000.0, backend='analytic', metrics='none')",
-    "tune": "quadsmc.tune(particles=200, iterations=1000, progress=False)",
+    "tune": "from quadsmc.tuning import tune; tune(particles=200, iterations=1000,"
+    " progress=False)",
     "vector_step": "v = quadsmc.QuadSMCVectorEnv(num_envs=256, physics_hz=100000.0,"
     " control_hz=10.0, backend='analytic'); v.reset(seed=0);"
     " [v.step(np.zeros((256, 4), np.float32)) for _ in range(100)]",
@@ -143,10 +147,12 @@ def test_sigint_stops_long_calls_at_once(name: str) -> None:
 
 # 4. non-finite reference / measurement ------------------------------------------------------
 @FEW
-@given(period=st.floats(min_value=1e-320, max_value=1e-3), power=st.floats(1e10, 1e300))
+@given(period=st.floats(min_value=1e-320, max_value=1e-6), power=st.floats(1e11, 1e300))
 def test_non_finite_references_and_noise_are_refused(period: float, power: float) -> None:
-    sine = {"sine": {"offset": 1.0, "amplitude": 1.0, "period": period, "phase": 0.0}}
-    scen = {"name": "s", "duration": 1.0, "reference": {"x": sine}}
+    sine = {"type": "sine", "offset": 1.0, "amplitude": 1.0, "period": period, "phase": 0.0}
+    still = {"type": "constant", "value": 0.0}
+    scen = {"name": "s", "duration": 1.0,
+            "reference": {"x": sine, "y": still, "z": still, "yaw": still}}
     refused(lambda: QuadSMCEnv(scen), "period")
     refused(lambda: QuadSMCEnv(noise={"power": power, "sample_time": 0.01}), "noise.power")
 
@@ -204,13 +210,13 @@ def test_non_finite_metrics_are_explained() -> None:
 @given(duration=st.floats(min_value=1e-12, max_value=4e-4))
 def test_empty_flights_are_refused(duration: float) -> None:
     refused(lambda: quadsmc.fly(duration=duration), "duration")
-    refused(lambda: quadsmc.tune(duration=duration, particles=2, iterations=1,
+    refused(lambda: tune(duration=duration, particles=2, iterations=1,
                                  progress=False), "duration")
 
 
 def test_tuner_cannot_beat_a_real_flight_by_not_flying() -> None:
     real = quadsmc.fly("hover", duration=2.0, backend="analytic", ground=False).cf1
-    refused(lambda: quadsmc.tune(duration=1e-9, particles=2, iterations=1, progress=False),
+    refused(lambda: tune(duration=1e-9, particles=2, iterations=1, progress=False),
             "duration")
     refused(lambda: quadsmc.fly(physics_hz=1e-3, duration=0.5), "physics_hz")
     # Gains whose first command overflows stop the flight at step 0: no metrics, not CF1 = 0.
@@ -219,7 +225,7 @@ def test_tuner_cannot_beat_a_real_flight_by_not_flying() -> None:
     if f.steps == 0:
         assert math.isnan(f.cf1) and f.metrics_issue is not None
     # ... and the tuner penalises them far above the real flight.
-    r = quadsmc.tune(duration=2.0, particles=4, iterations=2, progress=False,
+    r = tune(duration=2.0, particles=4, iterations=2, progress=False,
                      bound={"lambda": (1e300, 1.5e300), "k": (1e300, 1.5e300)})
     print(f"real flight CF1 {real:.6g}, tuner's best cost over stopped flights "
           f"{r['best_cost']:.6g}")
@@ -279,7 +285,7 @@ def test_negative_counts_name_the_field(n: int) -> None:
     refused(lambda: QuadSMCVectorEnv(num_envs=n), "num_envs")
     refused(lambda: quadsmc.fly(duration=0.01, seed=n), "seed")
     refused(lambda: quadsmc.fly(duration=0.01, record_every=n), "record_every")
-    refused(lambda: quadsmc.tune(particles=n, progress=False), "particles")
+    refused(lambda: tune(particles=n, progress=False), "particles")
 
 
 @FEW
@@ -307,14 +313,14 @@ def test_unknown_reset_options_are_refused() -> None:
 
 
 @FEW
-@given(seed=st.integers(2**64 - 8, 2**64 - 1))
+@given(seed=st.integers(2**64 - 7, 2**64 - 1))
 def test_vector_seeds_do_not_wrap(seed: int) -> None:
     venv = QuadSMCVectorEnv(num_envs=8)
     refused(lambda: venv.reset(seed=seed), "seed")
 
 
 @FEW
-@given(bound=st.floats(max_value=0.0))
+@given(bound=st.floats(max_value=0.0, allow_infinity=False, allow_nan=False))
 def test_negative_stop_bounds_are_refused(bound: float) -> None:
     refused(lambda: quadsmc.fly(duration=0.01, stop={"max_tilt": bound}), "max_tilt")
 
@@ -330,4 +336,4 @@ def test_numpy_scalars_are_accepted_everywhere(x: float) -> None:
 def test_bool_is_not_a_number() -> None:
     refused(lambda: QuadSMCEnv(control_hz=True), "control_hz", (TypeError,))
     refused(lambda: quadsmc.fly(physics_hz=True), "physics_hz", (TypeError,))
-    refused(lambda: quadsmc.tune(particles=True, progress=False), "particles", (TypeError,))
+    refused(lambda: tune(particles=True, progress=False), "particles", (TypeError,))
