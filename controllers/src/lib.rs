@@ -60,8 +60,8 @@ pub use reaching::{
     SmoothSignLaw,
 };
 pub use runner::{
-    check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim, Flight, FlightJob, FlightOptions,
-    Record, Signals, StopConditions, StopReason,
+    check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim,
+    Flight, FlightJob, FlightOptions, Record, Signals, StopConditions, StopReason,
 };
 pub use se3::{Se3Controller, Se3Gains};
 pub use smc::{SlidingModeController, SmcBuilder, SmcChannel, SmcDiagnostics};

@@ -7,7 +7,8 @@
 
 use quadsmc_env::limits::{at_most, count, MAX_BATCH_FLIGHTS, MAX_BATCH_STEPS, MAX_SUBSTEPS};
 use quadsmc_env::{
-    ActuatorMode, Cancel, BackendKind, Measurement, RefPoint, Scenario, SimConfig, Simulator, Wrench,
+    ActuatorMode, BackendKind, Cancel, Measurement, RefPoint, Scenario, SimConfig, Simulator,
+    Wrench,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -48,7 +49,10 @@ impl StopConditions {
             if v > 0.0 {
                 Ok(())
             } else {
-                Err(ControlError::invalid(field, format!("must be > 0, got {v}")))
+                Err(ControlError::invalid(
+                    field,
+                    format!("must be > 0, got {v}"),
+                ))
             }
         };
         if let Some(b) = &self.max_abs_error {
@@ -584,7 +588,9 @@ pub fn check_batch_size(jobs: &[FlightJob]) -> Result<(), ControlError> {
     let mut total = 0.0;
     for (i, job) in jobs.iter().enumerate() {
         job.check_size().map_err(|e| match e {
-            ControlError::Invalid(f) => ControlError::invalid(format!("jobs[{i}].{}", f.field), f.reason),
+            ControlError::Invalid(f) => {
+                ControlError::invalid(format!("jobs[{i}].{}", f.field), f.reason)
+            }
             e => e,
         })?;
         total += job.options.duration.unwrap_or(job.scenario.duration) / job.sim.physics_dt;

@@ -61,7 +61,11 @@ proptest! {
 #[test]
 fn no_free_lunch_for_the_tuner() {
     let scenario = Scenario::preset("hover").unwrap();
-    let mut problem = TuningProblem::paper(LawKind::ModifiedExponential, scenario, BackendKind::Analytic);
+    let mut problem = TuningProblem::paper(
+        LawKind::ModifiedExponential,
+        scenario,
+        BackendKind::Analytic,
+    );
     problem.flight.duration = Some(2.0);
     let real = problem.evaluate_gains(&SmcGains::paper(LawKind::ModifiedExponential));
     assert!(matches!(real.outcome, Outcome::Finished { .. }), "{real:?}");
@@ -81,7 +85,10 @@ fn no_free_lunch_for_the_tuner() {
     // A physics rate so low that the flight has no step.
     opts.duration = None;
     let mut slow = problem.clone();
-    slow.sim = SimConfig { physics_dt: 0.9, ..slow.sim };
+    slow.sim = SimConfig {
+        physics_dt: 0.9,
+        ..slow.sim
+    };
     slow.flight.duration = Some(0.4);
     assert!(slow.validate().is_err());
 
@@ -89,15 +96,25 @@ fn no_free_lunch_for_the_tuner() {
     let mut stopped = problem.clone();
     stopped.flight.stop.max_abs_error = Some([1e-12; 6]);
     let first = stopped.evaluate_gains(&SmcGains::paper(LawKind::ModifiedExponential));
-    assert!(matches!(first.outcome, Outcome::Diverged { time, .. } if time == 0.0), "{first:?}");
-    println!("real flight cost {:.6}, stopped-at-step-0 cost {:.3e}", real.cost, first.cost);
+    assert!(
+        matches!(first.outcome, Outcome::Diverged { time, .. } if time == 0.0),
+        "{first:?}"
+    );
+    println!(
+        "real flight cost {:.6}, stopped-at-step-0 cost {:.3e}",
+        real.cost, first.cost
+    );
     assert!(first.cost > real.cost);
-    let r = tune(&stopped, &{
-        let mut p = stopped.pso_config(1);
-        p.particles = 4;
-        p.iterations = 2;
-        p
-    }, &mut ())
+    let r = tune(
+        &stopped,
+        &{
+            let mut p = stopped.pso_config(1);
+            p.particles = 4;
+            p.iterations = 2;
+            p
+        },
+        &mut (),
+    )
     .unwrap();
     assert!(r.best_cost > real.cost, "{} <= {}", r.best_cost, real.cost);
 }
@@ -114,8 +131,14 @@ fn cancelled_calls_stop_at_once() {
     scope.cancel();
     let t = Instant::now();
     let out = fly_batch(&jobs);
-    assert!(out.iter().all(|r| matches!(r, Err(ControlError::Interrupted))));
-    assert!(t.elapsed() < Duration::from_millis(500), "{:?}", t.elapsed());
+    assert!(out
+        .iter()
+        .all(|r| matches!(r, Err(ControlError::Interrupted))));
+    assert!(
+        t.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        t.elapsed()
+    );
 
     let mut problem = TuningProblem::paper(
         LawKind::ModifiedExponential,

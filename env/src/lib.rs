@@ -30,8 +30,8 @@ pub mod params;
 pub mod plant;
 pub mod state;
 
-pub use cancel::{Cancel, CancelScope};
 pub use actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
+pub use cancel::{Cancel, CancelScope};
 pub use dynamics::{loads, Loads, PlantInput};
 pub use error::{ConfigError, FieldError, StepError};
 pub use mixer::{RotorMixer, Wrench};

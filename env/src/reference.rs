@@ -112,7 +112,10 @@ impl Signal {
                 finite(&format!("{field}.amplitude"), *amplitude)?;
                 positive(&format!("{field}.period"), *period)?;
                 finite(&format!("{field}.phase"), *phase)?;
-                finite(&format!("{field}.offset + amplitude"), offset.abs() + amplitude.abs())?;
+                finite(
+                    &format!("{field}.offset + amplitude"),
+                    offset.abs() + amplitude.abs(),
+                )?;
                 // The closed-form derivatives scale with ω = 2π/T: a tiny period makes them
                 // (and then the observation) overflow.
                 let w = std::f64::consts::TAU / period;
@@ -144,7 +147,8 @@ impl Signal {
                             "times must be strictly increasing",
                         ));
                     }
-                    if i > 0 && !((p[1] - points[i - 1][1]) / (p[0] - points[i - 1][0])).is_finite() {
+                    if i > 0 && !((p[1] - points[i - 1][1]) / (p[0] - points[i - 1][0])).is_finite()
+                    {
                         return Err(ConfigError::invalid(
                             format!("{field}.points[{i}]"),
                             "the slope from the previous point is not finite (times too close)",

@@ -2,8 +2,8 @@
 
 use rayon::prelude::*;
 
-use crate::env::{AttitudeLoop, EnvConfig, QuadEnv, StepInfo, ACT_DIM, OBS_DIM};
 use crate::cancel::Cancel;
+use crate::env::{AttitudeLoop, EnvConfig, QuadEnv, StepInfo, ACT_DIM, OBS_DIM};
 use crate::error::{ConfigError, StepError};
 
 /// One env's slice of the vector env's buffers, as rayon's zips hand it over.

@@ -13,7 +13,11 @@ use quadsmc_env::*;
 fn quick<T>(what: &str, f: impl FnOnce() -> T) -> T {
     let t = Instant::now();
     let out = f();
-    assert!(t.elapsed() < Duration::from_secs(2), "{what} took {:?}", t.elapsed());
+    assert!(
+        t.elapsed() < Duration::from_secs(2),
+        "{what} took {:?}",
+        t.elapsed()
+    );
     out
 }
 

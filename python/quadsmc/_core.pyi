@@ -15,6 +15,7 @@ __all__ = [
     "CONTROLLERS",
     "ENV_CHANNELS",
     "ENV_KEYWORDS",
+    "LIMITS",
     "OBS_DIM",
     "PARAM_NAMES",
     "SCENARIOS",

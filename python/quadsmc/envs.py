@@ -177,7 +177,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     "altitude": [min, max]}``.
 
     *Truncation*: after ``episode_seconds`` (the scenario's duration, 20 s for the presets:
-    2000 steps at 100 Hz), rounded to whole control steps (with a warning when that changes it). The env truncates by itself; it is registered without a ``TimeLimit``.
+    2000 steps at 100 Hz), rounded to whole control steps (with a warning when that changes
+    it). The env truncates by itself; it is registered without a ``TimeLimit``.
 
     Stepping before ``reset()`` or after the episode ended raises ``ValueError``.
 

@@ -53,7 +53,12 @@ pub fn from_dict<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> Res
         // serde_json names the position, not the field (a 3-element pair says "trailing
         // characters"): name the key the error is in.
         let field = match key_before(&text, e.column()) {
-            Some(k) if e.line() == 1 && !e.to_string().contains(&format!("`{k}`")) => {
+            // A missing field is reported at the object's end, after some other key.
+            Some(k)
+                if e.line() == 1
+                    && !e.to_string().starts_with("missing field")
+                    && !e.to_string().contains(&format!("`{k}`")) =>
+            {
                 format!("{what}.{k}")
             }
             _ => what.to_string(),

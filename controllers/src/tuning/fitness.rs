@@ -200,14 +200,14 @@ impl TuningProblem {
         self.cost.validate()?;
         self.penalty.validate()?;
         self.flight.validate()?;
+        self.metrics.validate()?;
+        self.cascade.validate()?;
+        let sim = Simulator::new(self.sim, self.scenario.clone())?;
         // At least one physics step: an empty flight would cost nothing (a free lunch).
         crate::runner::flight_steps(
             self.flight.duration.unwrap_or(self.scenario.duration),
             self.sim.physics_dt,
         )?;
-        self.metrics.validate()?;
-        self.cascade.validate()?;
-        let sim = Simulator::new(self.sim, self.scenario.clone())?;
         let output = self.output();
         ControllerSpec::Smc {
             gains: self.space.base.clone(),
