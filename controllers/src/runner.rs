@@ -342,7 +342,8 @@ pub fn fly(
     let mut reason = None;
     let mut steps = 0;
     for k in 0..n {
-        if k as u64 % Cancel::POLL_STEPS == 0 && opts.cancel.is_cancelled() {
+        // POLL_STEPS is a power of two (`is_multiple_of` is newer than the supported Rust).
+        if (k as u64 & (Cancel::POLL_STEPS - 1)) == 0 && opts.cancel.is_cancelled() {
             return Err(ControlError::Interrupted);
         }
         let truth = sim.truth();

@@ -34,7 +34,7 @@ pub struct Cancel {
 }
 
 impl Cancel {
-    /// Physics steps between two polls inside one flight or env step.
+    /// Physics steps between two polls inside one flight (a power of two).
     pub const POLL_STEPS: u64 = 1024;
 
     /// A token that is never cancelled.

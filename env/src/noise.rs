@@ -44,7 +44,7 @@ impl NoiseSpec {
         non_negative("noise.power", self.power)?;
         positive("noise.sample_time", self.sample_time)?;
         let std = self.std_dev();
-        if !(std <= crate::limits::MAX_NOISE_STD) {
+        if std.is_nan() || std > crate::limits::MAX_NOISE_STD {
             return Err(ConfigError::invalid(
                 "noise.power",
                 format!(

@@ -120,7 +120,10 @@ impl Signal {
                 // (and then the observation) overflow.
                 let w = std::f64::consts::TAU / period;
                 let accel = amplitude.abs() * w * w;
-                if !w.is_finite() || !(accel <= crate::limits::MAX_REFERENCE_ACCELERATION) {
+                if !w.is_finite()
+                    || accel.is_nan()
+                    || accel > crate::limits::MAX_REFERENCE_ACCELERATION
+                {
                     return Err(ConfigError::invalid(
                         format!("{field}.period"),
                         format!(

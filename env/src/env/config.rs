@@ -234,7 +234,7 @@ impl EnvConfig {
         } else {
             "scenario.duration"
         };
-        if !(steps <= crate::limits::MAX_EPISODE_STEPS) {
+        if steps.is_nan() || steps > crate::limits::MAX_EPISODE_STEPS {
             return Err(ConfigError::invalid(
                 field,
                 format!(
