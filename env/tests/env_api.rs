@@ -222,10 +222,11 @@ fn bad_configs_name_the_field() {
         ),
         (Box::new(|c| c.randomize = 1.5), "randomize"),
         (Box::new(|c| c.sim.actuator.omega_max = -5.0), "omega_max"),
-        // Valid alone, but randomisation could draw an infinite mass: refused up front.
+        // Valid alone, but randomisation could draw a mass past its maximum
+        // (`limits::MAX_PARAMS`, 10⁴ kg; before the limits: an infinite one): refused up front.
         (
             Box::new(|c| {
-                c.sim.nominal.m = 1.5e308;
+                c.sim.nominal.m = 9e3;
                 c.randomize = 0.5;
             }),
             "randomize",
