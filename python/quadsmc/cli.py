@@ -6,10 +6,20 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
+
+from quadsmc._cliargs import (
+    finite_float,
+    list_of,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    writable_dir,
+    writable_file,
+    write_atomic,
+)
 
 __all__ = ["main"]
 
@@ -23,10 +33,7 @@ def _json_default(o: Any) -> Any:
 
 
 def _write_json(path: str, data: Any) -> None:
-    p = Path(path)
-    if p.parent != Path():
-        p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(data, indent=2, default=_json_default))
+    p = write_atomic(path, json.dumps(data, indent=2, default=_json_default))
     print(f"wrote {p}")
 
 
@@ -75,6 +82,8 @@ def _cmd_fly(args: argparse.Namespace) -> int:
         print(_table(rows, ["channel", "ise", "mse", "iae", "max_abs", "final_abs"]))
         print(f"CF1 {m['cf1']:.6g}  CF2 {m['cf2']:.6g}  chattering index "
               f"{m.get('chattering_index', float('nan')):.4g}")
+        if flight.metrics_issue:
+            print(f"metrics {flight.metrics_issue}")
     if args.json:
         _write_json(args.json, flight.__dict__)
     if args.plot:
@@ -100,7 +109,11 @@ def _plot_flight(flight: Any, path: str) -> None:
     ax.set_ylabel("error")
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    write_atomic(path, buf.getvalue())
     print(f"wrote {path}")
 
 
@@ -230,11 +243,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     threads: list[Optional[int]] = [None]
     if args.threads:
-        threads = [None if t == "all" else int(t) for t in args.threads.split(",")]
+        try:
+            threads = [None if t == "all" else positive_int(t) for t in args.threads.split(",")]
+        except argparse.ArgumentTypeError as e:
+            raise ValueError(f"--threads: {e}") from None
     rows = run_bench(
         backends=args.backends.split(","),
-        substeps=[int(s) for s in args.substeps.split(",")],
-        num_envs=[int(n) for n in args.num_envs.split(",")],
+        substeps=args.substeps,
+        num_envs=args.num_envs,
         threads=threads,
         min_seconds=args.seconds if args.seconds is not None else 1.0,
         progress=not args.quiet,
@@ -346,18 +362,19 @@ def _parser() -> argparse.ArgumentParser:
                    help="plant: the rapier rigid body or the analytic RK4 integrator")
     f.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"],
                    help="wrench: ideal U1..U4; rotor_speeds: clamped rotor speeds")
-    f.add_argument("--physics-hz", type=float, default=1000.0,
+    f.add_argument("--physics-hz", type=positive_float, default=1000.0,
                    help="physics (and control) rate, Hz (default: 1000)")
-    f.add_argument("--duration", type=float, default=None,
+    f.add_argument("--duration", type=positive_float, default=None,
                    help="flight length, s (default: the scenario's)")
-    f.add_argument("--seed", type=int, default=0, help="measurement-noise seed (default: 0)")
-    f.add_argument("--json", default=None, help="write the flight (signals, metrics) here")
-    f.add_argument("--plot", default=None, help="write a PNG of the path and errors here")
+    f.add_argument("--seed", type=non_negative_int, default=0, help="measurement-noise seed (default: 0)")
+    f.add_argument("--json", type=writable_file, default=None, help="write the flight (signals, metrics) here")
+    f.add_argument("--plot", type=writable_file, default=None, help="write a PNG of the path and errors here")
     f.set_defaults(func=_cmd_fly)
 
     r = sub.add_parser("reproduce", help="fly the paper's comparison; write results.json, "
                        "figures and report.md")
-    r.add_argument("--out", default="out", help="output directory (default: out)")
+    r.add_argument("--out", type=writable_dir, default="out",
+                   help="output directory (default: out)")
     r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
     r.add_argument("--controllers", default="all",
                    help="'all' or a comma-separated list of smc, s-smc, ssf-smc, msmc, pid, se3")
@@ -367,7 +384,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="ideal: the wrench as commanded (the paper's); rotors: clamped speeds")
     r.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
-    r.add_argument("--tilt-limit", type=float, default=0.6,
+    r.add_argument("--tilt-limit", type=positive_float, default=0.6,
                    help="set-point clamp of the tilt-limited candidates, rad")
     r.add_argument("--no-variants", action="store_true",
                    help="only the main section (no simplified model, no boundary variant)")
@@ -375,11 +392,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="skip the study of hover at 1-10 kHz physics on both backends")
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
-    r.add_argument("--particles", type=int, default=200,
+    r.add_argument("--particles", type=positive_int, default=200,
                    help="swarm size of --tune (default: 200)")
-    r.add_argument("--iterations", type=int, default=50,
+    r.add_argument("--iterations", type=positive_int, default=50,
                    help="PSO iterations of --tune (default: 50)")
-    r.add_argument("--seed", type=int, default=0, help="noise and tuning seed (default: 0)")
+    r.add_argument("--seed", type=non_negative_int, default=0, help="noise and tuning seed (default: 0)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     r.set_defaults(func=_cmd_reproduce)
 
@@ -407,17 +424,17 @@ def _parser() -> argparse.ArgumentParser:
                         "set); 'paper' adds all eight; repeatable")
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
-    t.add_argument("--particles", type=int, default=200,
+    t.add_argument("--particles", type=positive_int, default=200,
                    help="swarm size (default: 200); every method flies at most "
                         "particles x iterations candidates")
-    t.add_argument("--iterations", type=int, default=50,
+    t.add_argument("--iterations", type=positive_int, default=50,
                    help="swarm iterations (default: 50)")
-    t.add_argument("--seed", type=int, default=0, help="search and noise seed (default: 0)")
-    t.add_argument("--duration", type=float, default=None, help="flight length, s")
+    t.add_argument("--seed", type=non_negative_int, default=0, help="search and noise seed (default: 0)")
+    t.add_argument("--duration", type=positive_float, default=None, help="flight length, s")
     t.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
-    t.add_argument("--lower", type=float, default=None, help="lower bound of every gain")
-    t.add_argument("--upper", type=float, default=None, help="upper bound of every gain")
+    t.add_argument("--lower", type=finite_float, default=None, help="lower bound of every gain")
+    t.add_argument("--upper", type=finite_float, default=None, help="upper bound of every gain")
     t.add_argument("--bound", action="append", default=[], metavar="NAME=LO:HI",
                    help="bounds of one gain or group (lambda, k, r), after --lower/--upper; "
                         "repeatable")
@@ -428,24 +445,24 @@ def _parser() -> argparse.ArgumentParser:
                    help="search: paper (the paper's PSO, default), auto (best cold start: "
                         "CMA-ES on log-scaled gains), log-pso, feasible-pso, staged, restarts, "
                         "cmaes")
-    t.add_argument("--threads", type=int, default=None,
+    t.add_argument("--threads", type=positive_int, default=None,
                    help="worker threads (default: one per core); results do not depend on it")
-    t.add_argument("--out", default=None, help="write the best gains (.json preset) here")
-    t.add_argument("--report", default=None, help="write the full report (.json) here")
+    t.add_argument("--out", type=writable_file, default=None, help="write the best gains (.json preset) here")
+    t.add_argument("--report", type=writable_file, default=None, help="write the full report (.json) here")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_tune)
 
     b = sub.add_parser("bench", help="steps per second of the env layers")
     b.add_argument("--backends", default="rapier,analytic",
                    help="comma-separated plants to measure (default: rapier,analytic)")
-    b.add_argument("--substeps", default="1,10",
+    b.add_argument("--substeps", type=list_of(positive_int), default=[1, 10],
                    help="comma-separated physics steps per env step (default: 1,10)")
-    b.add_argument("--num-envs", default="1,64,1024",
+    b.add_argument("--num-envs", type=list_of(positive_int), default=[1, 64, 1024],
                    help="comma-separated vector-env sizes (default: 1,64,1024)")
     b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
-    b.add_argument("--seconds", type=float, default=None,
+    b.add_argument("--seconds", type=positive_float, default=None,
                    help="time per measurement, s (default 1; with --peers 2, --quick 0.3)")
-    b.add_argument("--json", default=None, help="write the measurements (.json) here")
+    b.add_argument("--json", type=writable_file, default=None, help="write the measurements (.json) here")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.add_argument("--peers", action="store_true",
                    help="measure against RotorPy and PyFlyt side by side (docs/PERFORMANCE.md); "
@@ -455,7 +472,7 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--peer", default="rotorpy,pyflyt", help="with --peers: which peers")
     b.add_argument("--peer-num-envs", default=None,
                    help="with --peers: batched sizes (default 256,4096; --quick 256)")
-    b.add_argument("--repeats", type=int, default=None,
+    b.add_argument("--repeats", type=positive_int, default=None,
                    help="with --peers: alternating repeats, median kept (default 3)")
     b.add_argument("--install", action=argparse.BooleanOptionalAction, default=None,
                    help="with --peers: make missing peer venvs (default: yes, --quick: no)")
@@ -473,10 +490,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="hover: random start to random set-point; track: the paper's "
                          "references, randomised; all: both (default)")
     tr.add_argument("--out", default="runs/ppo", help="output directory")
-    tr.add_argument("--timesteps", type=int, default=None,
+    tr.add_argument("--timesteps", type=positive_int, default=None,
                     help="agent steps (default: the hyperparameter file's n_timesteps)")
-    tr.add_argument("--seed", type=int, default=0, help="training seed (default: 0)")
-    tr.add_argument("--n-envs", type=int, default=None,
+    tr.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default: 0)")
+    tr.add_argument("--n-envs", type=positive_int, default=None,
                     help="native vector envs (default: the hyperparameter file's n_envs)")
     tr.add_argument("--hyperparams", default=None,
                     help="rl-zoo3 YAML file (default: the package's hyperparams/<algo>.yml)")
@@ -486,9 +503,9 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS,
                     help="training plant (default analytic: rapier's force model by RK4, 20x "
                          "faster; evaluation flies rapier)")
-    tr.add_argument("--max-minutes", type=float, default=15.0,
+    tr.add_argument("--max-minutes", type=finite_float, default=15.0,
                     help="stop at this wall time (default 15; 0: no cap)")
-    tr.add_argument("--eval-every", type=int, default=250_000,
+    tr.add_argument("--eval-every", type=positive_int, default=250_000,
                     help="agent steps between learning-curve points")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.set_defaults(func=_cmd_train, argv=None)
@@ -500,8 +517,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="a quadsmc train output directory (repeatable; default: the shipped)")
     bm.add_argument("--train", action="store_true",
                     help="retrain the shipped policies first (into OUT/policies)")
-    bm.add_argument("--random", type=int, default=10, help="random set-point tasks")
-    bm.add_argument("--seed", type=int, default=0,
+    bm.add_argument("--random", type=non_negative_int, default=10, help="random set-point tasks")
+    bm.add_argument("--seed", type=non_negative_int, default=0,
                     help="seed of the random tasks and the noise (default: 0)")
     bm.add_argument("--rotor-gains", default=None,
                     help="SMC gains preset on the rotors (default: rotors if present, else paper)")
@@ -521,6 +538,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except (ValueError, TypeError, ImportError) as e:
         print(f"quadsmc {args.command}: {e}", file=sys.stderr)
         return 2
+    except OSError as e:
+        print(f"quadsmc {args.command}: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"quadsmc {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ import threading
 import time
 from typing import Any, Callable, Optional, Sequence, TypeVar
 
-from quadsmc import _core
+from quadsmc import _args, _core
 
 __all__ = ["tune"]
 
@@ -72,8 +72,8 @@ def tune(
     ``"rotor"`` (tilt-compensated thrust, tilt set-points clamped to 0.6 rad); by default the
     paper's for the wrench and ``"rotor"`` for rotor speeds.
     """
-    particles = 200 if particles is None else particles
-    iterations = 50 if iterations is None else iterations
+    particles = 200 if particles is None else _args.count("particles", particles)
+    iterations = 50 if iterations is None else _args.count("iterations", iterations)
     bar = None
     if progress:
         from tqdm import tqdm
@@ -90,7 +90,8 @@ def tune(
             callback(event, info)
 
     try:
-        return _core.tune(
+        return _args.call(
+            _core.tune,
             controller,
             scenario,
             backend=backend,

@@ -9,8 +9,14 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from quadsmc import _core
-from quadsmc.envs import action_space, check_seed, make_config, observation_space
+from quadsmc import _args, _core
+from quadsmc.envs import (
+    action_space,
+    check_options,
+    check_seed,
+    make_config,
+    observation_space,
+)
 
 __all__ = ["AUTORESET_NAMES", "QuadSMCVectorEnv", "to_autoreset_mode"]
 
@@ -119,8 +125,9 @@ class QuadSMCVectorEnv(VectorEnv):
                 f"the vector env renders only render_mode='rgb_array', got {render_mode!r}; "
                 "render a single QuadSMC-v0 env for a window"
             )
-        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool):
-            raise TypeError(f"num_envs must be an int, got {type(num_envs).__name__}")
+        num_envs = _args.count("num_envs", num_envs)
+        if num_threads is not None:
+            num_threads = _args.count("num_threads", num_threads)
         mode = to_autoreset_mode(autoreset_mode)
         self.config = make_config(**kwargs)
         self._kwargs = dict(kwargs)
@@ -161,6 +168,8 @@ class QuadSMCVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Resets every env (env ``i`` with ``seed + i``, or ``seed[i]`` for a list), or only
         those flagged by ``options["reset_mask"]``."""
+        # `reset_mask` is the one option (Gymnasium's); any other is refused, not ignored.
+        check_options({k: v for k, v in (options or {}).items() if k != "reset_mask"})
         mask = self._reset_mask(options)
         if isinstance(seed, (list, tuple)):
             seeds = [check_seed(s) for s in seed]
@@ -168,6 +177,11 @@ class QuadSMCVectorEnv(VectorEnv):
             obs, info = self._venv.reset(seeds=seeds, mask=mask)
         else:
             seed = check_seed(seed)
+            if seed is not None and seed + self.num_envs > 2**64:
+                raise ValueError(
+                    f"invalid value for `seed`: env i is reset with seed + i, and {seed} + "
+                    f"{self.num_envs - 1} is past 2**64 - 1 (pass a list of seeds instead)"
+                )
             super().reset(seed=seed)
             obs, info = self._venv.reset(seed, mask=mask)
         reset = np.ones(self.num_envs, bool) if mask is None else np.asarray(mask)

@@ -217,6 +217,8 @@ impl TuningProblem {
         let output = self.output();
         for scenario in self.scenarios() {
             let sim = Simulator::new(self.sim, scenario.clone())?;
+            // At least one physics step: an empty flight would cost nothing (a free lunch).
+            crate::runner::flight_steps(self.planned(scenario), self.sim.physics_dt)?;
             ControllerSpec::Smc {
                 gains: self.space.base.clone(),
                 cascade: self.cascade,
@@ -234,6 +236,15 @@ impl TuningProblem {
     /// The planned length of a flight of `scenario`, s.
     fn planned(&self, scenario: &Scenario) -> f64 {
         self.flight.duration.unwrap_or(scenario.duration)
+    }
+
+    /// [`ControlError::Interrupted`](crate::ControlError::Interrupted) once the flights'
+    /// cancellation token (`flight.cancel`) is cancelled: the run stops after the batch.
+    pub fn check_cancelled(&self) -> Result<(), TuningError> {
+        if self.flight.cancel.is_cancelled() {
+            return Err(crate::ControlError::Interrupted.into());
+        }
+        Ok(())
     }
 
     fn output(&self) -> crate::allocation::OutputMode {
