@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
@@ -366,9 +367,12 @@ def _parser() -> argparse.ArgumentParser:
                    help="physics (and control) rate, Hz (default: 1000)")
     f.add_argument("--duration", type=positive_float, default=None,
                    help="flight length, s (default: the scenario's)")
-    f.add_argument("--seed", type=non_negative_int, default=0, help="measurement-noise seed (default: 0)")
-    f.add_argument("--json", type=writable_file, default=None, help="write the flight (signals, metrics) here")
-    f.add_argument("--plot", type=writable_file, default=None, help="write a PNG of the path and errors here")
+    f.add_argument("--seed", type=non_negative_int, default=0,
+                   help="measurement-noise seed (default: 0)")
+    f.add_argument("--json", type=writable_file, default=None,
+                   help="write the flight (signals, metrics) here")
+    f.add_argument("--plot", type=writable_file, default=None,
+                   help="write a PNG of the path and errors here")
     f.set_defaults(func=_cmd_fly)
 
     r = sub.add_parser("reproduce", help="fly the paper's comparison; write results.json, "
@@ -396,7 +400,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="swarm size of --tune (default: 200)")
     r.add_argument("--iterations", type=positive_int, default=50,
                    help="PSO iterations of --tune (default: 50)")
-    r.add_argument("--seed", type=non_negative_int, default=0, help="noise and tuning seed (default: 0)")
+    r.add_argument("--seed", type=non_negative_int, default=0,
+                   help="noise and tuning seed (default: 0)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     r.set_defaults(func=_cmd_reproduce)
 
@@ -429,7 +434,8 @@ def _parser() -> argparse.ArgumentParser:
                         "particles x iterations candidates")
     t.add_argument("--iterations", type=positive_int, default=50,
                    help="swarm iterations (default: 50)")
-    t.add_argument("--seed", type=non_negative_int, default=0, help="search and noise seed (default: 0)")
+    t.add_argument("--seed", type=non_negative_int, default=0,
+                   help="search and noise seed (default: 0)")
     t.add_argument("--duration", type=positive_float, default=None, help="flight length, s")
     t.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
@@ -447,8 +453,10 @@ def _parser() -> argparse.ArgumentParser:
                         "cmaes")
     t.add_argument("--threads", type=positive_int, default=None,
                    help="worker threads (default: one per core); results do not depend on it")
-    t.add_argument("--out", type=writable_file, default=None, help="write the best gains (.json preset) here")
-    t.add_argument("--report", type=writable_file, default=None, help="write the full report (.json) here")
+    t.add_argument("--out", type=writable_file, default=None,
+                   help="write the best gains (.json preset) here")
+    t.add_argument("--report", type=writable_file, default=None,
+                   help="write the full report (.json) here")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_tune)
 
@@ -462,7 +470,8 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
     b.add_argument("--seconds", type=positive_float, default=None,
                    help="time per measurement, s (default 1; with --peers 2, --quick 0.3)")
-    b.add_argument("--json", type=writable_file, default=None, help="write the measurements (.json) here")
+    b.add_argument("--json", type=writable_file, default=None,
+                   help="write the measurements (.json) here")
     b.add_argument("--quiet", action="store_true", help="no progress bar")
     b.add_argument("--peers", action="store_true",
                    help="measure against RotorPy and PyFlyt side by side (docs/PERFORMANCE.md); "
