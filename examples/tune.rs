@@ -117,6 +117,18 @@ struct Args {
     method: String,
 }
 
+/// A `NAME=VALUE` option (`--fix`, `--param`).
+fn name_value(item: &str, flag: &str) -> Result<(String, f64), String> {
+    let (name, value) = item
+        .split_once('=')
+        .ok_or_else(|| format!("{flag} expects NAME=VALUE, got `{item}`"))?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| format!("{flag} {name}: `{value}` is not a number"))?;
+    Ok((name.trim().to_string(), value))
+}
+
 impl Args {
     /// The run's options: the flags given over `TuneOptions::default()`.
     fn options(&self) -> Result<TuneOptions, Box<dyn std::error::Error>> {
@@ -134,10 +146,8 @@ impl Args {
         o.omega_max = self.omega_max;
         o.motor_time_constant = self.motor_lag;
         for p in &self.param {
-            let bad = || format!("--param expects NAME=VALUE, got `{p}`");
-            let (name, value) = p.split_once('=').ok_or_else(bad)?;
-            let value: f64 = value.trim().parse().map_err(|_| bad())?;
-            o.params.insert(name.trim().to_string(), value);
+            let (name, value) = name_value(p, "--param")?;
+            o.params.insert(name, value);
         }
         o.extra_scenarios = self.extra_scenario.clone();
         o.cascade = self
@@ -170,14 +180,7 @@ impl Args {
             o.boundary = b.parse()?;
         }
         for f in &self.fix {
-            let (name, value) = f
-                .split_once('=')
-                .ok_or_else(|| format!("--fix expects NAME=VALUE, got `{f}`"))?;
-            let value: f64 = value
-                .trim()
-                .parse()
-                .map_err(|_| format!("--fix {name}: `{value}` is not a number"))?;
-            o.fix.push((name.trim().to_string(), value));
+            o.fix.push(name_value(f, "--fix")?);
         }
         o.warm_start = self.warm_start;
         o.method = self.method.parse()?;

@@ -2,6 +2,7 @@
 //! (docs/TUNING.md, "Rotor presets") fly every paper scenario to the end on the rapier plant
 //! with rotor-speed actuation, where Table 2's gains tip over.
 
+use quadsmc_controllers::tuning::ActuatorDemand;
 use quadsmc_controllers::*;
 use quadsmc_env::*;
 
@@ -42,12 +43,7 @@ fn final_position_error(f: &Flight) -> f64 {
 fn rotor_presets_fly_every_paper_scenario_on_clamped_rotors() {
     let specs: Vec<ControllerSpec> = LawKind::ALL.map(ControllerSpec::rotors).to_vec();
     for (controller, scenario, f) in flights(&specs, rotor_sim(false)) {
-        let peak = f
-            .signals
-            .rotor_speeds
-            .iter()
-            .flatten()
-            .fold(0.0f64, |m, w| m.max(*w));
+        let peak = ActuatorDemand::of_flight(&f, 400.0).rotor_peak;
         eprintln!(
             "{controller:8} {scenario:17} {:?} at {:5.2} s, final |e_pos| {:.4} m, peak rotor {peak:.0} rad/s",
             f.stop,

@@ -161,18 +161,24 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 # --- tune --------------------------------------------------------------------------------
+def _name_values(items: Sequence[str], flag: str) -> dict[str, float]:
+    """``NAME=VALUE`` options (``--fix``, ``--param``) as a dict, in the order given."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"{flag} expects NAME=VALUE, got {item!r}")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"{flag} {name}: {value!r} is not a number") from None
+    return out
+
+
 def _cmd_tune(args: argparse.Namespace) -> int:
     from quadsmc.tuning import tune
 
-    fix = {}
-    for item in args.fix:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--fix expects NAME=VALUE, got {item!r}")
-        try:
-            fix[name.strip()] = float(value)
-        except ValueError:
-            raise ValueError(f"--fix {name}: {value!r} is not a number") from None
+    fix = _name_values(args.fix, "--fix")
     bound = {}
     for item in args.bound:
         name, sep, rng = item.partition("=")
@@ -183,15 +189,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
             bound[name.strip()] = (float(lo), float(hi))
         except ValueError:
             raise ValueError(f"--bound expects NAME=LO:HI, got {item!r}") from None
-    params = {}
-    for item in args.param:
-        name, sep, value = item.partition("=")
-        try:
-            if not sep:
-                raise ValueError
-            params[name.strip()] = float(value)
-        except ValueError:
-            raise ValueError(f"--param expects NAME=VALUE, got {item!r}") from None
+    params = _name_values(args.param, "--param")
     result = tune(
         args.controller,
         args.scenario,

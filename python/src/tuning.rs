@@ -110,6 +110,17 @@ fn named<'py>(
         .collect()
 }
 
+/// A dict of numbers by name (`fix`, `params`), in the dict's order; the error names the entry.
+fn named_numbers(obj: Option<&Bound<'_, PyAny>>, what: &str) -> Result<Vec<(String, f64)>> {
+    named(obj, what)?
+        .into_iter()
+        .map(|(n, v)| match v.extract::<f64>() {
+            Ok(x) => Ok((n, x)),
+            Err(_) => Err(type_error(format!("`{what}[{n:?}]` must be a number"))),
+        })
+        .collect()
+}
+
 /// PSO-tunes a sliding-mode controller's gains (the paper's Section 5 settings by default:
 /// `quadsmc_controllers::tuning::TuneOptions`) and returns the tuner's report as a dict (`gains`,
 /// `best_cost`, `history`, `evaluations`, `wall_time_s`, `best_metrics`, ...). Runs in Rust with
@@ -186,13 +197,7 @@ pub fn tune<'py>(
         actuator: actuator.parse()?,
         omega_max,
         motor_time_constant,
-        params: named(params, "params")?
-            .into_iter()
-            .map(|(n, v)| match v.extract::<f64>() {
-                Ok(x) => Ok((n, x)),
-                Err(_) => Err(type_error(format!("`params[{n:?}]` must be a number"))),
-            })
-            .collect::<Result<_>>()?,
+        params: named_numbers(params, "params")?.into_iter().collect(),
         extra_scenarios: extra_scenarios.unwrap_or_default(),
         cascade: cascade.map(CascadeOptions::by_name).transpose()?,
         ground,
@@ -217,13 +222,7 @@ pub fn tune<'py>(
         social,
         velocity_clamp,
         boundary: boundary.parse()?,
-        fix: named(fix, "fix")?
-            .into_iter()
-            .map(|(n, v)| match v.extract::<f64>() {
-                Ok(x) => Ok((n, x)),
-                Err(_) => Err(type_error(format!("`fix[{n:?}]` must be a number"))),
-            })
-            .collect::<Result<_>>()?,
+        fix: named_numbers(fix, "fix")?,
         warm_start,
         method: method.parse()?,
         threads,
