@@ -114,6 +114,31 @@ fn continuous_yaw_reward_counts_the_long_turn() {
 }
 
 #[test]
+fn distance_reward_is_linear_in_the_position_error() {
+    // The paper's hover starts 3 m from its set-point (1, 2, 2): the distance term alone costs
+    // 3 per second, the squared term 9 per second.
+    let first_reward = |position: f64, distance: f64| {
+        let mut c = hover_task(RandomTask::default());
+        c.reward = RewardWeights {
+            position,
+            distance,
+            velocity: 0.0,
+            control: 0.0,
+            yaw: 0.0,
+            ..RewardWeights::default()
+        };
+        let mut env = QuadEnv::new(c).unwrap();
+        env.reset(Some(0));
+        let hover = env.hover_action();
+        env.step(&hover).unwrap().reward
+    };
+    let dt = 0.01;
+    assert!((first_reward(0.0, 1.0) + dt * 3.0).abs() < 1e-4);
+    assert!((first_reward(1.0, 0.0) + dt * 9.0).abs() < 1e-3);
+    assert_eq!(first_reward(0.0, 0.0), 0.0);
+}
+
+#[test]
 fn recording_holds_every_physics_step_of_the_episode() {
     let mut c = hover_task(TASK);
     c.action_mode = ActionMode::Wrench;

@@ -89,8 +89,10 @@ class LearnedPolicy:
     def from_model(
         cls, model: Any, norm: Any = None, action_mode: str = "rotor_speeds", name: str = "policy"
     ) -> LearnedPolicy:
-        """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training."""
-        if norm is None:
+        """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training.
+        A ``VecNormalize`` that scales only the reward (``norm_obs=False``) leaves the
+        observation as it is."""
+        if norm is None or not norm.norm_obs:
             return cls(model, action_mode=action_mode, name=name)
         rms: Any = norm.obs_rms
         return cls(
@@ -647,9 +649,12 @@ SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
 ``training.json``)."""
 
 
-def train_shipped(out: Union[str, Path], quiet: bool = False) -> list[tuple[str, str]]:
+def train_shipped(
+    out: Union[str, Path], quiet: bool = False, timesteps: Optional[int] = None
+) -> list[tuple[str, str]]:
     """Retrains the shipped policies into ``out/policies/<name>`` with their recorded
-    arguments; returns ``(name, directory)`` pairs for :func:`run`."""
+    arguments (``timesteps``: that many agent steps each instead of the hyperparameter file's,
+    with no wall-time cap); returns ``(name, directory)`` pairs for :func:`run`."""
     from quadsmc.train import train
 
     done = []
@@ -660,6 +665,11 @@ def train_shipped(out: Union[str, Path], quiet: bool = False) -> list[tuple[str,
                 f"--seed={kw['seed']}", f"--out={d}"]
         if "action_mode" in kw:
             args.append(f"--action-mode={kw['action_mode']}")
-        train(out=str(d), command=args, verbose=not quiet, **kw)
+        extra: dict[str, Any] = {}
+        if timesteps is not None:
+            args += [f"--timesteps={timesteps}", "--max-minutes=0"]
+            extra = {"timesteps": timesteps, "max_minutes": None,
+                     "eval_every": max(1, timesteps)}
+        train(out=str(d), command=args, verbose=not quiet, **kw, **extra)
         done.append((name, str(d)))
     return done

@@ -320,7 +320,9 @@ def _cmd_benchmark(args: argparse.Namespace) -> int:
 
     policies = None
     if args.train:
-        policies = train_shipped(args.out, quiet=args.quiet)
+        policies = train_shipped(args.out, quiet=args.quiet, timesteps=args.train_timesteps)
+    elif args.train_timesteps is not None:
+        raise SystemExit("quadsmc benchmark: --train-timesteps needs --train")
     if args.policy:
         policies = [tuple(p.split("=", 1)) if "=" in p else (Path(p).name, p)
                     for p in args.policy]
@@ -524,6 +526,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="a quadsmc train output directory (repeatable; default: the shipped)")
     bm.add_argument("--train", action="store_true",
                     help="retrain the shipped policies first (into OUT/policies)")
+    bm.add_argument("--train-timesteps", type=positive_int, default=None, metavar="N",
+                    help="with --train: agent steps per policy instead of the recorded budget "
+                    "(a quick check of the pipeline; the training records say so)")
     bm.add_argument("--random", type=non_negative_int, default=10, help="random set-point tasks")
     bm.add_argument("--seed", type=non_negative_int, default=0,
                     help="seed of the random tasks and the noise (default: 0)")

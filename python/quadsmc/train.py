@@ -9,7 +9,7 @@ A run writes into ``out``:
 
 * ``model.zip`` — the SB3 model;
 * ``normalize.json`` — the observation normaliser's running mean and variance (VecNormalize's
-  statistics, plain numbers: no pickle), when the hyperparameters normalise;
+  statistics, plain numbers: no pickle), when the hyperparameters normalise the observation;
 * ``training.json`` — algorithm, task, env arguments, hyperparameters, seed, the exact command,
   steps, wall time, steps per second, library versions and the final evaluation;
 * ``learning_curve.csv`` / ``learning_curve.png`` — per evaluation: steps, wall time, the
@@ -44,12 +44,14 @@ ENV_ID = "QuadSMC-v0"
 # The reward's yaw term on the continuous error: the turn the controllers make (ψ from 0 to
 # ψd = 5 or 10 rad the long way) and the one Table 3's ψ ISE counts. A crash costs 200, not the
 # default 10: 3 m and 10 rad of error cost 19 per second, so with 10 an early crash is the
-# cheapest way out of a 20 s episode (a first run learnt exactly that).
-_REWARD = {"wrap_yaw": False, "crash": 200.0}
+# cheapest way out of a 20 s episode (a first run learnt exactly that). The distance term
+# (1 per metre per second) keeps a pull to the set-point where the squared one fades: without
+# it PPO settled 0.25-0.4 m off the paper's hover set-point.
+_REWARD = {"wrap_yaw": False, "crash": 200.0, "distance": 1.0}
 
 _HOVER: dict[str, Any] = {
     "scenario": "hover",
-    "episode_seconds": 5.0,
+    "episode_seconds": 20.0,
     "randomize": 0.05,
     "reward": _REWARD,
     # Start within ±1 m of the origin (on or above the ground) and ±1 rad; set-point within
@@ -82,10 +84,11 @@ TASKS: dict[str, list[tuple[float, dict[str, Any]]]] = {
         (0.15, _track("noise")),
     ],
 }
-"""Training tasks: (a) ``hover``, from a random start to a random set-point (5 s episodes,
-domain randomisation ±5 %); (b) ``track``, the paper's disturbed references from a randomised
-start with ±10 % parameters; ``all``, both in one vector env. Each entry is a share of the
-``n_envs`` envs and the env arguments (:class:`quadsmc.QuadSMCEnv`'s) of that share."""
+"""Training tasks: (a) ``hover``, from a random start to a random set-point (20 s episodes, the
+paper's length, domain randomisation ±5 %); (b) ``track``, the paper's disturbed references
+from a randomised start with ±10 % parameters; ``all``, both in one vector env. Each entry is a
+share of the ``n_envs`` envs and the env arguments (:class:`quadsmc.QuadSMCEnv`'s) of that
+share. Every task's reward has the distance term and a crash penalty of 200."""
 
 
 def require_rl() -> None:
@@ -116,6 +119,24 @@ def _literal(v: Any) -> Any:
     if not isinstance(v, str):
         return v
     return _eval_node(ast.parse(v, mode="eval").body)
+
+
+def _schedule(key: str, v: Any) -> Any:
+    """rl-zoo3's ``lin_<x>``: a value falling linearly from ``x`` to 0 over the run (SB3 calls
+    it with the remaining progress, 1 → 0); a number stays a number."""
+    if isinstance(v, str):
+        if not v.startswith("lin_"):
+            raise ValueError(f"hyperparameter {key}: {v!r} is neither a number nor lin_<number>")
+        try:
+            x = float(v[len("lin_"):])
+        except ValueError:
+            raise ValueError(f"hyperparameter {key}: cannot read the number in {v!r}") from None
+
+        def linear(progress_remaining: float) -> float:
+            return progress_remaining * x
+
+        return linear
+    return v
 
 
 def _eval_node(node: ast.expr) -> Any:
@@ -273,6 +294,9 @@ def train(
     normalize = _literal(hp.pop("normalize", False))
     if "policy_kwargs" in hp:
         hp["policy_kwargs"] = _literal(hp["policy_kwargs"])
+    for key in ("learning_rate", "clip_range"):
+        if key in hp:
+            hp[key] = _schedule(key, hp[key])
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
 
@@ -335,7 +359,7 @@ def train(
     final = {k: v for k, v in curve[-1].items() if k.startswith("hover")}
 
     model.save(out_dir / "model.zip")
-    if norm is not None:
+    if norm is not None and norm.norm_obs:
         rms: Any = norm.obs_rms
         (out_dir / "normalize.json").write_text(
             json.dumps(

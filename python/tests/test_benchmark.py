@@ -74,6 +74,57 @@ def test_smoke_training_flies_through_the_benchmark_path(tmp_path):
     assert row["metrics"] is None or math.isfinite(row["metrics"]["cf1"])
 
 
+def test_benchmark_train_retrains_the_shipped_policies_and_flies_them(tmp_path):
+    from quadsmc.cli import main
+
+    out = tmp_path / "bm"
+    assert main(["benchmark", "--train", "--train-timesteps", "2048", "--quick", "--quiet",
+                 "--out", str(out)]) == 0
+    doc = json.loads((out / "benchmark.json").read_text())
+    flown = {c["name"]: c for c in doc["contenders"]}
+    for name in benchmark.SHIPPED:
+        d = out / "policies" / name
+        rec = json.loads((d / "training.json").read_text())
+        assert rec["timesteps"] >= 2048 and "--timesteps=2048" in rec["command"]
+        assert flown[name]["policy_dir"] == str(d)
+        assert flown[name]["summary"]["paper"]["tasks"] > 0
+
+
+def test_train_timesteps_without_train_is_refused(tmp_path):
+    from quadsmc.cli import main
+
+    with pytest.raises(SystemExit, match="--train"):
+        main(["benchmark", "--train-timesteps", "10", "--quick", "--out", str(tmp_path)])
+
+
+def test_hyperparameter_files_take_rl_zoo_schedules_and_refuse_other_strings():
+    from quadsmc.train import _schedule
+
+    lr = _schedule("learning_rate", "lin_3e-4")
+    assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == 0
+    assert _schedule("clip_range", 0.2) == 0.2
+    with pytest.raises(ValueError, match="learning_rate"):
+        _schedule("learning_rate", "cosine_3e-4")
+    with pytest.raises(ValueError, match="lin_x"):
+        _schedule("learning_rate", "lin_x")
+
+
+def test_a_reward_only_normaliser_leaves_the_observation_alone(tmp_path):
+    from quadsmc.train import train
+
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(
+        "QuadSMC-v0:\n  n_envs: 4\n  policy: 'MlpPolicy'\n  n_steps: 256\n  batch_size: 256\n"
+        "  learning_rate: lin_3e-4\n"
+        "  normalize: \"{'norm_obs': False, 'norm_reward': True}\"\n"
+    )
+    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=str(hp),
+          eval_every=10**9, max_minutes=None, verbose=False)
+    assert not (tmp_path / "p" / "normalize.json").exists()
+    policy = benchmark.LearnedPolicy.load(tmp_path / "p")
+    assert policy.mean is None and policy.std is None
+
+
 def test_sac_trains_too(tmp_path):
     from quadsmc.train import train
 

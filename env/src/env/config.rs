@@ -72,14 +72,20 @@ impl Termination {
     }
 }
 
-/// Weights of the reward `r = −Δt (w_p|e_p|² + w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²))
-/// − w_u Δt |a − a_hover|² − w_crash [terminated]`, all from the true state (`e_ψ` itself,
-/// not wrapped, with `wrap_yaw = false`).
+/// Weights of the reward `r = −Δt (w_p|e_p|² + w_d|e_p| + w_v|e_v|² + w_ψ wrap(e_ψ)² +
+/// w_tilt(φ² + θ²)) − w_u Δt |a − a_hover|² − w_crash [terminated]`, all from the true state
+/// (`e_ψ` itself, not wrapped, with `wrap_yaw = false`).
+///
+/// The squared terms fade near the goal (1 cm of error costs 10⁻⁴ m² per second); the distance
+/// term `w_d|e_p|` keeps a constant pull down to the set-point, which a policy needs to learn
+/// centimetre precision.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardWeights {
     /// `w_p`: penalty per second per m² of squared position error.
     pub position: f64,
+    /// `w_d`: penalty per second per metre of position error `|e_p|` (not squared).
+    pub distance: f64,
     /// `w_v`: penalty per second per (m/s)² of squared velocity error.
     pub velocity: f64,
     /// `w_ψ`: penalty per second per rad² of squared (wrapped) yaw error.
@@ -101,6 +107,7 @@ impl Default for RewardWeights {
     fn default() -> Self {
         Self {
             position: 1.0,
+            distance: 0.0,
             velocity: 0.05,
             yaw: 0.1,
             tilt: 0.0,
@@ -116,6 +123,7 @@ impl RewardWeights {
     pub fn validate(&self) -> Result<(), FieldError> {
         for (name, v) in [
             ("position", self.position),
+            ("distance", self.distance),
             ("velocity", self.velocity),
             ("yaw", self.yaw),
             ("tilt", self.tilt),
@@ -155,6 +163,7 @@ impl RewardWeights {
             };
             -control_dt
                 * (self.position * ep
+                    + self.distance * ep.sqrt()
                     + self.velocity * ev
                     + self.yaw * ey * ey
                     + self.tilt * tilt
