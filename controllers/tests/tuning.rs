@@ -383,3 +383,83 @@ fn a_diverging_particle_never_becomes_the_best() {
         "{worst_finished} vs {best_failed}"
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Executors: a batch flown elsewhere gives the local run, bit for bit.
+
+use quadsmc_controllers::tuning::{
+    evaluate_batch, tune_with_on, Evaluation, Executor, Local, TuneMethod, TuningError,
+};
+
+/// What a remote executor does: the problem and the positions cross a process boundary as
+/// JSON, the batch is split into chunks evaluated one after another, the evaluations come
+/// back as JSON.
+struct Remote {
+    chunk: usize,
+    batches: usize,
+}
+
+impl Executor for Remote {
+    fn evaluate(
+        &mut self,
+        problem: &TuningProblem,
+        positions: &[Vec<f64>],
+        _tick: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Vec<Evaluation>, TuningError> {
+        self.batches += 1;
+        let sent = serde_json::to_string(problem).unwrap();
+        let mut out = Vec::new();
+        for chunk in positions.chunks(self.chunk) {
+            let problem: TuningProblem = serde_json::from_str(&sent).unwrap();
+            let xs: Vec<Vec<f64>> =
+                serde_json::from_str(&serde_json::to_string(chunk).unwrap()).unwrap();
+            let back = serde_json::to_string(&evaluate_batch(&problem, &xs)).unwrap();
+            out.extend(serde_json::from_str::<Vec<Evaluation>>(&back).unwrap());
+        }
+        Ok(out)
+    }
+
+    fn threads(&self) -> usize {
+        3
+    }
+}
+
+/// Returns one evaluation too few.
+struct Short;
+
+impl Executor for Short {
+    fn evaluate(
+        &mut self,
+        problem: &TuningProblem,
+        positions: &[Vec<f64>],
+        _tick: &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Vec<Evaluation>, TuningError> {
+        Ok(evaluate_batch(problem, &positions[1..]))
+    }
+
+    fn threads(&self) -> usize {
+        1
+    }
+}
+
+#[test]
+fn a_remote_executor_gives_the_local_run_for_every_method() {
+    let (mut problem, mut pso) = hover_problem(BackendKind::Analytic);
+    problem.flight.duration = Some(2.0);
+    pso.particles = 8;
+    pso.iterations = 3;
+    for method in [TuneMethod::Paper, TuneMethod::Cmaes, TuneMethod::Staged] {
+        let local = tune_with_on(&problem, &pso, method, &mut (), &mut Local).unwrap();
+        let mut remote = Remote {
+            chunk: 3,
+            batches: 0,
+        };
+        let far = tune_with_on(&problem, &pso, method, &mut (), &mut remote).unwrap();
+        assert!(remote.batches >= 2, "{method:?}: {} batches", remote.batches);
+        assert_eq!(tuning_bits(&local), tuning_bits(&far), "{method:?}");
+        assert_eq!(local.gains, far.gains, "{method:?}");
+        assert_eq!(far.threads, 3);
+    }
+    let e = tune_with_on(&problem, &pso, TuneMethod::Paper, &mut (), &mut Short).unwrap_err();
+    assert!(e.to_string().contains("expected 8"), "{e}");
+}

@@ -8,7 +8,7 @@
 //!
 //! | method | what it does |
 //! |---|---|
-//! | `paper` | [`tune`]: the paper's PSO, uniform in the box, exactly as before |
+//! | `paper` | [`tune`](super::tune): the paper's PSO, uniform in the box, exactly as before |
 //! | `log-pso` | the same PSO on `ln(gain)`: the box `[max(lo, 10⁻⁵), hi]` searched in log scale |
 //! | `feasible-pso` | the paper's PSO in the linear box, its initial swarm redrawn until it flies |
 //! | `staged` | log-scale PSO on the attitude gains (position gains held slow), then on the position gains (attitude fixed), then all together |
@@ -25,13 +25,14 @@ use std::time::Instant;
 
 use super::cmaes::{self, CmaesConfig};
 use super::pso::{self, Batch, IterationRecord, Observer, Progress, PsoConfig, PsoResult};
-use super::{check, finish, tune, Evaluation, Outcome, TuningError, TuningProblem, TuningResult};
+use super::executor::{self, Executor, Local};
+use super::{check, finish, tune_on, Evaluation, Outcome, TuningError, TuningProblem, TuningResult};
 
 /// How gains are searched. See the [module docs](self) for what each does.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TuneMethod {
-    /// The paper's PSO, uniform in the box (bit-identical to [`tune`]).
+    /// The paper's PSO, uniform in the box (bit-identical to [`tune`](super::tune)).
     #[default]
     Paper,
     /// The best cold-start procedure measured: [`TuneMethod::Cmaes`].
@@ -101,7 +102,7 @@ impl std::str::FromStr for TuneMethod {
 pub const LOG_FLOOR: f64 = 1e-5;
 
 /// Tunes `problem` with `method`, on the budget, box, coefficients and seed of `pso`
-/// (`particles × iterations` flights at most). `paper` is exactly [`tune`].
+/// (`particles × iterations` flights at most). `paper` is exactly [`tune`](super::tune).
 ///
 /// The returned [`TuningResult::pso`] history has one record per evaluated batch (a swarm
 /// iteration or a CMA-ES generation) with the best cost so far of the problem's own cost, and
@@ -112,8 +113,20 @@ pub fn tune_with<O: Observer>(
     method: TuneMethod,
     observer: &mut O,
 ) -> Result<TuningResult, TuningError> {
+    tune_with_on(problem, pso, method, observer, &mut Local)
+}
+
+/// [`tune_with`] with every batch of evaluations flown by `executor` (a swarm iteration, a
+/// CMA-ES generation, a stage's swarm). The same evaluations give the same run, bit for bit.
+pub fn tune_with_on<O: Observer>(
+    problem: &TuningProblem,
+    pso: &PsoConfig,
+    method: TuneMethod,
+    observer: &mut O,
+    executor: &mut dyn Executor,
+) -> Result<TuningResult, TuningError> {
     if method == TuneMethod::Paper {
-        return tune(problem, pso, observer);
+        return tune_on(problem, pso, observer, executor);
     }
     check(problem, pso)?;
     if let Some((d, _)) = pso
@@ -129,7 +142,8 @@ pub fn tune_with<O: Observer>(
         ));
     }
     let budget = pso.particles * pso.iterations;
-    let mut tracker = Tracker::new(problem, observer, budget, pso.particles);
+    let threads = executor.threads();
+    let mut tracker = Tracker::new(problem, observer, executor, budget, pso.particles);
     let full: Vec<usize> = (0..problem.dims()).collect();
     match method.resolved() {
         TuneMethod::LogPso => {
@@ -175,7 +189,6 @@ pub fn tune_with<O: Observer>(
         }
         TuneMethod::Paper | TuneMethod::Auto => unreachable!("resolved above"),
     }
-    let threads = rayon::current_num_threads();
     let (result, infeasible) = tracker.into_result();
     finish(problem, result, threads, infeasible)
 }
@@ -221,6 +234,7 @@ impl LogBox {
 /// batch to the observer and writes the history.
 struct Tracker<'a, O: Observer> {
     observer: &'a mut O,
+    executor: &'a mut dyn Executor,
     start: Instant,
     budget: usize,
     /// Batches per run, for the progress display.
@@ -236,9 +250,16 @@ struct Tracker<'a, O: Observer> {
 }
 
 impl<'a, O: Observer> Tracker<'a, O> {
-    fn new(problem: &TuningProblem, observer: &'a mut O, budget: usize, batch: usize) -> Self {
+    fn new(
+        problem: &TuningProblem,
+        observer: &'a mut O,
+        executor: &'a mut dyn Executor,
+        budget: usize,
+        batch: usize,
+    ) -> Self {
         Self {
             observer,
+            executor,
             start: Instant::now(),
             budget,
             batches: budget.div_ceil(batch.max(1)),
@@ -265,7 +286,10 @@ impl<'a, O: Observer> Tracker<'a, O> {
             self.stopped = true;
             return Ok(None);
         }
-        let evals = pso::evaluate_parallel(xs, &*self.observer, |x| stage.evaluate(x));
+        let observer = &*self.observer;
+        let tick = |k: usize, n: usize| observer.on_evaluation(k, n);
+        let evals = self.executor.evaluate(stage, xs, &tick)?;
+        let evals = executor::checked(evals, xs.len())?;
         stage.check_cancelled()?;
         self.evaluations += xs.len();
         if let Some(Outcome::Infeasible { reason }) = evals

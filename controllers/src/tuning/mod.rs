@@ -11,6 +11,8 @@
 //!   (the `tune` example, Python) build a problem and PSO settings from.
 //! * [`tune`]: the whole run, evaluating each iteration's swarm in parallel on the current
 //!   rayon pool, returning the best gains as an [`SmcGains`] preset plus the history.
+//! * [`Executor`]: where each batch of evaluations runs ([`Local`]: rayon; the Python binding's
+//!   Ray executor: chunks on a cluster); every method takes one ([`tune_on`], [`tune_with_on`]).
 //!
 //! ```no_run
 //! use quadsmc_controllers::tuning::{tune, TuningProblem};
@@ -26,6 +28,7 @@
 pub mod cmaes;
 pub mod cost;
 pub mod demand;
+pub mod executor;
 pub mod fitness;
 pub mod method;
 pub mod options;
@@ -34,8 +37,9 @@ pub mod space;
 
 pub use cost::{Cost, CostTerm, Metric};
 pub use demand::ActuatorDemand;
+pub use executor::{evaluate_batch, Executor, Local};
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
-pub use method::{tune_with, TuneMethod};
+pub use method::{tune_with, tune_with_on, TuneMethod};
 pub use options::TuneOptions;
 pub use pso::{
     minimize, minimize_batch, BoundaryHandling, IterationRecord, Observer, OnIteration, Progress,
@@ -74,6 +78,12 @@ pub enum TuningError {
     /// The controllers or the simulator refused a setting.
     #[error(transparent)]
     Control(#[from] ControlError),
+    /// The executor could not fly a batch (a remote worker's error, a lost connection).
+    #[error("the evaluation executor failed: {reason}")]
+    Executor {
+        /// The executor's message.
+        reason: String,
+    },
     /// A report that could not be written.
     #[error("cannot write `{path}`: {reason}")]
     File {
@@ -216,11 +226,24 @@ pub fn tune<O: Observer>(
     pso: &PsoConfig,
     observer: &mut O,
 ) -> Result<TuningResult, TuningError> {
+    tune_on(problem, pso, observer, &mut Local)
+}
+
+/// [`tune`] with each iteration's swarm flown by `executor`. The same evaluations give the
+/// same run, bit for bit, whatever the executor.
+pub fn tune_on<O: Observer>(
+    problem: &TuningProblem,
+    pso: &PsoConfig,
+    observer: &mut O,
+    executor: &mut dyn Executor,
+) -> Result<TuningResult, TuningError> {
     check(problem, pso)?;
-    let threads = rayon::current_num_threads();
+    let threads = executor.threads();
     let mut last_infeasible = None;
     let result = pso::run(pso, observer, |positions, obs| {
-        let evals = pso::evaluate_parallel(positions, obs, |x| problem.evaluate(x));
+        let tick = |k: usize, n: usize| obs.on_evaluation(k, n);
+        let evals = executor.evaluate(problem, positions, &tick)?;
+        let evals = executor::checked(evals, positions.len())?;
         problem.check_cancelled()?;
         let failed = evals.iter().filter(|e| e.failed()).count();
         if let Some(Outcome::Infeasible { reason }) = evals

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario, SimOptions};
 
 use super::{
-    tune_with, BoundaryHandling, Cost, Observer, PsoConfig, TuneMethod, TuningError, TuningProblem,
-    TuningResult,
+    tune_with_on, BoundaryHandling, Cost, Executor, Local, Observer, PsoConfig, TuneMethod,
+    TuningError, TuningProblem, TuningResult,
 };
 use crate::cascade::CascadeOptions;
 use crate::presets::SmcGains;
@@ -240,9 +240,23 @@ impl TuneOptions {
         pso: &PsoConfig,
         observer: &mut O,
     ) -> Result<TuningResult, TuningError> {
+        self.run_on(problem, pso, observer, &mut Local)
+    }
+
+    /// [`TuneOptions::run`] with every batch of evaluations flown by `executor` (inside the
+    /// pool of [`TuneOptions::threads`], which is [`Local`]'s).
+    pub fn run_on<O: Observer + Send>(
+        &self,
+        problem: &TuningProblem,
+        pso: &PsoConfig,
+        observer: &mut O,
+        executor: &mut (dyn Executor + Send),
+    ) -> Result<TuningResult, TuningError> {
         match self.pool()? {
-            Some(pool) => pool.install(|| tune_with(problem, pso, self.method, observer)),
-            None => tune_with(problem, pso, self.method, observer),
+            Some(pool) => {
+                pool.install(|| tune_with_on(problem, pso, self.method, observer, executor))
+            }
+            None => tune_with_on(problem, pso, self.method, observer, executor),
         }
     }
 }
