@@ -455,7 +455,11 @@ fn a_remote_executor_gives_the_local_run_for_every_method() {
             batches: 0,
         };
         let far = tune_with_on(&problem, &pso, method, &mut (), &mut remote).unwrap();
-        assert!(remote.batches >= 2, "{method:?}: {} batches", remote.batches);
+        assert!(
+            remote.batches >= 2,
+            "{method:?}: {} batches",
+            remote.batches
+        );
         assert_eq!(tuning_bits(&local), tuning_bits(&far), "{method:?}");
         assert_eq!(local.gains, far.gains, "{method:?}");
         assert_eq!(far.threads, 3);

@@ -14,6 +14,8 @@ extra        distribution         what needs it
 ``rl``       stable-baselines3,   ``quadsmc train``, the learned policies of
              torch, PyYAML        ``quadsmc benchmark`` (:mod:`quadsmc.train`,
                                   :mod:`quadsmc.benchmark`)
+``ray``      ray[tune]            the Ray executor, ``quadsmc sweep`` and ``train_grid``
+                                  (:mod:`quadsmc.distributed`, :mod:`quadsmc.sweep`)
 ===========  ===================  ==========================================================
 """
 
@@ -30,6 +32,7 @@ EXTRAS: dict[str, str] = {
     "stable_baselines3": "sb3",
     "torch": "rl",
     "yaml": "rl",
+    "ray": "ray",
 }
 """The extra that installs each optional top-level module."""
 

@@ -43,6 +43,9 @@ def tune(
     threads: Optional[int] = None,
     progress: bool = True,
     callback: Optional[Callable[[str, dict[str, float]], None]] = None,
+    executor: Any = "local",
+    address: Optional[str] = None,
+    chunk_size: Optional[int] = None,
     **pso: Any,
 ) -> dict[str, Any]:
     """Tunes ``controller``'s gains (``smc``, ``s-smc``, ``ssf-smc``, ``msmc``) on ``scenario``.
@@ -71,7 +74,27 @@ def tune(
     crash in any of them a failure. ``cascade`` is ``"paper"`` (``U1 = Uz``, no tilt clamp) or
     ``"rotor"`` (tilt-compensated thrust, tilt set-points clamped to 0.6 rad); by default the
     paper's for the wrench and ``"rotor"`` for rotor speeds.
+
+    ``executor`` says where each batch of flights runs: ``"local"`` (this machine's cores,
+    ``threads`` of them) or ``"ray"``: Ray tasks of ``chunk_size`` flights each on the cluster
+    at ``address`` (or a local one started here; the ``ray`` extra, :mod:`quadsmc.distributed`),
+    with the same result, bit for bit. A :class:`quadsmc.distributed.RayExecutor` (or any
+    callable of its shape) may be passed instead of the name. The report's ``executor`` says
+    which ran.
     """
+    runner: Any = None
+    if executor == "ray":
+        from quadsmc.distributed import RayExecutor
+
+        runner = RayExecutor(address, chunk_size=chunk_size)
+    elif executor == "local":
+        if address is not None or chunk_size is not None:
+            raise ValueError("`address` and `chunk_size` are for executor='ray'")
+    elif callable(executor):
+        runner = executor
+    else:
+        raise ValueError(f"invalid value for `executor`: expected 'local', 'ray' or an "
+                         f"executor object, got {executor!r}")
     particles = 200 if particles is None else _args.count("particles", particles)
     iterations = 50 if iterations is None else _args.count("iterations", iterations)
     bar = None
@@ -90,7 +113,7 @@ def tune(
             callback(event, info)
 
     try:
-        return _args.call(
+        report: dict[str, Any] = _args.call(
             _core.tune,
             controller,
             scenario,
@@ -113,8 +136,12 @@ def tune(
             method=method,
             threads=threads,
             callback=on_event if (bar is not None or callback is not None) else None,
+            executor=runner,
             **pso,
         )
+        report["executor"] = "local" if runner is None else (
+            "ray" if executor == "ray" else type(runner).__name__)
+        return report
     finally:
         if bar is not None:
             bar.close()

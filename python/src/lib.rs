@@ -74,6 +74,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight::fly_batch, m)?)?;
     m.add_function(wrap_pyfunction!(flight::metrics_of, m)?)?;
     m.add_function(wrap_pyfunction!(tuning::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(tuning::evaluate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;

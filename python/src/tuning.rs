@@ -1,18 +1,23 @@
 //! `quadsmc.tuning`: the controllers crate's PSO tuner (`tune`, over
-//! `quadsmc_controllers::tuning::TuneOptions`).
+//! `quadsmc_controllers::tuning::TuneOptions`), locally or with every batch of evaluations
+//! handed to a Python executor (`quadsmc.ray`), whose workers call `evaluate_batch`.
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
+use numpy::{PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::check_flight_size;
-use quadsmc_controllers::tuning::{ActuatorDemand, Cost, Observer, Progress, TuneOptions};
+use quadsmc_controllers::tuning::{
+    tune_with_on, ActuatorDemand, Cost, Evaluation, Executor, Observer, Progress, TuneOptions,
+    TuningError, TuningProblem,
+};
 use quadsmc_controllers::CascadeOptions;
 
 use crate::convert::{scenario_from_py, to_py, type_error};
-use crate::error::{detached, interruptible, Result};
+use crate::error::{detached, interruptible, Error, Result};
 
 /// Reports to a Python callback `callback(event, info)`: `"evaluation"` (throttled) with the
 /// evaluations done, `"iteration"` with the iteration's record. An exception in the callback
@@ -76,7 +81,8 @@ impl Observer for PyObserver {
                 ("iteration_best", r.iteration_best),
                 ("iteration_median", r.iteration_median),
                 ("failed", r.failed as f64),
-                ("evaluations", self.done.load(Ordering::Relaxed) as f64),
+                // The record's count: an external executor does not tick per evaluation.
+                ("evaluations", r.evaluations as f64),
                 ("elapsed_s", p.elapsed_s),
             ],
         );
@@ -86,6 +92,121 @@ impl Observer for PyObserver {
             ControlFlow::Break(())
         }
     }
+}
+
+/// Hands each batch to a Python callable `executor(problem_json, positions)` (`positions` a
+/// float64 array `(n, dims)`) that returns a list of JSON arrays of evaluations (one per chunk,
+/// in order, each as `evaluate_batch` wrote it). The first Python exception is kept and
+/// re-raised by `tune` as it was (a Ray task's error, `KeyboardInterrupt`).
+struct PyExecutor {
+    callback: Py<PyAny>,
+    workers: usize,
+    error: Option<PyErr>,
+}
+
+impl PyExecutor {
+    fn call(
+        &self,
+        py: Python<'_>,
+        problem: &str,
+        positions: &[Vec<f64>],
+    ) -> PyResult<Vec<Evaluation>> {
+        let xs = PyArray2::from_vec2(py, positions)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+        let parts: Vec<String> = self.callback.call1(py, (problem, xs))?.extract(py)?;
+        let mut out = Vec::with_capacity(positions.len());
+        for (i, part) in parts.iter().enumerate() {
+            let evals: Vec<Evaluation> = serde_json::from_str(part).map_err(|e| {
+                pyo3::exceptions::PyValueError::new_err(format!(
+                    "the executor's chunk {i} is not a list of evaluations: {e}"
+                ))
+            })?;
+            out.extend(evals);
+        }
+        Ok(out)
+    }
+}
+
+impl Executor for PyExecutor {
+    fn evaluate(
+        &mut self,
+        problem: &TuningProblem,
+        positions: &[Vec<f64>],
+        _tick: &(dyn Fn(usize, usize) + Sync),
+    ) -> std::result::Result<Vec<Evaluation>, TuningError> {
+        let json = serde_json::to_string(problem).map_err(|e| TuningError::Executor {
+            reason: format!("cannot serialise the problem: {e}"),
+        })?;
+        Python::attach(|py| {
+            self.call(py, &json, positions).map_err(|e| {
+                let reason = e.to_string();
+                self.error.get_or_insert(e);
+                TuningError::Executor { reason }
+            })
+        })
+    }
+
+    fn threads(&self) -> usize {
+        self.workers
+    }
+}
+
+/// The evaluations (JSON, a list of `{"cost", "outcome"}`) of `positions` (float64 `(n,
+/// dims)`) for `problem` (a `TuningProblem` as JSON, what `tune` hands its executor), flown in
+/// parallel on `threads` threads (default: one per core) with the GIL released; Ctrl-C stops
+/// it. What a Ray task of `quadsmc.ray` runs for one chunk: the same flights as the local
+/// tuner, so the same costs, bit for bit.
+#[pyfunction]
+#[pyo3(signature = (problem, positions, *, threads = None))]
+pub fn evaluate_batch(
+    py: Python<'_>,
+    problem: &str,
+    positions: PyReadonlyArray2<'_, f64>,
+    threads: Option<usize>,
+) -> Result<String> {
+    let problem: TuningProblem = serde_json::from_str(problem)
+        .map_err(|e| Error::invalid("problem", format!("not a tuning problem: {e}")))?;
+    problem.validate()?;
+    check_flight_size(
+        problem.flight.duration.unwrap_or(problem.scenario.duration),
+        problem.sim.physics_dt,
+        None,
+    )?;
+    let view = positions.as_array();
+    if view.ncols() != problem.dims() {
+        return Err(Error::invalid(
+            "positions",
+            format!(
+                "has {} columns, the problem searches {} gains",
+                view.ncols(),
+                problem.dims()
+            ),
+        ));
+    }
+    quadsmc_env::limits::at_most(
+        "positions",
+        view.nrows(),
+        quadsmc_env::limits::MAX_PARTICLES,
+    )
+    .map_err(TuningError::from)?;
+    let xs: Vec<Vec<f64>> = view.rows().into_iter().map(|r| r.to_vec()).collect();
+    let pool = TuneOptions {
+        threads,
+        ..TuneOptions::default()
+    }
+    .pool()?;
+    let evals = interruptible(py, "evaluate_batch()", |cancel| {
+        let mut problem = problem;
+        problem.flight.cancel = cancel;
+        let run = || quadsmc_controllers::tuning::evaluate_batch(&problem, &xs);
+        let evals = match &pool {
+            Some(p) => p.install(run),
+            None => run(),
+        };
+        problem.check_cancelled()?;
+        Ok(evals)
+    })?;
+    serde_json::to_string(&evals).map_err(|e| Error::value(e.to_string()))
 }
 
 /// `(name, value)` pairs of a dict of floats (`fix`) or `(lo, hi)` pairs (`bound`), in the
@@ -158,6 +279,7 @@ fn named_numbers(obj: Option<&Bound<'_, PyAny>>, what: &str) -> Result<Vec<(Stri
     method = "paper",
     threads = None,
     callback = None,
+    executor = None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
@@ -190,6 +312,7 @@ pub fn tune<'py>(
     method: &str,
     threads: Option<usize>,
     callback: Option<Py<PyAny>>,
+    executor: Option<Bound<'py, PyAny>>,
 ) -> Result<Bound<'py, PyAny>> {
     let opts = TuneOptions {
         controller: controller.parse()?,
@@ -244,11 +367,39 @@ pub fn tune<'py>(
         every: (particles / 10).max(1),
         error: Mutex::new(None),
     };
-    let result = interruptible(py, "tune()", |cancel| {
-        let mut problem = problem.clone();
-        problem.flight.cancel = cancel;
-        Ok(opts.run(&problem, &pso, &mut observer))
-    });
+    let result = match executor.filter(|e| !e.is_none()) {
+        None => interruptible(py, "tune()", |cancel| {
+            let mut problem = problem.clone();
+            problem.flight.cancel = cancel;
+            Ok(opts.run(&problem, &pso, &mut observer))
+        }),
+        Some(ex) => {
+            // On the calling thread: the executor's Python code then runs on the main thread,
+            // where Ctrl-C raises `KeyboardInterrupt` inside it (and so stops the run).
+            let workers = match ex.getattr("workers") {
+                Ok(w) => w.extract::<usize>().unwrap_or(1),
+                Err(_) => 1,
+            };
+            let mut exec = PyExecutor {
+                callback: ex.unbind(),
+                workers,
+                error: None,
+            };
+            let r = detached(py, "tune()", || {
+                Ok(tune_with_on(
+                    &problem,
+                    &pso,
+                    opts.method,
+                    &mut observer,
+                    &mut exec,
+                ))
+            });
+            if let Some(e) = exec.error.take() {
+                return Err(e.into());
+            }
+            r
+        }
+    };
     if let Some(e) = observer.error.lock().expect("not poisoned").take() {
         return Err(e.into());
     }

@@ -24,9 +24,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use super::cmaes::{self, CmaesConfig};
-use super::pso::{self, Batch, IterationRecord, Observer, Progress, PsoConfig, PsoResult};
 use super::executor::{self, Executor, Local};
-use super::{check, finish, tune_on, Evaluation, Outcome, TuningError, TuningProblem, TuningResult};
+use super::pso::{self, Batch, IterationRecord, Observer, Progress, PsoConfig, PsoResult};
+use super::{
+    check, finish, tune_on, Evaluation, Outcome, TuningError, TuningProblem, TuningResult,
+};
 
 /// How gains are searched. See the [module docs](self) for what each does.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,0 +1,363 @@
+"""Sweeps: a grid of tuning or evaluation jobs run as Ray tasks (``quadsmc sweep SPEC``).
+
+A spec (JSON, or TOML on Python 3.11+) names the grid's axes and the jobs' settings::
+
+    {
+      "kind": "tune",                       # or "evaluate": fly the shipped gains
+      "controllers": ["smc", "msmc"],       # tune: the sliding-mode ones only
+      "scenarios": ["hover", "circle"],     # presets or scenario files
+      "seeds": [0, 1],
+      "actuators": ["ideal", "rotors"],     # ideal wrench, or rotor speeds with limits
+      "backends": ["analytic"],             # the plant of the tuning and of the flights
+      "tune": {"particles": 40, "iterations": 10, "method": "paper"},
+      "cpus_per_job": 1,                    # Ray CPUs (and tuner threads) per job
+      "max_retries": 3                      # reruns of a job whose worker died
+    }
+
+Every combination is one job with a stable id (a hash of its settings). A finished job's
+result is written atomically to ``OUT/jobs/<id>.json`` by the driver as soon as it comes back;
+a restarted sweep reads them and runs only the jobs without one. A job whose worker dies (a
+node lost, a process killed) is run again by Ray up to ``max_retries`` times; an exception
+raised by a job is not retried (it would fail the same way) and is reported in ``sweep.json``
+with its message, and the job runs again on the next restart.
+
+A tuning job tunes its controller (:func:`quadsmc.tuning.tune`, ``actuator`` ``ideal`` →
+``wrench``, ``rotors`` → ``rotor_speeds``) and flies the tuned gains on its scenario; an
+evaluation job flies the shipped gains (Table 2, or the ``rotors`` presets with rotor
+actuation). Both fly through ``_core.reproduce``, the paper comparison's own code, so the
+results are gathered into the shape ``quadsmc reproduce`` writes (:mod:`quadsmc.report`): one
+``results.json`` and ``report.md`` per (kind, backend, actuator, seed) group in
+``OUT/<group>/``, plus ``OUT/sweep.json`` (every job, its status and group) and
+``OUT/sweep.md`` (the index).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Optional, Sequence
+
+from quadsmc import _core
+from quadsmc._cliargs import write_atomic
+
+__all__ = ["Job", "Spec", "SweepResult", "gather", "load_spec", "run_job", "sweep"]
+
+KINDS = ("tune", "evaluate")
+ACTUATORS = {"ideal": "wrench", "rotors": "rotor_speeds"}
+TUNABLE = ("smc", "s-smc", "ssf-smc", "msmc")
+CONTROLLERS = (*TUNABLE, "pid", "se3")
+_KEYS = {"kind", "controllers", "scenarios", "seeds", "actuators", "backends", "tune",
+         "cpus_per_job", "max_retries"}
+
+
+@dataclass(frozen=True)
+class Job:
+    """One point of the grid."""
+
+    kind: str
+    controller: str
+    scenario: str
+    seed: int
+    actuator: str
+    backend: str
+    tune: Mapping[str, Any] = field(default_factory=dict)
+
+    def config(self) -> dict[str, Any]:
+        """The job's settings (what its id hashes)."""
+        return {"kind": self.kind, "controller": self.controller, "scenario": self.scenario,
+                "seed": self.seed, "actuator": self.actuator, "backend": self.backend,
+                "tune": dict(self.tune) if self.kind == "tune" else {}}
+
+    @property
+    def id(self) -> str:
+        """16 hex digits of the SHA-256 of the settings as canonical JSON: the same settings
+        give the same id on every run and machine."""
+        text = json.dumps(self.config(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def group(self) -> str:
+        """The results file the job goes into: ``KIND-BACKEND-ACTUATOR-seedN``."""
+        return f"{self.kind}-{self.backend}-{self.actuator}-seed{self.seed}"
+
+
+@dataclass
+class Spec:
+    """A parsed sweep spec (see the module docstring)."""
+
+    kind: str
+    controllers: list[str]
+    scenarios: list[str]
+    seeds: list[int]
+    actuators: list[str]
+    backends: list[str]
+    tune: dict[str, Any] = field(default_factory=dict)
+    cpus_per_job: int = 1
+    max_retries: int = 3
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Spec:
+        """Checks ``d``; the error names the first bad key."""
+        if not isinstance(d, Mapping):
+            raise ValueError("a sweep spec must be a table/object of settings")
+        unknown = sorted(set(d) - _KEYS)
+        if unknown:
+            raise ValueError(f"unknown sweep setting(s) {unknown} (expected some of: "
+                             f"{', '.join(sorted(_KEYS))})")
+        kind = d.get("kind", "tune")
+        if kind not in KINDS:
+            raise ValueError(f"invalid value for `kind`: {kind!r} (expected one of: "
+                             f"{', '.join(KINDS)})")
+
+        def names(key: str, default: Sequence[str], allowed: Optional[Sequence[str]]) -> list[str]:
+            v = d.get(key, list(default))
+            if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+                raise ValueError(f"invalid value for `{key}`: must be a non-empty list of names")
+            bad = [x for x in v if allowed is not None and x not in allowed]
+            if bad:
+                raise ValueError(f"invalid value for `{key}`: {bad} (expected some of: "
+                                 f"{', '.join(allowed or ())})")
+            return list(v)
+
+        seeds = d.get("seeds", [0])
+        if (not isinstance(seeds, list) or not seeds
+                or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**64
+                           for s in seeds)):
+            raise ValueError("invalid value for `seeds`: must be a non-empty list of integers "
+                             "in [0, 2**64)")
+        spec = cls(
+            kind=kind,
+            controllers=names("controllers", TUNABLE, TUNABLE if kind == "tune" else CONTROLLERS),
+            scenarios=names("scenarios", ["hover"], None),
+            seeds=list(seeds),
+            actuators=names("actuators", ["ideal"], list(ACTUATORS)),
+            backends=names("backends", ["analytic"], ["analytic", "rapier"]),
+            tune=dict(d.get("tune", {})),
+            cpus_per_job=d.get("cpus_per_job", 1),
+            max_retries=d.get("max_retries", 3),
+        )
+        for key in ("cpus_per_job", "max_retries"):
+            v = getattr(spec, key)
+            if not isinstance(v, int) or isinstance(v, bool) or v < (1 if key == "cpus_per_job"
+                                                                      else 0):
+                raise ValueError(f"invalid value for `{key}`: {v!r}")
+        clash = sorted(set(spec.tune) & {"controller", "scenario", "seed", "actuator", "backend",
+                                         "progress", "callback", "executor", "threads"})
+        if clash:
+            raise ValueError(f"invalid value for `tune`: {clash} are set by the grid or the "
+                             "sweep, not per job")
+        if spec.kind == "evaluate" and spec.tune:
+            raise ValueError("`tune` settings are for kind = \"tune\"")
+        return spec
+
+    def jobs(self) -> list[Job]:
+        """Every job of the grid, in a fixed order (controllers fastest)."""
+        return [Job(self.kind, c, s, seed, a, b, self.tune)
+                for b, a, seed, s, c in itertools.product(
+                    self.backends, self.actuators, self.seeds, self.scenarios, self.controllers)]
+
+
+def load_spec(path: str | Path) -> Spec:
+    """Reads a spec file: ``.json``, or ``.toml`` (Python 3.11+, ``tomllib``)."""
+    path = Path(path)
+    text = path.read_text()
+    if path.suffix == ".toml":
+        if sys.version_info < (3, 11):
+            raise ValueError(f"{path}: TOML specs need Python 3.11+ (tomllib); use JSON")
+        import tomllib
+
+        data = tomllib.loads(text)
+    else:
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path}: not valid JSON: {e}") from e
+    return Spec.from_dict(data)
+
+
+def run_job(job: Job, threads: int = 1) -> dict[str, Any]:
+    """Runs one job here (what each Ray task calls) on ``threads`` threads and returns its
+    record: ``job`` (the settings), ``results`` (``_core.reproduce``'s dict for the one
+    scenario and controller), ``tuning`` (for a tuning job: best cost, evaluations, wall time,
+    the gains) and ``wall_time_s``."""
+    start = time.perf_counter()
+    gains = None
+    tuning = None
+    if job.kind == "tune":
+        from quadsmc.tuning import tune
+
+        r = tune(job.controller, job.scenario, backend=job.backend,
+                 actuator=ACTUATORS[job.actuator], seed=job.seed, threads=threads,
+                 progress=False, **job.tune)
+        gains = {job.controller: json.dumps(r["gains"])}
+        tuning = {k: r[k] for k in ("best_cost", "evaluations", "wall_time_s",
+                                    "evaluations_per_s", "method", "gains")}
+    results, _series, _summary = _core.reproduce(
+        backend=job.backend, actuation=job.actuator, scenarios=[job.scenario],
+        controllers=[job.controller], seed=job.seed, gains=gains, variants=False,
+        convergence=False)
+    return {"id": job.id, "job": job.config(), "results": results, "tuning": tuning,
+            "wall_time_s": time.perf_counter() - start}
+
+
+@dataclass
+class SweepResult:
+    """What :func:`sweep` did."""
+
+    out: Path
+    jobs: list[Job]
+    done: list[str]
+    skipped: list[str]
+    failed: dict[str, str]
+    groups: dict[str, Path]
+    wall_time_s: float = 0.0
+
+
+def _merge(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One reproduce-shaped results dict from the records of one group."""
+    metas = [r["results"]["meta"] for r in records]
+    meta = dict(metas[0])
+    mains = sorted({m["main"] for m in metas})
+    if len(mains) > 1:
+        # Each job's flight chose its own set-up (the first whose flights complete).
+        meta["main"] = " / ".join(mains)
+        meta["main_description"] = "; ".join(
+            f"`{m}`: {next(x['main_description'] for x in metas if x['main'] == m)}"
+            for m in mains)
+        meta["main_reason"] = "per job, the first candidate whose flight completes."
+    meta["gains_source"] = {}
+    for m in metas:
+        meta["gains_source"].update(m["gains_source"])
+    meta["flights"] = sum(m["flights"] for m in metas)
+    meta["wall_time_s"] = sum(r["wall_time_s"] for r in records)
+    out: dict[str, Any] = {"meta": meta, "scenarios": {}, "variants": {}, "paper": {},
+                           "gains": {}}
+    for r in records:
+        res = r["results"]
+        for scen, by_ctrl in res["scenarios"].items():
+            out["scenarios"].setdefault(scen, {}).update(by_ctrl)
+        out["paper"].update(res.get("paper", {}))
+        out["gains"].update(res.get("gains", {}))
+        if "table2" in res:
+            out.setdefault("table2", {}).update(res["table2"])
+    tuned = {r["job"]["controller"] + "/" + r["job"]["scenario"]: r["tuning"]
+             for r in records if r.get("tuning")}
+    if tuned:
+        meta["tuning"] = tuned
+    return out
+
+
+def gather(out: str | Path, jobs: Sequence[Job]) -> dict[str, Path]:
+    """Writes ``results.json`` and ``report.md`` (:func:`quadsmc.report.write_report`) for each
+    group of the finished ``jobs`` found in ``out/jobs``; returns the group directories."""
+    from quadsmc.report import write_report
+
+    out = Path(out)
+    by_group: dict[str, list[dict[str, Any]]] = {}
+    for job in jobs:
+        p = out / "jobs" / f"{job.id}.json"
+        if p.is_file():
+            by_group.setdefault(job.group, []).append(json.loads(p.read_text()))
+    dirs = {}
+    for group, records in sorted(by_group.items()):
+        results = _merge(records)
+        d = out / group
+        d.mkdir(parents=True, exist_ok=True)
+        write_atomic(d / "results.json", json.dumps(results, indent=1))
+        write_report(results, d / "report.md")
+        dirs[group] = d
+    return dirs
+
+
+def sweep(
+    spec: Spec | Mapping[str, Any] | str | Path,
+    out: str | Path,
+    *,
+    address: Optional[str] = None,
+    progress: bool = True,
+    job_fn: Optional[Callable[[Job, int], dict[str, Any]]] = None,
+) -> SweepResult:
+    """Runs the jobs of ``spec`` (a :class:`Spec`, its dict, or a spec file) that have no
+    result in ``out/jobs`` yet as Ray tasks on the cluster at ``address`` (or a local one),
+    writes each result as it arrives, and gathers them (:func:`gather`). ``job_fn(job,
+    threads)`` replaces :func:`run_job` (it must return the same record shape). A tqdm bar
+    counts the jobs unless ``progress`` is false."""
+    from quadsmc.distributed import connect
+
+    start = time.perf_counter()
+    if isinstance(spec, (str, Path)):
+        spec = load_spec(spec)
+    elif not isinstance(spec, Spec):
+        spec = Spec.from_dict(spec)
+    out = Path(out)
+    (out / "jobs").mkdir(parents=True, exist_ok=True)
+    jobs = spec.jobs()
+    ids = [j.id for j in jobs]
+    if len(set(ids)) != len(ids):
+        raise ValueError("the spec lists the same job twice (a repeated name on an axis)")
+    skipped = [j.id for j in jobs if (out / "jobs" / f"{j.id}.json").is_file()]
+    todo = [j for j in jobs if j.id not in set(skipped)]
+    ray = connect(address)
+    fn = job_fn or run_job
+    task = ray.remote(num_cpus=spec.cpus_per_job, max_retries=spec.max_retries,
+                      retry_exceptions=False)(fn)
+    pending = {task.remote(j, spec.cpus_per_job): j for j in todo}
+    done: list[str] = []
+    failed: dict[str, str] = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), initial=len(skipped), desc="sweep", unit="job")
+    try:
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=1.0)
+            for ref in ready:
+                job = pending.pop(ref)
+                try:
+                    record = ray.get(ref)
+                except Exception as e:  # the job's own error, or its retries spent
+                    failed[job.id] = f"{type(e).__name__}: {e}".splitlines()[0]
+                else:
+                    write_atomic(out / "jobs" / f"{job.id}.json", json.dumps(record, indent=1))
+                    done.append(job.id)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(failed=len(failed), refresh=False)
+    except KeyboardInterrupt:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    groups = gather(out, jobs)
+    result = SweepResult(out, jobs, done, skipped, failed, groups,
+                         time.perf_counter() - start)
+    _write_summary(result)
+    return result
+
+
+def _write_summary(r: SweepResult) -> None:
+    """``sweep.json`` (every job: settings, status, group) and ``sweep.md`` (the index)."""
+    rows = []
+    for j in r.jobs:
+        status = ("failed" if j.id in r.failed else "skipped" if j.id in r.skipped
+                  else "done" if j.id in r.done else "missing")
+        rows.append({"id": j.id, "status": status, "group": j.group, "job": j.config(),
+                     **({"error": r.failed[j.id]} if j.id in r.failed else {})})
+    write_atomic(r.out / "sweep.json", json.dumps(
+        {"jobs": rows, "wall_time_s": r.wall_time_s,
+         "groups": {g: str(p.relative_to(r.out)) for g, p in r.groups.items()}}, indent=1))
+    md = [f"# Sweep\n\n{len(r.jobs)} jobs: {len(r.done)} run, {len(r.skipped)} already done, "
+          f"{len(r.failed)} failed, in {r.wall_time_s:.1f} s.\n\n"]
+    md += [f"- [`{g}`]({g}/report.md)\n" for g in r.groups]
+    if r.failed:
+        md.append("\n## Failed\n\n")
+        md += [f"- `{i}`: {e}\n" for i, e in r.failed.items()]
+    write_atomic(r.out / "sweep.md", "".join(md))
