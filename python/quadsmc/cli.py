@@ -1,5 +1,5 @@
-"""The ``quadsmc`` command: ``fly``, ``reproduce``, ``tune``, ``bench``, ``train`` and
-``benchmark`` over the library."""
+"""The ``quadsmc`` command: ``fly``, ``reproduce``, ``tune``, ``sweep``, ``bench``, ``train``,
+``train-grid`` and ``benchmark`` over the library."""
 
 from __future__ import annotations
 
@@ -212,7 +212,10 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         method=args.method,
         threads=args.threads,
         progress=not args.quiet,
-        **{k: v for k, v in (("lower", args.lower), ("upper", args.upper)) if v is not None},
+        executor=args.executor,
+        **{k: v for k, v in (("lower", args.lower), ("upper", args.upper),
+                             ("address", args.address), ("chunk_size", args.chunk_size))
+           if v is not None},
     )
     print(
         f"best cost {result['best_cost']:.6g} after {result['evaluations']} flights in "
@@ -234,8 +237,54 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- sweep -------------------------------------------------------------------------------
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from quadsmc.sweep import load_spec, sweep
+
+    spec = load_spec(args.spec)
+    if args.dry_run:
+        for job in spec.jobs():
+            done = (Path(args.out) / "jobs" / f"{job.id}.json").is_file()
+            print(f"{job.id}  {'done' if done else 'todo'}  {job.group}  {job.controller} "
+                  f"{job.scenario}")
+        return 0
+    r = sweep(spec, args.out, address=args.address, progress=not args.quiet)
+    print(f"{len(r.jobs)} jobs: {len(r.done)} run, {len(r.skipped)} already done, "
+          f"{len(r.failed)} failed in {r.wall_time_s:.1f} s; wrote {Path(args.out) / 'sweep.md'}")
+    for job_id, err in r.failed.items():
+        print(f"  failed {job_id}: {err}", file=sys.stderr)
+    return 1 if r.failed else 0
+
+
+def _cmd_train_grid(args: argparse.Namespace) -> int:
+    from quadsmc.distributed import train_grid
+
+    try:
+        grid = json.loads(Path(args.grid).read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{args.grid}: not valid JSON: {e}") from e
+    if not isinstance(grid, dict):
+        raise ValueError(f"{args.grid}: expected an object of train() settings")
+    rows = train_grid(grid, args.out, address=args.address, cpus_per_trial=args.cpus_per_trial,
+                      max_failures=args.max_failures)
+    for row in rows:
+        print(f"{row['out']}: {row['timesteps']} steps in {row['wall_seconds']:.0f} s, "
+              f"final eval {row['final_eval']}")
+    _write_json(str(Path(args.out) / "grid.json"), rows)
+    return 0
+
+
 # --- bench -------------------------------------------------------------------------------
 def _cmd_bench(args: argparse.Namespace) -> int:
+    if args.ray:
+        from quadsmc.distributed import bench_ray, print_bench
+
+        r = bench_ray(address=args.address, chunk_sizes=args.chunk_sizes,
+                      cores_per_node=args.cores_per_node)
+        print_bench(r)
+        if args.json:
+            _write_json(args.json, r)
+        return 0
     if args.peers:
         return _cmd_bench_peers(args)
     from quadsmc.bench import format_table, run_bench
@@ -451,6 +500,15 @@ def _parser() -> argparse.ArgumentParser:
                         "cmaes")
     t.add_argument("--threads", type=positive_int, default=None,
                    help="worker threads (default: one per core); results do not depend on it")
+    t.add_argument("--executor", default="local", choices=["local", "ray"],
+                   help="where the flights run: local (this machine's threads, default) or "
+                        "ray (Ray tasks; needs pip install quadsmc[ray]); same result")
+    t.add_argument("--address", default=None,
+                   help="with --executor ray: the cluster ('auto', 'HOST:PORT' or "
+                        "'ray://HOST:10001'; default: start a local one)")
+    t.add_argument("--chunk-size", type=positive_int, default=None,
+                   help="with --executor ray: flights per task (default: two chunks per CPU "
+                        "of the cluster per iteration)")
     t.add_argument("--out", type=writable_file, default=None,
                    help="write the best gains (.json preset) here")
     t.add_argument("--report", type=writable_file, default=None,
@@ -487,7 +545,30 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --peers: where the peer venvs live (default: $QUADSMC_PEERS_DIR "
                         "or .venv-peers)")
     b.add_argument("--out", default=None, help="with --peers: write DIR/peers.json, DIR/peers.md")
+    b.add_argument("--ray", action="store_true",
+                   help="the tuner's flights per second, local and as Ray tasks by chunk size, "
+                        "Ray's overhead per task, and a cluster estimate (docs/RAY.md)")
+    b.add_argument("--address", default=None,
+                   help="with --ray: the cluster (default: start a local one)")
+    b.add_argument("--chunk-sizes", type=list_of(positive_int), default=[10, 25, 50, 100],
+                   help="with --ray: comma-separated flights per task (default: 10,25,50,100)")
+    b.add_argument("--cores-per-node", type=positive_int, default=32,
+                   help="with --ray: cores per node of the estimated cluster (default: 32)")
     b.set_defaults(func=_cmd_bench)
+
+    s = sub.add_parser("sweep", help="a grid of tuning or evaluation jobs as Ray tasks, "
+                       "resumable (docs/RAY.md; needs pip install quadsmc[ray])")
+    s.add_argument("spec", help="the grid: a .json (or .toml, Python 3.11+) spec file")
+    s.add_argument("--out", default="out/sweep",
+                   help="output directory: jobs/<id>.json, one results.json and report.md per "
+                        "group, sweep.json, sweep.md (default: out/sweep)")
+    s.add_argument("--address", default=None,
+                   help="the Ray cluster ('auto', 'HOST:PORT', 'ray://HOST:10001'; default: "
+                        "start a local one)")
+    s.add_argument("--dry-run", action="store_true",
+                   help="list the jobs, their ids and whether they are done; run nothing")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_cmd_sweep)
 
     tr = sub.add_parser("train", help="train PPO or SAC (stable-baselines3) on QuadSMC-v0 "
                         "(needs pip install quadsmc[rl])")
@@ -516,6 +597,19 @@ def _parser() -> argparse.ArgumentParser:
                     help="agent steps between learning-curve points")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.set_defaults(func=_cmd_train, argv=None)
+
+    tg = sub.add_parser("train-grid", help="train one policy per point of a grid with Ray Tune "
+                        "(needs pip install quadsmc[rl,ray])")
+    tg.add_argument("grid", help="JSON object of train settings; a list is a grid axis, e.g. "
+                    '{"seed": [0, 1], "timesteps": 100000}')
+    tg.add_argument("--out", default="runs/grid", help="output directory (one per trial)")
+    tg.add_argument("--address", default=None,
+                    help="the Ray cluster (default: start a local one)")
+    tg.add_argument("--cpus-per-trial", type=positive_int, default=1,
+                    help="CPUs Ray reserves per trial (default: 1)")
+    tg.add_argument("--max-failures", type=non_negative_int, default=1,
+                    help="restarts of a trial whose worker died (default: 1)")
+    tg.set_defaults(func=_cmd_train_grid)
 
     bm = sub.add_parser("benchmark", help="policies against the SMCs, PID and SE(3) on the same "
                         "tasks and metrics (docs/BENCHMARK.md)")
