@@ -26,6 +26,7 @@ __all__ = [
     "__version__",
     "bench_native",
     "default_params",
+    "evaluate_batch",
     "flight_job",
     "fly_batch",
     "fly_job",
@@ -256,7 +257,11 @@ def tune(
     method: str = "paper",
     threads: int | None = None,
     callback: Callable[[str, dict[str, float]], object] | None = None,
+    executor: Callable[[str, npt.NDArray[np.float64]], list[str]] | None = None,
 ) -> dict[str, Any]: ...
+def evaluate_batch(
+    problem: str, positions: npt.NDArray[np.float64], *, threads: int | None = None
+) -> str: ...
 def reproduce(
     *,
     backend: str = "rapier",

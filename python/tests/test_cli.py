@@ -58,7 +58,8 @@ def test_every_option_has_help_and_the_epilog_shows_examples():
     subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     assert len(subparsers) == 1
     commands = subparsers[0].choices
-    assert set(commands) == {"fly", "reproduce", "tune", "bench", "train", "benchmark"}
+    assert set(commands) == {"fly", "reproduce", "tune", "sweep", "bench", "train", "train-grid",
+                             "benchmark"}
     missing = []
     for name, p in [("quadsmc", parser), *commands.items()]:
         for action in p._actions:

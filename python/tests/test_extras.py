@@ -88,3 +88,21 @@ def test_every_optional_import_goes_through_require():
                     assert path.name == "sb3.py" and top == "stable_baselines3", (
                         f"{path.name}:{node.lineno} imports {name} without require()"
                     )
+
+
+def test_ray_features_without_ray_name_the_ray_extra(monkeypatch):
+    from quadsmc.distributed import RayExecutor
+    from quadsmc.sweep import sweep
+    from quadsmc.tuning import tune
+
+    hide(monkeypatch, "ray")
+    for make in (
+        lambda: tune(particles=2, iterations=1, progress=False, executor="ray"),
+        lambda: RayExecutor(),
+        lambda: sweep({"controllers": ["msmc"]}, "unused"),
+    ):
+        with pytest.raises(ImportError, match=r'pip install "quadsmc\[ray\]"'):
+            make()
+    # Importing the modules needs no Ray: only calling them does.
+    assert "ray" not in {m.partition(".")[0] for m in sys.modules if sys.modules[m] is not None
+                         and m.startswith("ray")}

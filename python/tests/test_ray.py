@@ -64,7 +64,7 @@ def test_a_failing_task_is_a_clear_python_error():
         return ex(problem, positions)
 
     tune("msmc", "hover", seed=0, executor=spy, **{**SMALL, "iterations": 1})
-    with pytest.raises(ValueError, match="positions.*columns"):
+    with pytest.raises(ValueError, match=r"positions.*columns"):
         ex(seen["problem"], np.zeros((4, 3)))
     with pytest.raises(ValueError, match="problem"):
         ex('{"not": "a problem"}', np.zeros((1, 18)))
@@ -214,3 +214,69 @@ def test_train_grid_tiny_run(tmp_path):
         assert (Path(r["out"]) / "model.zip").is_file()
     with pytest.raises(ValueError, match="unknown settings"):
         train_grid({"learning_rate": [1e-3]}, tmp_path)
+
+
+def test_ctrl_c_stops_a_ray_tuning_run():
+    import signal
+    import subprocess
+    import textwrap
+    import time
+
+    script = textwrap.dedent(
+        """
+        import sys, time
+        import ray
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+        from quadsmc.tuning import tune
+        print("ready", flush=True)
+        try:
+            tune(particles=200, iterations=1000, upper=50.0, progress=False, executor="ray")
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(3)
+        print("finished", flush=True)
+        """
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout is not None
+        assert p.stdout.readline().strip() == "ready"
+        time.sleep(2.0)
+        assert p.poll() is None, "the run ended before the signal"
+        sent = time.perf_counter()
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+        latency = time.perf_counter() - sent
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 3, (out, err[-2000:])
+    assert "interrupted" in out
+    assert "panicked" not in err
+    print(f"ray tune: KeyboardInterrupt handled, exit {latency:.2f} s after SIGINT")
+
+
+def test_cli_tune_on_ray_and_sweep(tmp_path, capsys):
+    from quadsmc.cli import main
+
+    args = ["tune", "--particles", "6", "--iterations", "2", "--duration", "0.5", "--upper", "50",
+            "--quiet"]
+    assert main([*args, "--report", str(tmp_path / "local.json")]) == 0
+    assert main([*args, "--executor", "ray", "--chunk-size", "2",
+                 "--report", str(tmp_path / "ray.json")]) == 0
+    local = json.loads((tmp_path / "local.json").read_text())
+    far = json.loads((tmp_path / "ray.json").read_text())
+    assert local["gains"] == far["gains"] and far["executor"] == "ray"
+    assert main([*args, "--chunk-size", "2"]) == 2
+    assert "executor='ray'" in capsys.readouterr().err
+
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({**SPEC, "seeds": [0]}))
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(spec), "--out", str(out), "--dry-run"]) == 0
+    assert capsys.readouterr().out.count("todo") == 2
+    assert main(["sweep", str(spec), "--out", str(out), "--quiet"]) == 0
+    assert "2 jobs: 2 run" in capsys.readouterr().out
+    assert main(["sweep", str(spec), "--out", str(out), "--dry-run"]) == 0
+    assert capsys.readouterr().out.count("done") == 2
