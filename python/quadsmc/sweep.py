@@ -3,7 +3,7 @@
 A spec (JSON, or TOML on Python 3.11+) names the grid's axes and the jobs' settings::
 
     {
-      "kind": "tune",                       # or "evaluate": fly the shipped gains
+      "kind": "tune",                       # or "evaluate": fly Table 2's gains
       "controllers": ["smc", "msmc"],       # tune: the sliding-mode ones only
       "scenarios": ["hover", "circle"],     # presets or scenario files
       "seeds": [0, 1],
@@ -23,8 +23,8 @@ with its message, and the job runs again on the next restart.
 
 A tuning job tunes its controller (:func:`quadsmc.tuning.tune`, ``actuator`` ``ideal`` →
 ``wrench``, ``rotors`` → ``rotor_speeds``) and flies the tuned gains on its scenario; an
-evaluation job flies the shipped gains (Table 2, or the ``rotors`` presets with rotor
-actuation). Both fly through ``_core.reproduce``, the paper comparison's own code, so the
+evaluation job flies the gains ``quadsmc reproduce`` flies (Table 2 for the sliding-mode
+controllers, with either actuator). Both fly through ``_core.reproduce``, the paper comparison's own code, so the
 results are gathered into the shape ``quadsmc reproduce`` writes (:mod:`quadsmc.report`): one
 ``results.json`` and ``report.md`` per (kind, backend, actuator, seed) group in
 ``OUT/<group>/``, plus ``OUT/sweep.json`` (every job, its status and group) and

@@ -78,18 +78,21 @@ def tune(
     ``executor`` says where each batch of flights runs: ``"local"`` (this machine's cores,
     ``threads`` of them) or ``"ray"``: Ray tasks of ``chunk_size`` flights each on the cluster
     at ``address`` (or a local one started here; the ``ray`` extra, :mod:`quadsmc.distributed`),
-    with the same result, bit for bit. A :class:`quadsmc.distributed.RayExecutor` (or any
-    callable of its shape) may be passed instead of the name. The report's ``executor`` says
-    which ran.
+    with the same result, bit for bit; ``threads`` is the local executor's. A
+    :class:`quadsmc.distributed.RayExecutor` (or any callable of its shape,
+    ``executor(problem_json, positions) -> [evaluations_json, ...]``) may be passed instead of
+    the name. The report's ``executor`` says which ran.
     """
     runner: Any = None
     if executor == "ray":
         from quadsmc.distributed import RayExecutor
 
         runner = RayExecutor(address, chunk_size=chunk_size)
+    elif address is not None or chunk_size is not None:
+        raise ValueError("`address` and `chunk_size` are for executor='ray' (an executor "
+                         "object has its own)")
     elif executor == "local":
-        if address is not None or chunk_size is not None:
-            raise ValueError("`address` and `chunk_size` are for executor='ray'")
+        pass
     elif callable(executor):
         runner = executor
     else:
