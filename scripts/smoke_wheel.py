@@ -97,6 +97,7 @@ check("tune (4 particles x 2 iterations), gains preset written and flown")
 for make_it, extra in (
     (lambda: gym.make("QuadSMC-v0", render_mode="rgb_array"), "render"),
     (lambda: __import__("quadsmc.sb3"), "sb3"),
+    (lambda: __import__("quadsmc.distributed").distributed.RayExecutor(), "ray"),
 ):
     try:
         make_it()
@@ -104,7 +105,7 @@ for make_it, extra in (
         assert f"quadsmc[{extra}]" in str(e), str(e)
     else:
         raise AssertionError(f"the {extra} extra seems installed; this venv should lack it")
-check("missing extras name themselves (render, sb3)")
+check("missing extras name themselves (render, sb3, ray)")
 
 # The console script.
 cli = Path(sys.executable).with_name("quadsmc")

@@ -24,11 +24,11 @@ with its message, and the job runs again on the next restart.
 A tuning job tunes its controller (:func:`quadsmc.tuning.tune`, ``actuator`` ``ideal`` →
 ``wrench``, ``rotors`` → ``rotor_speeds``) and flies the tuned gains on its scenario; an
 evaluation job flies the gains ``quadsmc reproduce`` flies (Table 2 for the sliding-mode
-controllers, with either actuator). Both fly through ``_core.reproduce``, the paper comparison's own code, so the
-results are gathered into the shape ``quadsmc reproduce`` writes (:mod:`quadsmc.report`): one
-``results.json`` and ``report.md`` per (kind, backend, actuator, seed) group in
-``OUT/<group>/``, plus ``OUT/sweep.json`` (every job, its status and group) and
-``OUT/sweep.md`` (the index).
+controllers, with either actuator). Both fly through ``_core.reproduce``, the paper
+comparison's own code, so the results are gathered into the shape ``quadsmc reproduce``
+writes (:mod:`quadsmc.report`): one ``results.json`` and ``report.md`` per (kind, backend,
+actuator, seed) group in ``OUT/<group>/``, plus ``OUT/sweep.json`` (every job, its status
+and group) and ``OUT/sweep.md`` (the index).
 """
 
 from __future__ import annotations
