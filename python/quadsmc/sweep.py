@@ -322,7 +322,7 @@ def sweep(
                 try:
                     record = ray.get(ref)
                 except Exception as e:  # the job's own error, or its retries spent
-                    failed[job.id] = f"{type(e).__name__}: {e}".splitlines()[0]
+                    failed[job.id] = _reason(e)
                 else:
                     write_atomic(out / "jobs" / f"{job.id}.json", json.dumps(record, indent=1))
                     done.append(job.id)
@@ -341,6 +341,15 @@ def sweep(
                          time.perf_counter() - start)
     _write_summary(result)
     return result
+
+
+def _reason(e: BaseException) -> str:
+    """One line saying why a job failed: the job's own exception (Ray wraps it in a
+    ``RayTaskError`` whose ``cause`` it is), or Ray's (a worker that died, retries spent)."""
+    cause = getattr(e, "cause", None)
+    err = cause if isinstance(cause, BaseException) else e
+    lines = [x for x in str(err).splitlines() if x.strip()]
+    return f"{type(err).__name__}: {lines[0] if lines else ''}"
 
 
 def _write_summary(r: SweepResult) -> None:

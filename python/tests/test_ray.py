@@ -172,6 +172,23 @@ def test_without_retries_a_killed_worker_fails_its_job_only(tmp_path):
     assert again.done == [bad] and not again.failed
 
 
+def test_a_job_that_raises_is_reported_and_not_retried(tmp_path):
+    calls = tmp_path / "calls"
+
+    def bad_smc(job: Job, threads: int) -> dict:
+        if job.controller == "smc" and job.seed == 0:
+            with calls.open("a") as f:
+                f.write("x")
+            raise ValueError("invalid value for `gains`: made up")
+        return run_job(job, threads)
+
+    r = sweep(SPEC, tmp_path / "out", progress=False, job_fn=bad_smc)
+    assert len(r.done) == 3 and list(r.failed.values()) == [
+        "ValueError: invalid value for `gains`: made up"]
+    assert calls.read_text() == "x"  # an exception is not retried
+    assert "made up" in (tmp_path / "out" / "sweep.md").read_text()
+
+
 def test_evaluation_sweep_and_spec_errors(tmp_path):
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps({"kind": "evaluate", "controllers": ["msmc", "pid"],
