@@ -39,6 +39,10 @@ struct Args {
     /// Approximate physics steps per measurement.
     #[arg(long, default_value_t = 1_000_000)]
     steps: u64,
+    /// Envs per rapier world (the vector env's chunk stepped by one thread), comma separated;
+    /// 0: the vector env's default for N.
+    #[arg(long, default_value = "0")]
+    world_size: String,
     /// Repeats per case (median kept).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
@@ -115,6 +119,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let num_envs: Vec<usize> = list(&args.num_envs, "num-envs")?;
     let substeps: Vec<usize> = list(&args.substeps, "substeps")?;
     let threads: Vec<usize> = list(&args.threads, "threads")?;
+    let world_sizes: Vec<usize> = list(&args.world_size, "world-size")?;
     for workload in args.workloads.split(',') {
         let scen = scenario(workload)?;
         for &k in &substeps {
@@ -123,10 +128,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             config.substeps = k;
             let hover = QuadEnv::new(config.clone())?.hover_action();
             for &n in &num_envs {
-                for &t in &threads {
+                for (&t, &ws) in threads
+                    .iter()
+                    .flat_map(|t| world_sizes.iter().map(move |w| (t, w)))
+                {
                     let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
                     let before = quadsmc::memory_mib();
                     let mut venv = VecEnv::new(config.clone(), n, None)?;
+                    if ws > 0 {
+                        venv = venv.with_world_size(ws)?;
+                    }
+                    let ws = venv.world_size();
                     venv.reset(Some(0));
                     let acts = actions(workload, hover, n);
                     let per_env = match (before, quadsmc::memory_mib()) {
@@ -168,7 +180,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         "{}",
                         serde_json::json!({
                             "workload": workload, "backend": backend.name(), "num_envs": n,
-                            "substeps": k, "threads": t, "physics_steps_per_s": median,
+                            "substeps": k, "threads": t, "world_size": ws, "physics_steps_per_s": median,
                             "physics_steps_per_cpu_s": cpu_median,
                             "samples": rates, "kib_per_env": per_env, "episodes": episodes,
                         })

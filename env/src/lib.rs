@@ -36,7 +36,10 @@ pub use dynamics::{loads, Loads, PlantInput};
 pub use error::{ConfigError, FieldError, StepError};
 pub use mixer::{RotorMixer, Wrench};
 pub use params::QuadParams;
-pub use plant::{AnalyticPlant, BackendKind, Plant, PlantConfig, RapierPlant, RapierSettings};
+pub use plant::{
+    AnalyticPlant, BackendKind, Plant, PlantConfig, RapierPlant, RapierSettings, RapierWorld,
+    SharedWorld,
+};
 pub use state::{Measurement, QuadState, YawUnwrapper};
 pub mod noise;
 pub mod reference;
@@ -58,4 +61,4 @@ pub use env::{
 pub mod autoreset;
 pub mod vec_env;
 pub use autoreset::AutoresetMode;
-pub use vec_env::VecEnv;
+pub use vec_env::{VecEnv, DEFAULT_WORLD_SIZE};

@@ -291,6 +291,46 @@ impl Simulator {
     /// One physics step under `command` (held over the step). Returns what the actuators did.
     #[inline]
     pub fn step(&mut self, command: Command) -> ActuatorOutput {
+        let (output, input) = self.actuate(command);
+        self.plant.step(&input, self.config.physics_dt);
+        self.advance();
+        output
+    }
+
+    /// The first half of [`step`](Self::step) for a plant in a shared world: the actuators
+    /// realise `command` and the plant's loads are applied; the world's owner then steps the
+    /// world and calls [`sync_step`](Self::sync_step). The same arithmetic as `step`.
+    #[inline]
+    pub(crate) fn apply_step(&mut self, command: Command) -> ActuatorOutput {
+        let (output, input) = self.actuate(command);
+        self.plant.apply(&input, self.config.physics_dt);
+        output
+    }
+
+    /// The second half of a shared-world step: reads the plant's state back.
+    #[inline]
+    pub(crate) fn sync_step(&mut self) {
+        self.plant.sync();
+        self.advance();
+    }
+
+    /// Takes the plant out of its shared world until the next reset (an ended episode).
+    pub(crate) fn park(&mut self) {
+        self.plant.park();
+    }
+
+    /// Puts a parked plant back into its shared world's simulation.
+    pub(crate) fn unpark(&mut self) {
+        self.plant.unpark();
+    }
+
+    /// Moves the plant into the shared `world`.
+    pub(crate) fn attach(&mut self, world: &crate::plant::SharedWorld) {
+        self.plant.attach(world);
+    }
+
+    #[inline]
+    fn actuate(&mut self, command: Command) -> (ActuatorOutput, PlantInput) {
         let t = self.time();
         let dt = self.config.physics_dt;
         let output = self.actuator.step(command, dt);
@@ -298,8 +338,13 @@ impl Simulator {
             actuator: output,
             disturbance: self.scenario.disturbance.map_or([0.0; 6], |d| d.at(t)),
         };
+        (output, input)
+    }
+
+    /// After the plant integrated a step: state, step count, continuous yaw, touchdown.
+    #[inline]
+    fn advance(&mut self) {
         let vz_before = self.state.velocity.z;
-        self.plant.step(&input, dt);
         self.state = self.plant.state();
         self.steps += 1;
         if self.state.attitude.is_finite() {
@@ -307,7 +352,6 @@ impl Simulator {
         }
         let touching = self.state.position.z <= CONTACT_HEIGHT;
         self.touchdown_speed = (touching && vz_before < 0.0).then_some(-vz_before);
-        output
     }
 
     /// Simulated time, s (`steps × dt`, not a running sum).

@@ -6,10 +6,7 @@ use crate::autoreset::AutoresetMode;
 use crate::cancel::Cancel;
 use crate::env::{AttitudeLoop, EnvConfig, EpisodeStats, QuadEnv, StepInfo, ACT_DIM, OBS_DIM};
 use crate::error::{ConfigError, StepError};
-
-/// One env's slice of the vector env's buffers, as rayon's zips hand it over.
-#[rustfmt::skip]
-type Row<'a> = (((((((&'a mut QuadEnv, &'a [f32]), &'a mut [f32]), &'a mut [f32]), &'a mut f32), &'a mut bool), &'a mut bool), &'a mut StepInfo);
+use crate::plant::{RapierWorld, SharedWorld};
 
 /// A vector of [`QuadEnv`]s, by default with same-step auto-reset.
 ///
@@ -41,6 +38,49 @@ pub struct VecEnv {
     infos: Vec<StepInfo>,
     was_reset: bool,
     autoreset: AutoresetMode,
+    /// Envs per chunk: one rapier world holds a chunk's vehicles, and a chunk is stepped by
+    /// one thread.
+    world_size: usize,
+    /// One shared rapier world per chunk (`None` for the analytic backend).
+    worlds: Vec<Option<SharedWorld>>,
+}
+
+/// The most envs per rapier world unless [`VecEnv::with_world_size`] says otherwise: beyond
+/// about 128 vehicles a world's working set outgrows the core's caches (measured:
+/// docs/PERFORMANCE.md). Fewer envs are split into at least two chunks per thread.
+pub const DEFAULT_WORLD_SIZE: usize = 128;
+
+/// The default world size for `n` envs: at most [`DEFAULT_WORLD_SIZE`], and small enough that
+/// every thread of the current rayon pool gets two chunks.
+fn default_world_size(n: usize) -> usize {
+    let chunks = 2 * rayon::current_num_threads().max(1);
+    n.div_ceil(chunks).clamp(1, DEFAULT_WORLD_SIZE)
+}
+
+/// One chunk's envs and their rows of the buffers a reset writes, as rayon's zips hand them
+/// over.
+type ResetRows<'a> = (
+    (
+        (&'a mut [QuadEnv], &'a mut [f32]),
+        (&'a [Option<u64>], &'a [bool]),
+    ),
+    (
+        (&'a mut [f32], &'a mut [StepInfo]),
+        (&'a mut [bool], &'a mut [bool]),
+    ),
+);
+
+/// One chunk's envs and their rows of the buffers.
+struct Rows<'a> {
+    envs: &'a mut [QuadEnv],
+    actions: &'a [f32],
+    obs: &'a mut [f32],
+    fin: &'a mut [f32],
+    rew: &'a mut [f32],
+    term: &'a mut [bool],
+    trunc: &'a mut [bool],
+    infos: &'a mut [StepInfo],
+    world: Option<&'a SharedWorld>,
 }
 
 impl VecEnv {
@@ -56,7 +96,7 @@ impl VecEnv {
                 QuadEnv::with_attitude_loop(config.clone(), attitude_loop.map(|l| l.boxed_clone()))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(Self {
+        let mut venv = Self {
             envs,
             obs: vec![0.0; n * OBS_DIM],
             final_obs: vec![0.0; n * OBS_DIM],
@@ -66,7 +106,48 @@ impl VecEnv {
             infos: vec![StepInfo::default(); n],
             was_reset: false,
             autoreset: AutoresetMode::default(),
-        })
+            world_size: default_world_size(n),
+            worlds: Vec::new(),
+        };
+        venv.group();
+        Ok(venv)
+    }
+
+    /// The same vector env with `size` envs per rapier world (the last world holds the rest);
+    /// a chunk of `size` envs is stepped by one thread. Every size gives the same results, bit
+    /// for bit; only the speed changes (docs/PERFORMANCE.md). Call before the first reset.
+    pub fn with_world_size(mut self, size: usize) -> Result<Self, ConfigError> {
+        crate::limits::count("world_size", size, crate::limits::MAX_NUM_ENVS)?;
+        self.world_size = size;
+        self.group();
+        Ok(self)
+    }
+
+    /// Envs per rapier world.
+    pub fn world_size(&self) -> usize {
+        self.world_size
+    }
+
+    /// Puts each chunk's vehicles into a rapier world of their own (rapier backend only).
+    fn group(&mut self) {
+        self.worlds = self
+            .envs
+            .chunks_mut(self.world_size)
+            .map(|chunk| {
+                let world = match chunk[0].simulator().plant() {
+                    crate::plant::Plant::Rapier(p) => {
+                        let w = p.world();
+                        let w = w.lock().unwrap_or_else(|e| e.into_inner());
+                        Some(RapierWorld::shared_like(&w))
+                    }
+                    crate::plant::Plant::Analytic(_) => None,
+                };
+                if let Some(w) = &world {
+                    chunk.iter_mut().for_each(|env| env.attach(w));
+                }
+                world
+            })
+            .collect();
     }
 
     /// The same vector env with autoreset mode `mode`.
@@ -131,24 +212,36 @@ impl VecEnv {
                 "reset every env once before resetting some",
             ));
         }
+        let c = self.world_size;
+        let reset_chunk =
+            |(((envs, obs), (seeds, mask)), ((rew, infos), (term, trunc))): ResetRows<'_>| {
+                // In order within a chunk: the shared world's bodies are replaced one by one.
+                for (i, env) in envs.iter_mut().enumerate() {
+                    if mask[i] {
+                        obs[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(&env.reset(seeds[i]));
+                        rew[i] = 0.0;
+                        infos[i] = StepInfo::default();
+                        term[i] = false;
+                        trunc[i] = false;
+                    }
+                }
+            };
         self.envs
-            .par_iter_mut()
-            .zip(self.obs.par_chunks_mut(OBS_DIM))
-            .zip(seeds.par_iter().zip(mask.par_iter()))
-            .zip(self.rewards.par_iter_mut().zip(self.infos.par_iter_mut()))
+            .par_chunks_mut(c)
+            .zip(self.obs.par_chunks_mut(c * OBS_DIM))
+            .zip(seeds.par_chunks(c).zip(mask.par_chunks(c)))
             .zip(
-                self.terminated
-                    .par_iter_mut()
-                    .zip(self.truncated.par_iter_mut()),
+                (self
+                    .rewards
+                    .par_chunks_mut(c)
+                    .zip(self.infos.par_chunks_mut(c)))
+                .zip(
+                    self.terminated
+                        .par_chunks_mut(c)
+                        .zip(self.truncated.par_chunks_mut(c)),
+                ),
             )
-            .filter(|(((_, (_, m)), _), _)| **m)
-            .for_each(|((((env, obs), (seed, _)), (rew, info)), (term, trunc))| {
-                obs.copy_from_slice(&env.reset(*seed));
-                *rew = 0.0;
-                *info = StepInfo::default();
-                *term = false;
-                *trunc = false;
-            });
+            .for_each(reset_chunk);
         self.was_reset |= all;
         Ok(&self.obs)
     }
@@ -193,35 +286,42 @@ impl VecEnv {
                 });
             }
         }
-        #[allow(clippy::type_complexity)]
-        let step_one = |(((((((env, a), obs), fin), rew), term), trunc), info): Row<'_>| {
+        let c = self.world_size;
+        let mut rows: Vec<Rows<'_>> = self
+            .envs
+            .chunks_mut(c)
+            .zip(actions.chunks(c * ACT_DIM))
+            .zip(self.obs.chunks_mut(c * OBS_DIM))
+            .zip(self.final_obs.chunks_mut(c * OBS_DIM))
+            .zip(self.rewards.chunks_mut(c))
+            .zip(self.terminated.chunks_mut(c))
+            .zip(self.truncated.chunks_mut(c))
+            .zip(self.infos.chunks_mut(c))
+            .zip(self.worlds.iter())
+            .map(
+                |((((((((envs, actions), obs), fin), rew), term), trunc), infos), world)| Rows {
+                    envs,
+                    actions,
+                    obs,
+                    fin,
+                    rew,
+                    term,
+                    trunc,
+                    infos,
+                    world: world.as_ref(),
+                },
+            )
+            .collect();
+        let step_rows = |rows: &mut Rows<'_>| {
             if !cancel.is_cancelled() {
-                step_env(env, mode, a, obs, fin, rew, term, trunc, info)
+                step_chunk(rows, mode);
             }
         };
-        if n == 1 {
-            // No thread hand-off for a single env.
-            self.envs
-                .iter_mut()
-                .zip(actions.chunks(ACT_DIM))
-                .zip(self.obs.chunks_mut(OBS_DIM))
-                .zip(self.final_obs.chunks_mut(OBS_DIM))
-                .zip(self.rewards.iter_mut())
-                .zip(self.terminated.iter_mut())
-                .zip(self.truncated.iter_mut())
-                .zip(self.infos.iter_mut())
-                .for_each(step_one);
+        if rows.len() == 1 {
+            // No thread hand-off for a single chunk.
+            step_rows(&mut rows[0]);
         } else {
-            self.envs
-                .par_iter_mut()
-                .zip(actions.par_chunks(ACT_DIM))
-                .zip(self.obs.par_chunks_mut(OBS_DIM))
-                .zip(self.final_obs.par_chunks_mut(OBS_DIM))
-                .zip(self.rewards.par_iter_mut())
-                .zip(self.terminated.par_iter_mut())
-                .zip(self.truncated.par_iter_mut())
-                .zip(self.infos.par_iter_mut())
-                .for_each(step_one);
+            rows.par_iter_mut().for_each(step_rows);
         }
         if cancel.is_cancelled() {
             self.was_reset = false;
@@ -257,47 +357,64 @@ impl VecEnv {
     }
 }
 
-/// Steps one env; on an episode end in same-step mode keeps the final observation and resets.
-/// In next-step mode an env whose episode ended in the previous step is reset instead of
-/// stepped (its action ignored, reward 0, info the new episode's time and errors).
-#[allow(clippy::too_many_arguments)]
-#[inline]
-fn step_env(
-    env: &mut QuadEnv,
-    mode: AutoresetMode,
-    a: &[f32],
-    obs: &mut [f32],
-    fin: &mut [f32],
-    rew: &mut f32,
-    term: &mut bool,
-    trunc: &mut bool,
-    info: &mut StepInfo,
-) {
-    if mode == AutoresetMode::NextStep && env.ended().is_some() {
-        obs.copy_from_slice(&env.reset(None));
-        *rew = 0.0;
-        *term = false;
-        *trunc = false;
-        *info = StepInfo {
-            time: env.simulator().time(),
-            errors: env.errors(),
-            end: None,
-            stats: EpisodeStats::default(),
-        };
-        return;
+/// Steps one chunk of envs: all their physics steps in lockstep (one step of the chunk's world
+/// per physics step), then each env's observation and reward; on an episode end in same-step
+/// mode keeps the final observation and resets. In next-step mode an env whose episode ended in
+/// the previous step is reset instead of stepped (its action ignored, reward 0, info the new
+/// episode's time and errors). Each env does exactly what [`QuadEnv::step`] does.
+fn step_chunk(rows: &mut Rows<'_>, mode: AutoresetMode) {
+    for (i, env) in rows.envs.iter_mut().enumerate() {
+        let obs = &mut rows.obs[i * OBS_DIM..(i + 1) * OBS_DIM];
+        if mode == AutoresetMode::NextStep && env.ended().is_some() {
+            obs.copy_from_slice(&env.reset(None));
+            rows.rew[i] = 0.0;
+            rows.term[i] = false;
+            rows.trunc[i] = false;
+            rows.infos[i] = StepInfo {
+                time: env.simulator().time(),
+                errors: env.errors(),
+                end: None,
+                stats: EpisodeStats::default(),
+            };
+            // Not stepped in this step: its new body must not move with the others.
+            env.park();
+            continue;
+        }
+        let a: [f64; ACT_DIM] = std::array::from_fn(|k| rows.actions[i * ACT_DIM + k] as f64);
+        env.begin_step(&a)
+            .expect("actions checked, ended envs reset or refused");
     }
-    let a: [f64; ACT_DIM] = std::array::from_fn(|k| a[k] as f64);
-    let r = env
-        .step(&a)
-        .expect("actions checked, ended envs reset or refused");
-    *rew = r.reward as f32;
-    *term = r.terminated;
-    *trunc = r.truncated;
-    *info = r.info;
-    if (r.terminated || r.truncated) && mode == AutoresetMode::SameStep {
-        fin.copy_from_slice(&r.obs);
-        obs.copy_from_slice(&env.reset(None));
-    } else {
-        obs.copy_from_slice(&r.obs);
+    loop {
+        let mut any = false;
+        for env in rows.envs.iter_mut().filter(|e| e.stepping()) {
+            env.apply_substep();
+            any = true;
+        }
+        if !any {
+            break;
+        }
+        if let Some(world) = rows.world {
+            world.lock().unwrap_or_else(|e| e.into_inner()).step();
+        }
+        for env in rows.envs.iter_mut().filter(|e| e.stepping()) {
+            env.sync_substep();
+        }
+    }
+    for (i, env) in rows.envs.iter_mut().enumerate() {
+        if !env.in_step() {
+            continue;
+        }
+        let r = env.finish_step();
+        let obs = &mut rows.obs[i * OBS_DIM..(i + 1) * OBS_DIM];
+        rows.rew[i] = r.reward as f32;
+        rows.term[i] = r.terminated;
+        rows.trunc[i] = r.truncated;
+        rows.infos[i] = r.info;
+        if (r.terminated || r.truncated) && mode == AutoresetMode::SameStep {
+            rows.fin[i * OBS_DIM..(i + 1) * OBS_DIM].copy_from_slice(&r.obs);
+            obs.copy_from_slice(&env.reset(None));
+        } else {
+            obs.copy_from_slice(&r.obs);
+        }
     }
 }

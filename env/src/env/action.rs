@@ -201,25 +201,20 @@ pub(crate) enum Actuation {
 }
 
 /// One environment step's action, decoded: what each mode needs over the substeps.
-pub(crate) enum DecodedAction<'a> {
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum DecodedAction {
     /// The command held for every physics step.
     Hold(Command),
-    /// The thrust and set-points, and the loop that tracks them.
-    Attitude {
-        target: AttitudeTarget,
-        inner: &'a mut dyn AttitudeLoop,
-    },
+    /// The thrust and set-points the attitude loop tracks.
+    Attitude(AttitudeTarget),
 }
 
 impl Actuation {
     /// Decodes the clipped normalised action `a` with `scale`.
-    pub(crate) fn decode(&mut self, scale: &ActionScale, a: &[f64; ACT_DIM]) -> DecodedAction<'_> {
+    pub(crate) fn decode(&self, scale: &ActionScale, a: &[f64; ACT_DIM]) -> DecodedAction {
         match self {
             Actuation::Hold => DecodedAction::Hold(scale.command(a)),
-            Actuation::Attitude(inner) => DecodedAction::Attitude {
-                target: scale.attitude_target(a),
-                inner: inner.as_mut(),
-            },
+            Actuation::Attitude(_) => DecodedAction::Attitude(scale.attitude_target(a)),
         }
     }
 
@@ -229,18 +224,20 @@ impl Actuation {
             inner.reset();
         }
     }
-}
 
-impl DecodedAction<'_> {
-    /// The command of the next physics step of `sim` (the attitude loop measures the state).
-    pub(crate) fn command(&mut self, sim: &mut Simulator) -> Command {
-        match self {
-            DecodedAction::Hold(command) => *command,
-            DecodedAction::Attitude { target, inner } => {
+    /// The command of the next physics step of `sim` under `decoded` (the attitude loop
+    /// measures the state).
+    pub(crate) fn command(&mut self, decoded: &DecodedAction, sim: &mut Simulator) -> Command {
+        match (decoded, self) {
+            (DecodedAction::Hold(command), _) => *command,
+            (DecodedAction::Attitude(target), Actuation::Attitude(inner)) => {
                 let m = sim.measure();
                 let yaw_ref = sim.reference().yaw[0];
                 let [u2, u3, u4] = inner.torques(target.setpoint(yaw_ref), &m, sim.dt());
                 Command::Wrench([target.thrust, u2, u3, u4])
+            }
+            (DecodedAction::Attitude(_), Actuation::Hold) => {
+                unreachable!("an attitude action is decoded only with an attitude loop")
             }
         }
     }

@@ -27,13 +27,13 @@ pub use recording::Recording;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::actuator::Command;
+use crate::actuator::{ActuatorOutput, Command};
 use crate::error::{ConfigError, StepError};
 use crate::mixer::RotorMixer;
 use crate::params::QuadParams;
 use crate::reference::Reference;
 use crate::sim::Simulator;
-use action::Actuation;
+use action::{Actuation, DecodedAction};
 use episode::tracking_errors;
 
 /// Seed of an environment reset without a seed before it was ever seeded.
@@ -64,6 +64,20 @@ pub struct QuadEnv {
     hover_action: [f64; ACT_DIM],
     last_obs: [f32; OBS_DIM],
     recording: Option<Recording>,
+    /// The environment step under way (between `begin_step` and `finish_step`).
+    pending: Option<PendingStep>,
+}
+
+/// An environment step under way: the clipped and decoded action, the physics steps taken,
+/// the last actuator output and whether the episode ended.
+#[derive(Clone, Copy, Debug)]
+struct PendingStep {
+    a: [f64; ACT_DIM],
+    decoded: DecodedAction,
+    substep: usize,
+    out: ActuatorOutput,
+    end: Option<EndReason>,
+    running: bool,
 }
 
 impl QuadEnv {
@@ -109,6 +123,7 @@ impl QuadEnv {
             was_reset: false,
             last_obs: [0.0; OBS_DIM],
             recording: None,
+            pending: None,
         })
     }
 
@@ -167,6 +182,7 @@ impl QuadEnv {
         self.steps = 0;
         self.stats = EpisodeStats::default();
         self.ended = None;
+        self.pending = None;
         self.was_reset = true;
         let m = self.sim.measure();
         self.last_obs = observation(&m, &self.sim.reference());
@@ -236,9 +252,101 @@ impl QuadEnv {
 
     /// One environment step: the action held for `substeps` physics steps.
     pub fn step(&mut self, action: &[f64]) -> Result<StepResult, StepError> {
+        self.begin_step(action)?;
+        while self.pending.is_some_and(|p| p.running) {
+            let command = self.next_command();
+            let out = self.sim.step(command);
+            self.after_substep(out);
+        }
+        Ok(self.finish_step())
+    }
+
+    /// Starts an environment step in a shared world: checks, clips and decodes `action`. The
+    /// vector env then runs [`apply_substep`](Self::apply_substep), the world's step and
+    /// [`sync_substep`](Self::sync_substep) while [`stepping`](Self::stepping), and ends with
+    /// [`finish_step`](Self::finish_step): the same arithmetic as [`step`](Self::step).
+    pub(crate) fn begin_step(&mut self, action: &[f64]) -> Result<(), StepError> {
         self.check_step(action)?;
+        self.sim.unpark();
         let a: [f64; ACT_DIM] = std::array::from_fn(|i| action[i].clamp(-1.0, 1.0));
-        let mut end = self.apply(&a);
+        self.pending = Some(PendingStep {
+            decoded: self.actuation.decode(&self.scale, &a),
+            a,
+            substep: 0,
+            out: ActuatorOutput::default(),
+            end: None,
+            running: self.config.substeps > 0,
+        });
+        Ok(())
+    }
+
+    /// Whether the step begun is still applying its action (more physics steps to take).
+    #[inline]
+    pub(crate) fn stepping(&self) -> bool {
+        self.pending.is_some_and(|p| p.running)
+    }
+
+    /// Takes the vehicle out of its shared world's simulation while it does not step (a
+    /// vector env's env reset for the next step): the world's other vehicles must not move it.
+    pub(crate) fn park(&mut self) {
+        self.sim.park();
+    }
+
+    /// Whether a step is begun and not finished.
+    #[inline]
+    pub(crate) fn in_step(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Applies the next physics step's loads to the body in the shared world.
+    #[inline]
+    pub(crate) fn apply_substep(&mut self) {
+        let command = self.next_command();
+        let out = self.sim.apply_step(command);
+        if let Some(p) = &mut self.pending {
+            p.out = out;
+        }
+    }
+
+    /// After the shared world's step: reads the state and checks for the episode's end; an
+    /// ended flight's body leaves the world's simulation until the reset.
+    #[inline]
+    pub(crate) fn sync_substep(&mut self) {
+        self.sim.sync_step();
+        let out = self.pending.map(|p| p.out).unwrap_or_default();
+        self.after_substep(out);
+        if self.pending.is_some_and(|p| p.end.is_some()) {
+            self.sim.park();
+        }
+    }
+
+    #[inline]
+    fn next_command(&mut self) -> Command {
+        let decoded = self.pending.expect("a step begun").decoded;
+        self.actuation.command(&decoded, &mut self.sim)
+    }
+
+    /// Records the physics step and ends the action's hold at an episode end or after the
+    /// last substep.
+    #[inline]
+    fn after_substep(&mut self, out: ActuatorOutput) {
+        if let Some(rec) = &mut self.recording {
+            rec.push(&self.sim, &out);
+        }
+        let end = self.config.termination.check(&self.sim);
+        let substeps = self.config.substeps;
+        if let Some(p) = &mut self.pending {
+            p.substep += 1;
+            p.end = end;
+            p.running = end.is_none() && p.substep < substeps;
+        }
+    }
+
+    /// Ends the step begun: observation, reward, flags, statistics.
+    pub(crate) fn finish_step(&mut self) -> StepResult {
+        let pending = self.pending.take().expect("a step begun");
+        let a = pending.a;
+        let mut end = pending.end;
         self.steps += 1;
         let truth = self.sim.truth();
         let r = self.sim.reference();
@@ -279,7 +387,7 @@ impl QuadEnv {
         } else {
             observation(&m, &r)
         };
-        Ok(StepResult {
+        StepResult {
             obs: self.last_obs,
             reward,
             terminated,
@@ -290,7 +398,12 @@ impl QuadEnv {
                 end,
                 stats: self.stats,
             },
-        })
+        }
+    }
+
+    /// Moves the vehicle into the shared rapier `world` (the vector env's chunk).
+    pub(crate) fn attach(&mut self, world: &crate::plant::SharedWorld) {
+        self.sim.attach(world);
     }
 
     /// Refuses a malformed action and a step outside an episode.
@@ -305,23 +418,6 @@ impl QuadEnv {
             });
         }
         Ok(())
-    }
-
-    /// Decodes the clipped action `a` and applies it for `substeps` physics steps, stopping at
-    /// the first step after which the episode must end (and returning why).
-    fn apply(&mut self, a: &[f64; ACT_DIM]) -> Option<EndReason> {
-        let mut decoded = self.actuation.decode(&self.scale, a);
-        for _ in 0..self.config.substeps {
-            let command = decoded.command(&mut self.sim);
-            let out = self.sim.step(command);
-            if let Some(rec) = &mut self.recording {
-                rec.push(&self.sim, &out);
-            }
-            if let Some(end) = self.config.termination.check(&self.sim) {
-                return Some(end);
-            }
-        }
-        None
     }
 
     /// The true tracking errors `[x, y, z, ψ]` now (ψ continuous), as `info.errors` reports them.

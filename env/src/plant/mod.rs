@@ -10,7 +10,7 @@ mod analytic;
 mod rapier;
 
 pub use analytic::AnalyticPlant;
-pub use rapier::{RapierPlant, RapierSettings};
+pub use rapier::{RapierPlant, RapierSettings, RapierWorld, SharedWorld};
 
 use serde::{Deserialize, Serialize};
 
@@ -93,6 +93,52 @@ impl Plant {
         }
     }
 
+    /// Applies the loads of the next step under `input` without stepping a shared world (its
+    /// owner steps it, then calls [`sync`](Self::sync)); the analytic backend, which has no
+    /// world, integrates the step here.
+    #[inline]
+    pub fn apply(&mut self, input: &PlantInput, dt: f64) {
+        match self {
+            Plant::Rapier(p) => {
+                p.apply(input, dt);
+            }
+            Plant::Analytic(p) => p.step(input, dt),
+        }
+    }
+
+    /// Reads the state back after the owner stepped the shared world (nothing to do for the
+    /// analytic backend).
+    #[inline]
+    pub fn sync(&mut self) {
+        if let Plant::Rapier(p) = self {
+            p.sync();
+        }
+    }
+
+    /// Takes a rapier body out of its shared world's simulation until the next reset (an
+    /// ended flight); nothing for the analytic backend.
+    pub fn park(&mut self) {
+        if let Plant::Rapier(p) = self {
+            p.park();
+        }
+    }
+
+    /// Puts a parked rapier body back into its world's simulation.
+    #[inline]
+    pub fn unpark(&mut self) {
+        if let Plant::Rapier(p) = self {
+            p.unpark();
+        }
+    }
+
+    /// Moves a rapier body into `world` (see [`RapierPlant::attach`]); nothing for the
+    /// analytic backend.
+    pub fn attach(&mut self, world: &SharedWorld) {
+        if let Plant::Rapier(p) = self {
+            p.attach(world);
+        }
+    }
+
     /// The current rigid-body state.
     #[inline]
     pub fn state(&self) -> QuadState {
@@ -103,7 +149,7 @@ impl Plant {
     }
 
     /// Puts the vehicle in `state` with (possibly new) `params`; nothing of the previous flight
-    /// survives (the rapier world is rebuilt).
+    /// survives (the rapier body is replaced by a new one).
     pub fn reset(&mut self, params: &QuadParams, state: &QuadState, dt: f64) {
         match self {
             Plant::Rapier(p) => p.reset(params, state, dt),

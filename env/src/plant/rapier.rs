@@ -1,5 +1,7 @@
 //! The quadcopter as a rapier3d (f64) rigid body over a ground collider.
 
+use std::sync::{Arc, Mutex, MutexGuard};
+
 use rapier3d_f64::prelude::*;
 
 use crate::dynamics::{loads, PlantInput};
@@ -33,10 +35,10 @@ pub struct RapierSettings {
     /// Friction coefficient of the ground contact.
     pub ground_friction: f64,
     /// Height, m, of the airframe's lowest possible point above the ground beyond which the
-    /// ground collider is switched off (on again before the vehicle comes back within it; the
-    /// margin grows with the speed). No contact is possible there, so nothing changes but the
-    /// cost: the narrow phase no longer updates the airframe–ground pair every step in flight.
-    /// `f64::INFINITY` keeps the ground on always.
+    /// airframe's collider is switched off (on again before the vehicle comes back within it;
+    /// the margin grows with the speed). No contact is possible there, so nothing changes but
+    /// the cost: the narrow phase no longer updates the airframe–ground pair every step in
+    /// flight. `f64::INFINITY` keeps the collider on always.
     pub ground_wake_height: f64,
 }
 
@@ -52,52 +54,43 @@ impl Default for RapierSettings {
     }
 }
 
-/// One dynamic rigid body with Table 1's mass and inertia and rapier's gyroscopic forces on
-/// (the rigid-body term `−Ω × JΩ`); the rest of the model is applied as a force and a torque
-/// that are reset and re-applied every step.
+/// A rapier world: the ground collider (when there is one) and the vehicles' bodies.
 ///
-/// The collision box's bottom face is at the centre of mass's height, so a vehicle resting on
-/// the ground has its centre of mass at z = 0, which is where the paper starts every flight.
-pub struct RapierPlant {
+/// A single env's plant owns a world with its one vehicle; a [`VecEnv`](crate::VecEnv) puts a
+/// chunk of its vehicles into one world ([`RapierPlant::attach`]), so that rapier's fixed cost
+/// per step (pipeline bookkeeping, solver set-up, buffer clearing) is paid once per chunk
+/// instead of once per env. The vehicles do not see each other (collision groups: an airframe
+/// collides with the ground only), and rapier computes each body's step from that body's own
+/// loads and contacts, so a vehicle flies bit for bit the same in a world of one or of many.
+/// The ground is inserted first, so that its handle orders before every airframe's and the
+/// ground–airframe pair is always built the same way round.
+pub struct RapierWorld {
     world: PhysicsWorld,
-    body: RigidBodyHandle,
-    /// The ground collider, when there is one, and whether it is switched on.
-    ground: Option<(ColliderHandle, bool)>,
-    params: QuadParams,
+    /// How many vehicles live here (a world of more than one is stepped by its owner, not by
+    /// [`RapierPlant::step`]).
+    vehicles: usize,
     settings: RapierSettings,
-    /// Set when the loads or the body went non-finite. Rapier would quarantine the body
-    /// (freeze it at its last valid pose), which downstream would read as a calm vehicle: a
-    /// silent wrong answer. Instead the state reads as NaN until the next reset, and the
-    /// episode ends with `non_finite`.
-    diverged: bool,
 }
 
-impl RapierPlant {
-    /// A world with the vehicle `params` in `state`, stepping by `dt`, s.
-    pub fn new(params: &QuadParams, state: &QuadState, dt: f64, settings: RapierSettings) -> Self {
-        let (world, body, ground) = Self::build(params, state, dt, &settings);
-        Self {
-            world,
-            body,
-            ground,
-            params: *params,
-            settings,
-            diverged: false,
-        }
-    }
+/// A world shared by the plants in it and their owner (each chunk is stepped by one thread
+/// at a time: the lock is never contended).
+pub type SharedWorld = Arc<Mutex<RapierWorld>>;
 
-    fn build(
-        params: &QuadParams,
-        state: &QuadState,
-        dt: f64,
-        settings: &RapierSettings,
-    ) -> (
-        PhysicsWorld,
-        RigidBodyHandle,
-        Option<(ColliderHandle, bool)>,
-    ) {
+/// Collision groups: the ground is in group 1 and collides with airframes (group 2), airframes
+/// collide with the ground only.
+const GROUND_GROUP: Group = Group::GROUP_1;
+const AIRFRAME_GROUP: Group = Group::GROUP_2;
+
+/// The airframe's collision groups: it collides with the ground only.
+fn airframe_groups() -> InteractionGroups {
+    InteractionGroups::new(AIRFRAME_GROUP, GROUND_GROUP, InteractionTestMode::And)
+}
+
+impl RapierWorld {
+    /// An empty world with gravity `g` (m/s², pointing down), stepping by `dt`, s.
+    pub fn new(g: f64, dt: f64, settings: &RapierSettings) -> Self {
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -params.g);
+        world.gravity = Vector::new(0.0, 0.0, -g);
         let ip = &mut world.integration_parameters;
         ip.dt = dt;
         ip.num_solver_iterations = settings.solver_iterations.max(1);
@@ -106,8 +99,63 @@ impl RapierPlant {
         // Speeds are capped at 400 m/s by default: fine for a quadcopter, but a diverging
         // flight should show up as a diverging state, not a silently capped one.
         ip.normalized_max_linear_velocity = f64::MAX;
+        if settings.ground {
+            let collider =
+                ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
+                    .friction(settings.ground_friction)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        GROUND_GROUP,
+                        AIRFRAME_GROUP,
+                        InteractionTestMode::And,
+                    ))
+                    .build();
+            world.insert_collider(collider, None);
+        }
+        Self {
+            world,
+            vehicles: 0,
+            settings: *settings,
+        }
+    }
 
-        let rb = RigidBodyBuilder::dynamic()
+    /// A world shared by several plants.
+    pub fn shared(g: f64, dt: f64, settings: &RapierSettings) -> SharedWorld {
+        Arc::new(Mutex::new(Self::new(g, dt, settings)))
+    }
+
+    /// An empty shared world with the same gravity, step and settings as `other`.
+    pub fn shared_like(other: &RapierWorld) -> SharedWorld {
+        Arc::new(Mutex::new(Self::new(
+            -other.world.gravity.z,
+            other.dt(),
+            &other.settings,
+        )))
+    }
+
+    /// One rapier step of every vehicle in the world (each under the loads its plant applied).
+    #[inline]
+    pub fn step(&mut self) {
+        self.world.step();
+    }
+
+    /// Vehicles in this world.
+    pub fn vehicles(&self) -> usize {
+        self.vehicles
+    }
+
+    /// The physics step, s.
+    pub fn dt(&self) -> f64 {
+        self.world.integration_parameters.dt
+    }
+
+    fn insert(
+        &mut self,
+        params: &QuadParams,
+        state: &QuadState,
+        settings: &RapierSettings,
+    ) -> (RigidBodyHandle, ColliderHandle) {
+        let mut builder = RigidBodyBuilder::dynamic()
             .pose(Pose::from_parts(state.position, state.attitude))
             .linvel(state.velocity)
             .angvel(state.attitude * state.body_rates)
@@ -118,55 +166,175 @@ impl RapierPlant {
             ))
             .gyroscopic_forces_enabled(true)
             .can_sleep(false)
-            .allow_fast_rotation(true)
-            .build();
-        let body = world.insert_body(rb);
+            .allow_fast_rotation(true);
+        if params.g != -self.world.gravity.z {
+            // Never with one vehicle per world; in a shared world only if the vehicles' g
+            // differ (domain randomisation leaves g alone).
+            builder = builder.gravity_scale(params.g / -self.world.gravity.z);
+        }
+        let body = self.world.insert_body(builder.build());
         let airframe = ColliderBuilder::cuboid(params.l, params.l, BODY_HALF_HEIGHT)
             .translation(Vector::new(0.0, 0.0, BODY_HALF_HEIGHT))
             .density(0.0)
             .friction(settings.ground_friction)
             .restitution(0.0)
+            .collision_groups(airframe_groups())
             .build();
-        world.insert_collider(airframe, Some(body));
-        let mut ground = None;
-        if settings.ground {
-            let collider =
-                ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
-                    .friction(settings.ground_friction)
-                    .restitution(0.0)
-                    .build();
-            ground = Some((world.insert_collider(collider, None), true));
-        }
-        (world, body, ground)
+        let airframe = self.world.insert_collider(airframe, Some(body));
+        (body, airframe)
     }
 
-    /// Switches the ground collider off while the airframe is far above it and on again before
+    fn remove(&mut self, body: RigidBodyHandle) {
+        self.world.remove_body(body);
+    }
+}
+
+impl std::fmt::Debug for RapierWorld {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RapierWorld")
+            .field("vehicles", &self.vehicles)
+            .field("dt", &self.dt())
+            .finish()
+    }
+}
+
+/// Locks a world; a panic elsewhere cannot leave it half-stepped in a way that matters here
+/// (the vector env is reset after an interrupted step), so a poisoned lock is taken as is.
+#[inline]
+fn lock(world: &Mutex<RapierWorld>) -> MutexGuard<'_, RapierWorld> {
+    world.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// One dynamic rigid body with Table 1's mass and inertia and rapier's gyroscopic forces on
+/// (the rigid-body term `−Ω × JΩ`); the rest of the model is applied as a force and a torque
+/// that are reset and re-applied every step.
+///
+/// The collision box's bottom face is at the centre of mass's height, so a vehicle resting on
+/// the ground has its centre of mass at z = 0, which is where the paper starts every flight.
+///
+/// The body lives in a [`RapierWorld`]: its own (a single env; [`step`](Self::step) steps it)
+/// or one shared with other vehicles ([`attach`](Self::attach); the world's owner then applies
+/// every plant's loads with [`apply`](Self::apply), steps the world once and reads every state
+/// back with [`sync`](Self::sync)).
+pub struct RapierPlant {
+    world: SharedWorld,
+    body: RigidBodyHandle,
+    airframe: ColliderHandle,
+    /// Whether the airframe collides with the ground (see `ground_wake_height`).
+    airframe_on: bool,
+    params: QuadParams,
+    settings: RapierSettings,
+    /// The body's state after the last step or reset.
+    state: QuadState,
+    /// Set when the loads or the body went non-finite. Rapier would quarantine the body
+    /// (freeze it at its last valid pose), which downstream would read as a calm vehicle: a
+    /// silent wrong answer. Instead the state reads as NaN until the next reset, and the
+    /// episode ends with `non_finite`.
+    diverged: bool,
+}
+
+impl RapierPlant {
+    /// A world of its own with the vehicle `params` in `state`, stepping by `dt`, s.
+    pub fn new(params: &QuadParams, state: &QuadState, dt: f64, settings: RapierSettings) -> Self {
+        let world = RapierWorld::shared(params.g, dt, &settings);
+        let (body, airframe) = lock(&world).insert(params, state, &settings);
+        lock(&world).vehicles = 1;
+        let mut plant = Self {
+            world,
+            body,
+            airframe,
+            airframe_on: true,
+            params: *params,
+            settings,
+            state: *state,
+            diverged: false,
+        };
+        plant.read_state();
+        plant
+    }
+
+    /// Moves the vehicle, in its current state, into `world` (leaving its own world). The
+    /// owner of `world` steps it from then on.
+    pub fn attach(&mut self, world: &SharedWorld) {
+        let state = self.state;
+        // The old world (its own) is dropped with the last reference to it.
+        lock(&self.world).vehicles -= 1;
+        self.world = Arc::clone(world);
+        let mut w = lock(&self.world);
+        w.vehicles += 1;
+        let (body, airframe) = w.insert(&self.params, &state, &self.settings);
+        drop(w);
+        self.body = body;
+        self.airframe = airframe;
+        self.airframe_on = true;
+        self.read_state();
+    }
+
+    /// The world the body lives in.
+    pub fn world(&self) -> &SharedWorld {
+        &self.world
+    }
+
+    fn read_state(&mut self) {
+        let w = lock(&self.world);
+        let rb = &w.world.bodies[self.body];
+        let attitude: DQuat = *rb.rotation();
+        self.state = QuadState {
+            position: rb.translation(),
+            velocity: rb.linvel(),
+            attitude,
+            body_rates: attitude.inverse() * rb.angvel(),
+        };
+    }
+
+    /// Switches the airframe collider off while it is far above the ground and on again before
     /// it can come within the contact margin: `ground_wake_height` plus four steps at the
     /// current speed, measured from the lowest point the airframe box can have at any attitude.
+    /// (The airframe, not the ground, so that one vehicle's height does not decide another's
+    /// contacts in a shared world.)
     #[inline]
-    fn gate_ground(&mut self, state: &QuadState, dt: f64) {
-        let Some((handle, on)) = self.ground else {
+    fn gate_airframe(&mut self, w: &mut RapierWorld, state: &QuadState, dt: f64) {
+        if !self.settings.ground {
             return;
-        };
+        }
         let l = self.params.l;
         let reach = (2.0 * l * l + 4.0 * BODY_HALF_HEIGHT * BODY_HALF_HEIGHT).sqrt();
         let clearance = state.position.z - reach;
         let want =
             clearance < self.settings.ground_wake_height + 4.0 * state.velocity.length() * dt;
-        if want != on {
-            self.world.colliders[handle].set_enabled(want);
-            self.ground = Some((handle, want));
+        if want != self.airframe_on {
+            // By its collision groups, not `set_enabled`: disabling a collider makes rapier
+            // recompute the body's mass properties without it, which changes their last bits.
+            let groups = if want {
+                airframe_groups()
+            } else {
+                InteractionGroups::none()
+            };
+            w.world.colliders[self.airframe].set_collision_groups(groups);
+            self.airframe_on = want;
         }
     }
 
-    /// Rebuilds the world with the vehicle `params` in `state`, stepping by `dt`, s.
+    /// Puts the vehicle in `state` with (possibly new) `params`: a new body replaces the old
+    /// one, so no contact or solver state of the previous flight survives.
     pub fn reset(&mut self, params: &QuadParams, state: &QuadState, dt: f64) {
-        let (world, body, ground) = Self::build(params, state, dt, &self.settings);
-        self.world = world;
-        self.body = body;
-        self.ground = ground;
+        {
+            let mut w = lock(&self.world);
+            if w.vehicles == 1 && w.world.integration_parameters.dt != dt {
+                w.world.integration_parameters.dt = dt;
+            }
+            if w.vehicles == 1 {
+                w.world.gravity = Vector::new(0.0, 0.0, -params.g);
+            }
+            w.remove(self.body);
+            let (body, airframe) = w.insert(params, state, &self.settings);
+            self.body = body;
+            self.airframe = airframe;
+        }
+        self.airframe_on = true;
         self.params = *params;
         self.diverged = false;
+        self.read_state();
     }
 
     /// The plant's parameters.
@@ -186,41 +354,89 @@ impl RapierPlant {
                 body_rates: nan,
             };
         }
-        let rb = &self.world.bodies[self.body];
-        let attitude: DQuat = *rb.rotation();
-        QuadState {
-            position: rb.translation(),
-            velocity: rb.linvel(),
-            attitude,
-            body_rates: attitude.inverse() * rb.angvel(),
-        }
+        self.state
     }
 
     /// Resets the body's force and torque, applies the model's loads and lets rapier integrate
-    /// one step of `dt`.
+    /// one step of `dt` (a plant with a world of its own).
     #[inline]
     pub fn step(&mut self, input: &PlantInput, dt: f64) {
-        if self.diverged {
-            return;
+        if self.apply(input, dt) {
+            let world = Arc::clone(&self.world);
+            let mut w = lock(&world);
+            debug_assert_eq!(w.vehicles, 1, "a shared world is stepped by its owner");
+            w.step();
+            drop(w);
+            self.sync();
         }
-        let state = self.state();
+    }
+
+    /// Resets the body's force and torque and applies the model's loads for the next step of
+    /// the world; false (and nothing applied) once the flight has diverged.
+    #[inline]
+    pub fn apply(&mut self, input: &PlantInput, dt: f64) -> bool {
+        if self.diverged {
+            return false;
+        }
+        let state = self.state;
         let l = loads(&self.params, &state, input);
         if !(l.force.is_finite() && l.torque.is_finite()) {
             self.diverged = true;
-            return;
+            self.park();
+            return false;
         }
-        if self.world.integration_parameters.dt != dt {
-            self.world.integration_parameters.dt = dt;
+        let world = Arc::clone(&self.world);
+        let mut w = lock(&world);
+        if w.vehicles == 1 && w.world.integration_parameters.dt != dt {
+            w.world.integration_parameters.dt = dt;
         }
-        self.gate_ground(&state, dt);
-        let rb = &mut self.world.bodies[self.body];
+        self.gate_airframe(&mut w, &state, dt);
+        let rb = &mut w.world.bodies[self.body];
         rb.reset_forces(true);
         rb.reset_torques(true);
         rb.add_force(l.force, true);
         rb.add_torque(state.attitude * l.torque, true);
-        self.world.step();
-        if !self.world.quarantine().is_empty() || !self.world.bodies[self.body].is_enabled() {
+        true
+    }
+
+    /// Reads the body's state after a step of its world (and notices divergence).
+    #[inline]
+    pub fn sync(&mut self) {
+        if self.diverged {
+            return;
+        }
+        let diverged = {
+            let w = lock(&self.world);
+            let q = w.world.quarantine();
+            (!q.is_empty()
+                && (q.bodies().contains(&self.body) || q.colliders().contains(&self.airframe)))
+                || !w.world.bodies[self.body].is_enabled()
+        };
+        if diverged {
             self.diverged = true;
+            self.park();
+        } else {
+            self.read_state();
+        }
+    }
+
+    /// Takes the body out of the simulation until the next reset (an ended or diverged flight
+    /// in a shared world: it must not cost the others anything).
+    pub fn park(&mut self) {
+        let mut w = lock(&self.world);
+        if let Some(rb) = w.world.bodies.get_mut(self.body) {
+            rb.set_enabled(false);
+        }
+    }
+
+    /// Puts a parked body back into the simulation (before its env steps again).
+    #[inline]
+    pub fn unpark(&mut self) {
+        let mut w = lock(&self.world);
+        if let Some(rb) = w.world.bodies.get_mut(self.body) {
+            if !rb.is_enabled() {
+                rb.set_enabled(true);
+            }
         }
     }
 
@@ -229,18 +445,21 @@ impl RapierPlant {
         self.diverged
     }
 
-    /// Whether the ground collider is switched on (it is off while the vehicle is far above
-    /// it, see [`RapierSettings::ground_wake_height`]; always false without a ground).
+    /// Whether the airframe collider is switched on (it is off while the vehicle is far above
+    /// the ground, see [`RapierSettings::ground_wake_height`]; always false without a ground).
     pub fn ground_on(&self) -> bool {
-        self.ground.is_some_and(|(_, on)| on)
+        self.settings.ground && self.airframe_on
     }
 
     /// Whether the airframe touches the ground.
     pub fn in_contact(&self) -> bool {
-        self.world
+        let w = lock(&self.world);
+        let touching = w
+            .world
             .narrow_phase
-            .contact_pairs()
-            .any(|pair| pair.has_any_active_contact())
+            .contact_pairs_with(self.airframe)
+            .any(|pair| pair.has_any_active_contact());
+        touching
     }
 }
 
