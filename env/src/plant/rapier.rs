@@ -198,6 +198,19 @@ impl std::fmt::Debug for RapierWorld {
     }
 }
 
+/// The state of `body` in `w`.
+#[inline]
+fn body_state(w: &RapierWorld, body: RigidBodyHandle) -> QuadState {
+    let rb = &w.world.bodies[body];
+    let attitude: DQuat = *rb.rotation();
+    QuadState {
+        position: rb.translation(),
+        velocity: rb.linvel(),
+        attitude,
+        body_rates: attitude.inverse() * rb.angvel(),
+    }
+}
+
 /// Locks a world; a panic elsewhere cannot leave it half-stepped in a way that matters here
 /// (the vector env is reset after an interrupted step), so a poisoned lock is taken as is.
 #[inline]
@@ -276,15 +289,7 @@ impl RapierPlant {
     }
 
     fn read_state(&mut self) {
-        let w = lock(&self.world);
-        let rb = &w.world.bodies[self.body];
-        let attitude: DQuat = *rb.rotation();
-        self.state = QuadState {
-            position: rb.translation(),
-            velocity: rb.linvel(),
-            attitude,
-            body_rates: attitude.inverse() * rb.angvel(),
-        };
+        self.state = body_state(&lock(&self.world), self.body);
     }
 
     /// Switches the airframe collider off while it is far above the ground and on again before
@@ -405,18 +410,17 @@ impl RapierPlant {
         if self.diverged {
             return;
         }
-        let diverged = {
-            let w = lock(&self.world);
-            let q = w.world.quarantine();
-            (!q.is_empty()
-                && (q.bodies().contains(&self.body) || q.colliders().contains(&self.airframe)))
-                || !w.world.bodies[self.body].is_enabled()
-        };
+        let w = lock(&self.world);
+        let q = w.world.quarantine();
+        let diverged = (!q.is_empty()
+            && (q.bodies().contains(&self.body) || q.colliders().contains(&self.airframe)))
+            || !w.world.bodies[self.body].is_enabled();
         if diverged {
+            drop(w);
             self.diverged = true;
             self.park();
         } else {
-            self.read_state();
+            self.state = body_state(&w, self.body);
         }
     }
 
@@ -433,10 +437,13 @@ impl RapierPlant {
     #[inline]
     pub fn unpark(&mut self) {
         let mut w = lock(&self.world);
-        if let Some(rb) = w.world.bodies.get_mut(self.body) {
-            if !rb.is_enabled() {
-                rb.set_enabled(true);
-            }
+        // Looked at first: a mutable access marks the body as changed for rapier.
+        if w.world
+            .bodies
+            .get(self.body)
+            .is_some_and(|rb| !rb.is_enabled())
+        {
+            w.world.bodies[self.body].set_enabled(true);
         }
     }
 
