@@ -324,9 +324,9 @@ impl Simulator {
         self.plant.unpark();
     }
 
-    /// Moves the plant into the shared `world`.
-    pub(crate) fn attach(&mut self, world: &crate::plant::SharedWorld) {
-        self.plant.attach(world);
+    /// The plant (for the vector env to move it into a shared world).
+    pub(crate) fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
     }
 
     #[inline]

@@ -134,18 +134,14 @@ impl VecEnv {
             .envs
             .chunks_mut(self.world_size)
             .map(|chunk| {
-                let world = match chunk[0].simulator().plant() {
-                    crate::plant::Plant::Rapier(p) => {
-                        let w = p.world();
-                        let w = w.lock().unwrap_or_else(|e| e.into_inner());
-                        Some(RapierWorld::shared_like(&w))
-                    }
-                    crate::plant::Plant::Analytic(_) => None,
-                };
-                if let Some(w) = &world {
-                    chunk.iter_mut().for_each(|env| env.attach(w));
-                }
-                world
+                let mut plants: Vec<&mut crate::plant::RapierPlant> = chunk
+                    .iter_mut()
+                    .filter_map(|env| match env.simulator_mut().plant_mut() {
+                        crate::plant::Plant::Rapier(p) => Some(p.as_mut()),
+                        crate::plant::Plant::Analytic(_) => None,
+                    })
+                    .collect();
+                RapierWorld::share(&mut plants)
             })
             .collect();
     }

@@ -401,9 +401,9 @@ impl QuadEnv {
         }
     }
 
-    /// Moves the vehicle into the shared rapier `world` (the vector env's chunk).
-    pub(crate) fn attach(&mut self, world: &crate::plant::SharedWorld) {
-        self.sim.attach(world);
+    /// The simulator, for the vector env to move the plant into a shared world.
+    pub(crate) fn simulator_mut(&mut self) -> &mut Simulator {
+        &mut self.sim
     }
 
     /// Refuses a malformed action and a step outside an episode.

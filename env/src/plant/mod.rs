@@ -131,14 +131,6 @@ impl Plant {
         }
     }
 
-    /// Moves a rapier body into `world` (see [`RapierPlant::attach`]); nothing for the
-    /// analytic backend.
-    pub fn attach(&mut self, world: &SharedWorld) {
-        if let Plant::Rapier(p) = self {
-            p.attach(world);
-        }
-    }
-
     /// The current rigid-body state.
     #[inline]
     pub fn state(&self) -> QuadState {

@@ -62,8 +62,8 @@ impl Default for RapierSettings {
 /// instead of once per env. The vehicles do not see each other (collision groups: an airframe
 /// collides with the ground only), and rapier computes each body's step from that body's own
 /// loads and contacts, so a vehicle flies bit for bit the same in a world of one or of many.
-/// The ground is inserted first, so that its handle orders before every airframe's and the
-/// ground–airframe pair is always built the same way round.
+/// The ground is inserted after the vehicles, so that every airframe–ground pair is built the
+/// same way round (see `add_ground`).
 pub struct RapierWorld {
     world: PhysicsWorld,
     /// How many vehicles live here (a world of more than one is stepped by its owner, not by
@@ -99,19 +99,6 @@ impl RapierWorld {
         // Speeds are capped at 400 m/s by default: fine for a quadcopter, but a diverging
         // flight should show up as a diverging state, not a silently capped one.
         ip.normalized_max_linear_velocity = f64::MAX;
-        if settings.ground {
-            let collider =
-                ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
-                    .friction(settings.ground_friction)
-                    .restitution(0.0)
-                    .collision_groups(InteractionGroups::new(
-                        GROUND_GROUP,
-                        AIRFRAME_GROUP,
-                        InteractionTestMode::And,
-                    ))
-                    .build();
-            world.insert_collider(collider, None);
-        }
         Self {
             world,
             vehicles: 0,
@@ -119,18 +106,50 @@ impl RapierWorld {
         }
     }
 
+    /// Inserts the ground collider (when the settings ask for one) after the vehicles: its
+    /// collider handle then orders after every airframe's (a reset body takes its predecessor's
+    /// freed handle back), so rapier builds every airframe–ground pair airframe first, as a
+    /// world of one vehicle always did. The order of the pair decides the order of the contact
+    /// computation's floating-point operations; the MSMC hover from the ground, flown the
+    /// other way round, diverged after 0.5 s.
+    fn add_ground(&mut self) {
+        if !self.settings.ground {
+            return;
+        }
+        let collider = ColliderBuilder::halfspace(rapier3d_f64::na::Unit::new_unchecked(Vector::Z))
+            .friction(self.settings.ground_friction)
+            .restitution(0.0)
+            .collision_groups(InteractionGroups::new(
+                GROUND_GROUP,
+                AIRFRAME_GROUP,
+                InteractionTestMode::And,
+            ))
+            .build();
+        self.world.insert_collider(collider, None);
+    }
+
+    /// Makes `plants` (moved out of their own worlds) the vehicles of one new shared world,
+    /// with the ground inserted after them.
+    pub fn share(plants: &mut [&mut RapierPlant]) -> Option<SharedWorld> {
+        let first = plants.first()?;
+        let world = {
+            let w = lock(&first.world);
+            Arc::new(Mutex::new(Self::new(
+                -w.world.gravity.z,
+                w.dt(),
+                &w.settings,
+            )))
+        };
+        for p in plants.iter_mut() {
+            p.attach(&world);
+        }
+        lock(&world).add_ground();
+        Some(world)
+    }
+
     /// A world shared by several plants.
     pub fn shared(g: f64, dt: f64, settings: &RapierSettings) -> SharedWorld {
         Arc::new(Mutex::new(Self::new(g, dt, settings)))
-    }
-
-    /// An empty shared world with the same gravity, step and settings as `other`.
-    pub fn shared_like(other: &RapierWorld) -> SharedWorld {
-        Arc::new(Mutex::new(Self::new(
-            -other.world.gravity.z,
-            other.dt(),
-            &other.settings,
-        )))
     }
 
     /// One rapier step of every vehicle in the world (each under the loads its plant applied).
@@ -252,6 +271,7 @@ impl RapierPlant {
         let world = RapierWorld::shared(params.g, dt, &settings);
         let (body, airframe) = lock(&world).insert(params, state, &settings);
         lock(&world).vehicles = 1;
+        lock(&world).add_ground();
         let mut plant = Self {
             world,
             body,
@@ -267,8 +287,9 @@ impl RapierPlant {
     }
 
     /// Moves the vehicle, in its current state, into `world` (leaving its own world). The
-    /// owner of `world` steps it from then on.
-    pub fn attach(&mut self, world: &SharedWorld) {
+    /// owner of `world` steps it from then on. [`RapierWorld::share`] attaches a chunk and
+    /// inserts the ground after them.
+    fn attach(&mut self, world: &SharedWorld) {
         let state = self.state;
         // The old world (its own) is dropped with the last reference to it.
         lock(&self.world).vehicles -= 1;
