@@ -57,7 +57,7 @@ impl Default for RapierSettings {
 /// A rapier world: the ground collider (when there is one) and the vehicles' bodies.
 ///
 /// A single env's plant owns a world with its one vehicle; a [`VecEnv`](crate::VecEnv) puts a
-/// chunk of its vehicles into one world ([`RapierPlant::attach`]), so that rapier's fixed cost
+/// chunk of its vehicles into one world ([`RapierWorld::share`]), so that rapier's fixed cost
 /// per step (pipeline bookkeeping, solver set-up, buffer clearing) is paid once per chunk
 /// instead of once per env. The vehicles do not see each other (collision groups: an airframe
 /// collides with the ground only), and rapier computes each body's step from that body's own
@@ -245,7 +245,7 @@ fn lock(world: &Mutex<RapierWorld>) -> MutexGuard<'_, RapierWorld> {
 /// the ground has its centre of mass at z = 0, which is where the paper starts every flight.
 ///
 /// The body lives in a [`RapierWorld`]: its own (a single env; [`step`](Self::step) steps it)
-/// or one shared with other vehicles ([`attach`](Self::attach); the world's owner then applies
+/// or one shared with other vehicles ([`RapierWorld::share`]; the world's owner then applies
 /// every plant's loads with [`apply`](Self::apply), steps the world once and reads every state
 /// back with [`sync`](Self::sync)).
 pub struct RapierPlant {
