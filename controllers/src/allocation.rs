@@ -56,7 +56,7 @@ impl OutputMode {
 
     /// What a controller acting as a policy of an environment of `config` hands to the
     /// env's action mapping: prioritised rotor speeds up to the env's `ω_max` in the
-    /// `rotor_speeds` mode, a wrench in the `wrench` and `attitude` modes (the policy's wrench
+    /// `rotor_speeds` mode, a wrench in the `wrench`, `thrust_moments` and `attitude` modes (the policy's wrench
     /// is turned into the attitude mode's thrust and set-points by `ActionScale::action`).
     pub fn for_env(config: &EnvConfig) -> Self {
         match config.action_mode {
@@ -64,7 +64,9 @@ impl OutputMode {
                 omega_max: config.sim.actuator.omega_max,
                 allocation: Allocation::Prioritised,
             },
-            ActionMode::Wrench | ActionMode::Attitude => OutputMode::Wrench,
+            ActionMode::Wrench | ActionMode::ThrustMoments | ActionMode::Attitude => {
+                OutputMode::Wrench
+            }
         }
     }
 

@@ -160,6 +160,7 @@ fn attitude_env_builds_every_action_mode() {
     for mode in [
         ActionMode::RotorSpeeds,
         ActionMode::Wrench,
+        ActionMode::ThrustMoments,
         ActionMode::Attitude,
     ] {
         let mut config = EnvConfig::new(Scenario::preset("hover").unwrap());

@@ -106,7 +106,11 @@ fn vector_env_row_i_is_the_single_env_seeded_s_plus_i() {
 fn hover_action_hovers() {
     let mut cfg = config("hover");
     cfg.scenario.initial_position = [0.0, 0.0, 1.0];
-    for mode in [ActionMode::RotorSpeeds, ActionMode::Wrench] {
+    for mode in [
+        ActionMode::RotorSpeeds,
+        ActionMode::Wrench,
+        ActionMode::ThrustMoments,
+    ] {
         cfg.action_mode = mode;
         let mut env = QuadEnv::new(cfg.clone()).unwrap();
         env.reset(Some(0));
@@ -337,6 +341,7 @@ fn action_scale_round_trips() {
     for mode in [
         ActionMode::RotorSpeeds,
         ActionMode::Wrench,
+        ActionMode::ThrustMoments,
         ActionMode::Attitude,
     ] {
         let mut cfg = config("hover");
@@ -371,4 +376,38 @@ fn observation_inverts_to_the_errors_a_controller_needs() {
     }
     let yaw_err = m.euler[2] - back.yaw[0];
     assert!((yaw_err - (truth.euler[2] - r.yaw[0])).abs() < 1e-5);
+}
+
+#[test]
+fn thrust_moments_asks_the_clamped_rotors_for_the_wrench() {
+    // The same normalised wrench: ideal in `wrench` mode, through the mixer and the rotor
+    // limit in `thrust_moments` (full thrust with a full yaw moment is beyond the rotors).
+    let a = [1.0, 0.0, 0.0, 1.0];
+    let applied = |mode| {
+        let mut cfg = config("hover");
+        cfg.action_mode = mode;
+        let mut env = QuadEnv::new(cfg).unwrap();
+        env.reset(Some(0));
+        env.step(&a).unwrap();
+        *env.simulator().actuator().output()
+    };
+    let ideal = applied(ActionMode::Wrench);
+    let rotors = applied(ActionMode::ThrustMoments);
+    let wmax = config("hover").sim.actuator.omega_max;
+    assert!(
+        rotors.rotor_speeds.iter().all(|w| (0.0..=wmax).contains(w)),
+        "{rotors:?}"
+    );
+    assert!(
+        ideal.wrench[3] > rotors.wrench[3],
+        "{ideal:?} vs {rotors:?}"
+    );
+    let mixer = RotorMixer::new(&QuadParams::default());
+    let realised = mixer.wrench(rotors.rotor_speeds);
+    for i in 0..4 {
+        assert!(
+            (realised[i] - rotors.wrench[i]).abs() < 1e-9,
+            "{i}: {realised:?}"
+        );
+    }
 }

@@ -29,6 +29,7 @@ import numpy as np
 from quadsmc import _core
 from quadsmc._optional import require
 from quadsmc.envs import make_config
+from quadsmc.memory import ErrorIntegral, memory_from_record
 
 __all__ = [
     "SCENARIOS",
@@ -61,7 +62,9 @@ def shipped_policy_dir(name: str) -> Path:
 
 class LearnedPolicy:
     """A trained SB3 policy as a deterministic function ``obs (24,) → action (4,)``, with the
-    observation normaliser it was trained with. ``config`` is its env's action mode and rate."""
+    observation normaliser it was trained with, its memory if it was trained with one
+    (:class:`quadsmc.memory.ErrorIntegral`: the integral of the position error, restarted by
+    :meth:`reset`), and its env's action mode and rate."""
 
     def __init__(
         self,
@@ -73,6 +76,7 @@ class LearnedPolicy:
         action_mode: str = "rotor_speeds",
         control_hz: float = 100.0,
         name: str = "policy",
+        memory: Optional[ErrorIntegral] = None,
     ) -> None:
         torch = require("torch", "rl", "learned policies")
 
@@ -84,16 +88,23 @@ class LearnedPolicy:
         self.action_mode = action_mode
         self.control_hz = control_hz
         self.name = name
+        self.memory = memory
+        self._fresh = True
 
     @classmethod
     def from_model(
-        cls, model: Any, norm: Any = None, action_mode: str = "rotor_speeds", name: str = "policy"
+        cls,
+        model: Any,
+        norm: Any = None,
+        action_mode: str = "rotor_speeds",
+        name: str = "policy",
+        memory: Optional[ErrorIntegral] = None,
     ) -> LearnedPolicy:
         """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training.
         A ``VecNormalize`` that scales only the reward (``norm_obs=False``) leaves the
-        observation as it is."""
+        observation as it is. ``memory``: a single-env copy of the training memory."""
         if norm is None or not norm.norm_obs:
-            return cls(model, action_mode=action_mode, name=name)
+            return cls(model, action_mode=action_mode, name=name, memory=memory)
         rms: Any = norm.obs_rms
         return cls(
             model,
@@ -103,6 +114,7 @@ class LearnedPolicy:
             norm.epsilon,
             action_mode=action_mode,
             name=name,
+            memory=memory,
         )
 
     @classmethod
@@ -130,11 +142,16 @@ class LearnedPolicy:
             action_mode=record.get("action_mode", "rotor_speeds"),
             control_hz=record.get("control_hz", 100.0),
             name=name or d.name,
+            memory=memory_from_record(record),
             **kw,
         )
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         o = np.asarray(obs, dtype=np.float64)
+        if self.memory is not None:
+            row = o.reshape(1, -1)
+            fresh, self._fresh = self._fresh, False
+            o = (self.memory.start(row) if fresh else self.memory.step(row, np.zeros(1)))[0]
         if self.mean is not None and self.std is not None:
             o = np.clip((o - self.mean) / self.std, -self.clip_obs, self.clip_obs)
         with self.torch.no_grad():
@@ -143,7 +160,8 @@ class LearnedPolicy:
         return np.clip(a, -1.0, 1.0).astype(np.float32)
 
     def reset(self) -> None:
-        """Policies here are stateless (MLPs)."""
+        """A new episode: the memory (if any) restarts at the next observation."""
+        self._fresh = True
 
 
 def _env_kwargs(task: Mapping[str, Any], mode: str, control_hz: float, ground: bool) -> dict:
@@ -467,7 +485,7 @@ def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     }
 
 
-SHIPPED = ("ppo", "ppo_attitude")
+SHIPPED = ("ppo", "ppo_rotors", "ppo_attitude")
 """Policies shipped under ``quadsmc/policies/`` (those present are benchmarked by default)."""
 
 
@@ -642,8 +660,11 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
 
 
 SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
-    "ppo": {"algo": "ppo", "task": "all", "seed": 0},
-    "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude"},
+    "ppo": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "thrust_moments",
+            "eval_every": 500_000},
+    "ppo_rotors": {"algo": "ppo", "task": "all", "seed": 0, "hyperparams": "ppo_static"},
+    "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude",
+                     "hyperparams": "ppo_static"},
 }
 """How each shipped policy was trained (``quadsmc train`` arguments; the record of each is its
 ``training.json``)."""
@@ -665,11 +686,14 @@ def train_shipped(
                 f"--seed={kw['seed']}", f"--out={d}"]
         if "action_mode" in kw:
             args.append(f"--action-mode={kw['action_mode']}")
-        extra: dict[str, Any] = {}
+        if "hyperparams" in kw:
+            args.append(f"--hyperparams={kw['hyperparams']}")
+        if "eval_every" in kw:
+            args.append(f"--eval-every={kw['eval_every']}")
+        run = dict(kw)
         if timesteps is not None:
             args += [f"--timesteps={timesteps}", "--max-minutes=0"]
-            extra = {"timesteps": timesteps, "max_minutes": None,
-                     "eval_every": max(1, timesteps)}
-        train(out=str(d), command=args, verbose=not quiet, **kw, **extra)
+            run.update(timesteps=timesteps, max_minutes=None, eval_every=max(1, timesteps))
+        train(out=str(d), command=args, verbose=not quiet, **run)
         done.append((name, str(d)))
     return done

@@ -352,7 +352,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
         args.algo, args.task, args.out, timesteps=args.timesteps, seed=args.seed,
         n_envs=args.n_envs, hyperparams=args.hyperparams, action_mode=args.action_mode,
         backend=args.backend,
-        max_minutes=args.max_minutes, eval_every=args.eval_every,
+        max_minutes=args.max_minutes, eval_every=args.eval_every, keep=args.keep,
         command=["quadsmc", *sys.argv[1:]] if args.argv is None else args.argv,
         verbose=not args.quiet,
     )
@@ -588,7 +588,7 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--hyperparams", default=None,
                     help="rl-zoo3 YAML file (default: the package's hyperparams/<algo>.yml)")
     tr.add_argument("--action-mode", default="rotor_speeds",
-                    choices=["rotor_speeds", "wrench", "attitude"],
+                    choices=list(quadsmc.ACTION_MODES),
                     help="what the policy commands (default: rotor_speeds)")
     tr.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS,
                     help="training plant (default analytic: rapier's force model by RK4, 20x "
@@ -597,6 +597,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="stop at this wall time (default 15; 0: no cap)")
     tr.add_argument("--eval-every", type=positive_int, default=250_000,
                     help="agent steps between learning-curve points")
+    tr.add_argument("--keep", choices=("best", "last"), default="best",
+                    help="model.zip: the best learning-curve point on the validation tasks "
+                         "(early stopping; the last one in last_model.zip) or the last "
+                         "(default: best)")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.set_defaults(func=_cmd_train, argv=None)
 

@@ -119,20 +119,24 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     uses the clipped action. ``ω_max`` is ``omega_max`` (400 rad/s by default; hover ≈ 231 rad/s),
     ``b, d`` the thrust and drag coefficients of the nominal vehicle.
 
-    ================  ========================  ======================  ===================
-    mode              a[0]                      a[1], a[2]              a[3]
-    ================  ========================  ======================  ===================
-    ``rotor_speeds``  ω₁ = (a+1)/2 · ω_max      ω₂, ω₃                  ω₄
-    ``wrench``        U1 = (a+1)/2 · 4bω_max²   U2, U3 = a · bω_max²    U4 = a · 2dω_max²
-    ``attitude``      U1 as in ``wrench``       φ_d, θ_d = a · φ_max    ψ_d = ψ_ref + a · π
-    ================  ========================  ======================  ===================
+    ==================  ========================  ======================  ===================
+    mode                a[0]                      a[1], a[2]              a[3]
+    ==================  ========================  ======================  ===================
+    ``rotor_speeds``    ω₁ = (a+1)/2 · ω_max      ω₂, ω₃                  ω₄
+    ``wrench``          U1 = (a+1)/2 · 4bω_max²   U2, U3 = a · bω_max²    U4 = a · 2dω_max²
+    ``thrust_moments``  U1 as in ``wrench``       U2, U3 as ``wrench``    U4 as in ``wrench``
+    ``attitude``        U1 as in ``wrench``       φ_d, θ_d = a · φ_max    ψ_d = ψ_ref + a · π
+    ==================  ========================  ======================  ===================
 
     (``rotor_speeds`` is the default; ``φ_max`` is ``max_tilt_command``.)
 
     In ``rotor_speeds`` mode the rotors (1 on +x, 2 on −y, 3 on −x, 4 on +y) produce the wrench
     through eq 24 and saturate physically. ``wrench`` applies ``U1..U4`` as an ideal wrench (the
-    paper's model). ``attitude`` mode tracks the roll/pitch/yaw set-points with the MSMC attitude
-    loop of ``quadsmc-controllers`` at the physics rate (rotors clamped to ``[0, ω_max]``);
+    paper's model). ``thrust_moments`` asks the rotors for that wrench: the rotor mixer turns it
+    into speeds clamped to ``[0, ω_max]`` (prioritised: roll and pitch, then thrust, then yaw),
+    the path a controller's command takes on rotors. ``attitude`` mode tracks the roll/pitch/yaw
+    set-points with the MSMC attitude loop of ``quadsmc-controllers`` at the physics rate (rotors
+    clamped to ``[0, ω_max]``);
     ``max_tilt_command`` defaults to 0.6 rad. ``env.unwrapped.hover_action`` is the action that
     holds a hover with the nominal vehicle.
 
@@ -216,7 +220,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         env = gym.make("QuadSMC-v0", scenario="circle", action_mode="wrench")
 
     * ``scenario``: a preset name, a ``.json``/``.toml`` file or a dict (default ``"hover"``).
-    * ``action_mode``: ``"rotor_speeds"`` (default), ``"wrench"`` or ``"attitude"``.
+    * ``action_mode``: ``"rotor_speeds"`` (default), ``"wrench"``, ``"thrust_moments"`` or
+      ``"attitude"``.
     * ``control_hz`` (100) and ``physics_hz`` (1000): the physics rate must be a whole multiple of
       the control rate.
     * ``episode_seconds``: episode length, s (default: the scenario's duration).
@@ -263,7 +268,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * v0: Initial version. The native vector env autoresets in ``autoreset_mode``, by default
       ``NEXT_STEP`` as gymnasium 1.x (it used to be same-step only: pass
       ``autoreset_mode=AutoresetMode.SAME_STEP`` for that behaviour). The reward's
-      ``distance`` weight (``w_d``, default 0: the reward is unchanged) was added later.
+      ``distance`` weight (``w_d``, default 0: the reward is unchanged) and the
+      ``thrust_moments`` action mode (a new mode: the others are unchanged) were added later.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention: a class-level dict)

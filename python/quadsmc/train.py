@@ -4,23 +4,34 @@ env, with a training record (seed, command, wall time, learning curve) beside th
 Needs the ``rl`` extra (``pip install quadsmc[rl]``: stable-baselines3, torch, PyYAML); the core
 package never imports them. Hyperparameters are rl-zoo3 YAML files keyed by env id
 (``quadsmc/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
+Of rl-zoo3's keys beyond the algorithm's own it reads ``n_envs``, ``n_timesteps``, ``policy``,
+``normalize`` and ``vec_env_wrapper`` (e.g. :func:`quadsmc.memory.VecErrorIntegral`, the
+policy's integral of the position error).
 
 A run writes into ``out``:
 
-* ``model.zip`` — the SB3 model;
+* ``model.zip`` — the SB3 model: with ``keep="best"`` (the default) the one of the
+  learning-curve point with the lowest validation error (:data:`VALIDATION_SEEDS`: four random
+  hover tasks the benchmark does not fly; early stopping, as rl-zoo3's ``best_model.zip``),
+  and the last one in ``last_model.zip``; with ``keep="last"`` the last;
 * ``normalize.json`` — the observation normaliser's running mean and variance (VecNormalize's
-  statistics, plain numbers: no pickle), when the hyperparameters normalise the observation;
-* ``training.json`` — algorithm, task, env arguments, hyperparameters, seed, the exact command,
-  steps, wall time, steps per second, library versions and the final evaluation;
-* ``learning_curve.csv`` / ``learning_curve.png`` — per evaluation: steps, wall time, the
-  training episodes' mean return, and the deterministic policy's final position error and
-  crash on the paper's hover (20 s), flown by the benchmark's own rollout.
+  statistics, plain numbers: no pickle) of that model, when the hyperparameters normalise the
+  observation;
+* ``training.json`` — algorithm, task, env arguments, hyperparameters, the policy's memory
+  (``error_integral``), seed, the exact command, steps, wall time, steps per second, library
+  versions, the final evaluation and which model was kept (``kept``);
+* ``learning_curve.csv`` / ``learning_curve.png`` — per evaluation (taken between updates):
+  steps, wall time, the training episodes' mean return, the deterministic policy's final
+  position error and crash on the paper's hover (20 s), flown by the benchmark's own rollout,
+  and its validation error.
 """
 
 from __future__ import annotations
 
 import ast
+import copy
 import csv
+import importlib
 import json
 import math
 import platform
@@ -99,14 +110,26 @@ def require_rl() -> None:
 
 
 def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
-    """The hyperparameters of ``algo`` for ``QuadSMC-v0`` from an rl-zoo3 YAML file (the
-    package's ``hyperparams/<algo>.yml`` by default)."""
+    """The hyperparameters of ``algo`` for ``QuadSMC-v0`` from an rl-zoo3 YAML file: ``path``,
+    or the package's ``hyperparams/<path>.yml`` when ``path`` is a bare name that is not a
+    file here (``"ppo_static"``), or the package's ``hyperparams/<algo>.yml`` by default."""
     require_rl()
     yaml = require("yaml", "rl")
 
+    package = resources.files("quadsmc").joinpath("hyperparams")
     if path is None:
-        text = resources.files("quadsmc").joinpath(f"hyperparams/{algo}.yml").read_text()
+        text = package.joinpath(f"{algo}.yml").read_text()
+    elif not Path(path).exists() and "/" not in path and package.joinpath(
+        path if path.endswith(".yml") else f"{path}.yml"
+    ).is_file():
+        text = package.joinpath(path if path.endswith(".yml") else f"{path}.yml").read_text()
     else:
+        if not Path(path).is_file():
+            shipped = sorted(p.name for p in package.iterdir() if p.name.endswith(".yml"))
+            raise ValueError(
+                f"hyperparameter file {path!r} not found (the package ships: "
+                f"{', '.join(shipped)})"
+            )
         text = Path(path).read_text()
     data = yaml.safe_load(text)
     if not isinstance(data, dict) or ENV_ID not in data:
@@ -137,6 +160,35 @@ def _schedule(key: str, v: Any) -> Any:
 
         return linear
     return v
+
+
+def _vec_env_wrappers(spec: Any) -> list[tuple[str, dict[str, Any]]]:
+    """rl-zoo3's ``vec_env_wrapper``: a class path, a ``{path: kwargs}`` dict, or a list of
+    those, applied in order (below ``VecNormalize``)."""
+    if spec is None:
+        return []
+    items = spec if isinstance(spec, list) else [spec]
+    out: list[tuple[str, dict[str, Any]]] = []
+    for item in items:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            ((path, kw),) = item.items()
+            out.append((str(path), dict(kw or {})))
+        else:
+            raise ValueError(
+                f"vec_env_wrapper entries are 'module.Class' or {{'module.Class': {{kwargs}}}}, "
+                f"got {item!r}"
+            )
+    return out
+
+
+def _import_object(path: str) -> Any:
+    module, _, name = path.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError, ValueError) as e:
+        raise ValueError(f"vec_env_wrapper {path!r} cannot be imported: {e}") from None
 
 
 def _eval_node(node: ast.expr) -> Any:
@@ -244,12 +296,39 @@ class TrainResult:
     curve: list[dict[str, float]] = field(default_factory=list)
 
 
-def _hover_eval(model: Any, norm: Any, action_mode: str, seed: int) -> dict[str, Any]:
+def _hover_eval(
+    model: Any, norm: Any, action_mode: str, seed: int, memory: Optional[Any] = None
+) -> dict[str, Any]:
     from quadsmc.benchmark import LearnedPolicy, rollout
+    from quadsmc.memory import ErrorIntegral
 
-    policy = LearnedPolicy.from_model(model, norm, action_mode=action_mode)
+    single = None if memory is None else ErrorIntegral(1, **memory.config())
+    policy = LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
     r = rollout(policy, {"scenario": "hover"}, seed=seed, metrics="cheap")
     return {"hover_final_error": r["final_position_error"], "hover_crashed": r["crashed"]}
+
+
+#: Validation tasks (``keep="best"``): hover tasks drawn like training's (``TASKS["hover"]``,
+#: nominal plant) from seeds the benchmark does not use, flown on rapier.
+VALIDATION_SEEDS = (5000, 5001, 5002, 5003)
+KEEP = ("best", "last")
+
+
+def _validation_eval(
+    model: Any, norm: Any, action_mode: str, memory: Optional[Any] = None
+) -> float:
+    """Mean final position error over the validation tasks, m; a crash counts 10 m."""
+    from quadsmc.benchmark import LearnedPolicy, rollout
+    from quadsmc.memory import ErrorIntegral
+
+    task = {k: v for k, v in _HOVER.items() if k != "randomize"}
+    errors = []
+    for s in VALIDATION_SEEDS:
+        single = None if memory is None else ErrorIntegral(1, **memory.config())
+        policy = LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
+        r = rollout(policy, task, seed=s, metrics="cheap")
+        errors.append(10.0 if r["crashed"] else float(r["final_position_error"]))
+    return float(np.mean(errors))
 
 
 def train(
@@ -265,6 +344,7 @@ def train(
     backend: str = "analytic",
     max_minutes: Optional[float] = 15.0,
     eval_every: int = 250_000,
+    keep: str = "best",
     command: Optional[Sequence[str]] = None,
     verbose: bool = True,
 ) -> TrainResult:
@@ -274,7 +354,9 @@ def train(
     the env's (``attitude``: the policy commands thrust and attitude to the MSMC inner loop).
     ``backend``: the training plant, ``analytic`` by default (the same force model as rapier,
     integrated by RK4, 20x faster); the learning curve's evaluation and the benchmark fly
-    rapier."""
+    rapier. ``keep``: which model ``model.zip`` holds, ``best`` (the learning-curve point with
+    the lowest validation error, :data:`VALIDATION_SEEDS`: early stopping on tasks the
+    benchmark does not fly) or ``last``; with ``best`` the last one is ``last_model.zip``."""
     require_rl()
     stable_baselines3 = require("stable_baselines3", "rl")
     torch = require("torch", "rl")
@@ -284,6 +366,8 @@ def train(
 
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r} (expected one of: {', '.join(ALGOS)})")
+    if keep not in KEEP:
+        raise ValueError(f"unknown keep {keep!r} (expected one of: {', '.join(KEEP)})")
     hp = load_hyperparams(algo, hyperparams)
     hp_record = dict(hp)
     total = int(timesteps if timesteps is not None else hp.pop("n_timesteps"))
@@ -292,6 +376,7 @@ def train(
     hp.pop("n_envs", None)
     policy_name = hp.pop("policy", "MlpPolicy")
     normalize = _literal(hp.pop("normalize", False))
+    wrappers = _vec_env_wrappers(hp.pop("vec_env_wrapper", None))
     if "policy_kwargs" in hp:
         hp["policy_kwargs"] = _literal(hp["policy_kwargs"])
     for key in ("learning_rate", "clip_range"):
@@ -303,6 +388,10 @@ def train(
     torch.manual_seed(seed)
     torch.set_num_threads(1)  # the env's rayon pool has the cores; small nets gain nothing
     venv = make_task_env(task, n, action_mode, backend)
+    memory = None
+    for path, kw in wrappers:
+        venv = _import_object(path)(venv, **kw)
+        memory = getattr(venv, "memory", memory)
     norm = None
     if normalize:
         kw = normalize if isinstance(normalize, dict) else {}
@@ -322,6 +411,8 @@ def train(
             super().__init__()
             self.next_eval = eval_every
             self.stopped_at_deadline = False
+            self.best: Optional[dict[str, Any]] = None
+            self.updated = True
 
         def _point(self) -> None:
             rets = [e["r"] for e in self.model.ep_info_buffer] if self.model.ep_info_buffer else []
@@ -329,22 +420,44 @@ def train(
                 "steps": float(self.num_timesteps),
                 "seconds": time.perf_counter() - t0,
                 "episode_return": float(np.mean(rets)) if rets else math.nan,
-                **_hover_eval(self.model, norm, action_mode, seed),
+                **_hover_eval(self.model, norm, action_mode, seed, memory),
+                "validation_error": _validation_eval(self.model, norm, action_mode, memory),
             }
             curve.append(point)
+            if self.best is None or point["validation_error"] < self.best["validation_error"]:
+                # a snapshot: the model's parameters and the normaliser's statistics now
+                self.best = {
+                    "steps": point["steps"],
+                    "validation_error": point["validation_error"],
+                    "hover_final_error": point["hover_final_error"],
+                    "hover_crashed": point["hover_crashed"],
+                    "params": copy.deepcopy(self.model.get_parameters()),
+                    "normalize": _normalize_stats(norm),
+                }
             if verbose:
                 print(
                     f"  {point['steps']:>10.0f} steps  {point['seconds']:6.0f} s  "
                     f"return {point['episode_return']:8.3f}  "
-                    f"hover final error {point['hover_final_error']:.4f} m"
+                    f"hover final error {point['hover_final_error']:.4f} m  "
+                    f"validation {point['validation_error']:.4f} m"
                     f"{'  CRASH' if point['hover_crashed'] else ''}",
                     flush=True,
                 )
 
-        def _on_step(self) -> bool:
+        # Points are taken between updates (at a rollout's start), so each measures the model
+        # as it is then, the one a snapshot or the final save holds; `updated` says an update
+        # came after the last point.
+        def _on_rollout_start(self) -> None:
             if self.num_timesteps >= self.next_eval:
-                self.next_eval += eval_every
+                while self.next_eval <= self.num_timesteps:
+                    self.next_eval += eval_every
                 self._point()
+                self.updated = False
+
+        def _on_rollout_end(self) -> None:
+            self.updated = True  # an update follows a completed rollout
+
+        def _on_step(self) -> bool:
             if deadline is not None and time.perf_counter() > deadline:
                 self.stopped_at_deadline = True
                 return False
@@ -354,24 +467,25 @@ def train(
     model.learn(total_timesteps=total, callback=cb, progress_bar=False)
     wall = time.perf_counter() - t0
     steps = int(model.num_timesteps)
-    if not curve or curve[-1]["steps"] != steps:
+    if not curve or cb.updated:
         cb._point()
     final = {k: v for k, v in curve[-1].items() if k.startswith("hover")}
+    final["validation_error"] = curve[-1]["validation_error"]
 
+    kept: dict[str, Any] = {"which": "last", "steps": steps, **final}
+    stats = _normalize_stats(norm)
+    best = cb.best
+    if keep == "best" and best is not None and best["steps"] != steps:
+        model.save(out_dir / "last_model.zip")
+        if stats is not None:
+            (out_dir / "normalize_last.json").write_text(json.dumps(stats, indent=1))
+        model.set_parameters(best["params"])
+        stats = best["normalize"]
+        kept = {"which": "best", **{k: v for k, v in best.items()
+                                    if k not in ("params", "normalize")}}
     model.save(out_dir / "model.zip")
-    if norm is not None and norm.norm_obs:
-        rms: Any = norm.obs_rms
-        (out_dir / "normalize.json").write_text(
-            json.dumps(
-                {
-                    "mean": rms.mean.tolist(),
-                    "var": rms.var.tolist(),
-                    "clip_obs": norm.clip_obs,
-                    "epsilon": norm.epsilon,
-                },
-                indent=1,
-            )
-        )
+    if stats is not None:
+        (out_dir / "normalize.json").write_text(json.dumps(stats, indent=1))
     record = {
         "algo": algo,
         "task": task,
@@ -385,6 +499,8 @@ def train(
         ],
         "n_envs": n,
         "hyperparams": hp_record,
+        # The policy's memory (quadsmc.memory): LearnedPolicy.load rebuilds it from this.
+        "error_integral": None if memory is None else memory.config(),
         "seed": seed,
         "command": " ".join(shlex.quote(a) for a in (command or sys.argv)),
         "timesteps_requested": total,
@@ -394,6 +510,10 @@ def train(
         "wall_seconds": wall,
         "steps_per_second": steps / wall if wall > 0 else math.nan,
         "final_eval": final,
+        # what model.zip holds: the last model or the best on the validation tasks
+        "keep": keep,
+        "kept": kept,
+        "validation_seeds": list(VALIDATION_SEEDS),
         "versions": {
             "python": platform.python_version(),
             "stable_baselines3": stable_baselines3.__version__,
@@ -407,6 +527,20 @@ def train(
     return TrainResult(out_dir, record, curve)
 
 
+def _normalize_stats(norm: Any) -> Optional[dict[str, Any]]:
+    """VecNormalize's observation statistics as plain numbers (``normalize.json``), or
+    ``None`` when the observation is not normalised."""
+    if norm is None or not norm.norm_obs:
+        return None
+    rms: Any = norm.obs_rms
+    return {
+        "mean": rms.mean.tolist(),
+        "var": rms.var.tolist(),
+        "clip_obs": norm.clip_obs,
+        "epsilon": norm.epsilon,
+    }
+
+
 def _cpus() -> int:
     import os
 
@@ -414,7 +548,8 @@ def _cpus() -> int:
 
 
 def _write_curve(curve: list[dict[str, Any]], out_dir: Path) -> None:
-    keys = ["steps", "seconds", "episode_return", "hover_final_error", "hover_crashed"]
+    keys = ["steps", "seconds", "episode_return", "hover_final_error", "hover_crashed",
+            "validation_error"]
     with open(out_dir / "learning_curve.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
@@ -430,9 +565,12 @@ def _write_curve(curve: list[dict[str, Any]], out_dir: Path) -> None:
     steps = [p["steps"] / 1e6 for p in curve]
     ax[0].plot(steps, [p["episode_return"] for p in curve])
     ax[0].set(xlabel="agent steps (M)", ylabel="training episode return")
-    ax[1].semilogy(steps, [max(p["hover_final_error"], 1e-4) for p in curve])
+    ax[1].semilogy(steps, [max(p["hover_final_error"], 1e-4) for p in curve], label="paper hover")
+    ax[1].semilogy(steps, [max(p["validation_error"], 1e-4) for p in curve],
+                   label="validation (mean of 4)")
+    ax[1].legend(fontsize=8)
     ax[1].axhline(0.02, color="k", lw=0.8, ls="--")
-    ax[1].set(xlabel="agent steps (M)", ylabel="paper hover: final |e_p| (m)")
+    ax[1].set(xlabel="agent steps (M)", ylabel="final |e_p| (m)")
     fig.tight_layout()
     fig.savefig(out_dir / "learning_curve.png", dpi=110)
     plt.close(fig)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 # Every action mode, attitude included: an attitude env that cannot be built is a failure.
-MODES = ["rotor_speeds", "wrench", "attitude"]
+MODES = ["rotor_speeds", "wrench", "thrust_moments", "attitude"]
 
 
 @pytest.fixture

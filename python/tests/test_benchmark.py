@@ -60,10 +60,10 @@ def test_metrics_of_refuses_bad_signals():
 def test_smoke_training_flies_through_the_benchmark_path(tmp_path):
     from quadsmc.train import train
 
-    r = train("ppo", "all", str(tmp_path / "ppo"), timesteps=4096, n_envs=8, seed=3,
+    r = train("ppo", "all", str(tmp_path / "ppo"), timesteps=8192, n_envs=4, seed=3,
               eval_every=2048, max_minutes=None, verbose=False)
     rec = json.loads((tmp_path / "ppo" / "training.json").read_text())
-    assert rec["timesteps"] >= 4096 and rec["seed"] == 3 and rec["wall_seconds"] > 0
+    assert rec["timesteps"] >= 8192 and rec["seed"] == 3 and rec["wall_seconds"] > 0
     assert rec["hyperparams"]["policy"] == "MlpPolicy"
     for name in ("model.zip", "normalize.json", "learning_curve.csv"):
         assert (tmp_path / "ppo" / name).is_file(), name
@@ -212,3 +212,50 @@ def test_the_core_package_does_not_import_the_rl_stack():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_keep_best_ships_the_validation_minimum_and_it_flies_as_recorded(tmp_path):
+    from quadsmc.train import _HOVER, VALIDATION_SEEDS, train
+
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(
+        "QuadSMC-v0:\n  n_envs: 4\n  policy: 'MlpPolicy'\n  n_steps: 128\n  batch_size: 128\n"
+        "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
+    )
+    r = train("ppo", "hover", str(tmp_path / "p"), timesteps=4096, seed=1, hyperparams=str(hp),
+              eval_every=1024, max_minutes=None, verbose=False)
+    rec = r.record
+    vals = [p["validation_error"] for p in r.curve]
+    assert len(vals) >= 4 and all(math.isfinite(v) for v in vals)
+    best = int(np.argmin(vals))
+    assert rec["keep"] == "best"
+    assert rec["kept"]["steps"] == r.curve[best]["steps"]
+    assert rec["kept"]["which"] == ("last" if best == len(vals) - 1 else "best")
+    if rec["kept"]["which"] == "best":
+        assert (tmp_path / "p" / "last_model.zip").is_file()
+    # model.zip + normalize.json are the snapshot: flown again, the recorded validation error
+    policy = benchmark.LearnedPolicy.load(tmp_path / "p")
+    task = {k: v for k, v in _HOVER.items() if k != "randomize"}
+    errors = []
+    for s in VALIDATION_SEEDS:
+        row = benchmark.rollout(policy, task, seed=s, metrics="cheap")
+        errors.append(10.0 if row["crashed"] else row["final_position_error"])
+    assert float(np.mean(errors)) == pytest.approx(rec["kept"]["validation_error"], rel=1e-6)
+
+
+def test_an_unknown_keep_is_refused():
+    from quadsmc.train import train
+
+    with pytest.raises(ValueError, match="keep"):
+        train("ppo", "hover", "unused", keep="first", verbose=False)
+
+
+def test_hyperparameter_files_are_found_by_package_name_and_missing_ones_are_named():
+    from quadsmc.train import load_hyperparams
+
+    static = load_hyperparams("ppo", "ppo_static")
+    assert "vec_env_wrapper" not in static
+    assert load_hyperparams("ppo", "ppo_static.yml") == static
+    assert "vec_env_wrapper" in load_hyperparams("ppo")
+    with pytest.raises(ValueError, match=r"'nope'.*ppo_static\.yml"):
+        load_hyperparams("ppo", "nope")

@@ -27,7 +27,7 @@ def run_policy(env, policy, seed: int = 0):
 
 
 @pytest.mark.parametrize("name", ["pid", "se3"])
-@pytest.mark.parametrize("mode", ["rotor_speeds", "wrench"])
+@pytest.mark.parametrize("mode", ["rotor_speeds", "wrench", "thrust_moments"])
 def test_controller_hovers_through_predict(name, mode):
     env = gym.make("QuadSMC-v0", scenario="hover", action_mode=mode)
     policy = controllers.make(name, env)

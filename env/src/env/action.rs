@@ -23,6 +23,10 @@ pub enum ActionMode {
     /// `U1 = (a0 + 1)/2 · 4bω_max²`, `U2, U3 = a · bω_max²`, `U4 = a3 · 2dω_max²`, applied as an
     /// ideal wrench.
     Wrench,
+    /// The wrench of `Wrench` (collective thrust and body moments) asked of the rotors: the
+    /// rotor mixer turns it into speeds clamped to `[0, ω_max]` (prioritised: roll and pitch,
+    /// then thrust, then yaw), the path the controllers' commands take on rotors.
+    ThrustMoments,
     /// Collective thrust `U1` as in `Wrench`, roll and pitch set-points `a1, a2 · max_tilt`, yaw
     /// set-point `ψ_ref + a3 · π`; an attitude loop inside tracks them at the physics rate and the
     /// rotors are clamped to `[0, ω_max]`.
@@ -32,6 +36,7 @@ pub enum ActionMode {
 crate::named_enum!(ActionMode: "action mode" {
     RotorSpeeds => "rotor_speeds",
     Wrench => "wrench",
+    ThrustMoments => "thrust_moments",
     Attitude => "attitude",
 });
 
@@ -40,7 +45,9 @@ impl ActionMode {
     pub fn actuator_mode(&self) -> ActuatorMode {
         match self {
             ActionMode::Wrench => ActuatorMode::Wrench,
-            ActionMode::RotorSpeeds | ActionMode::Attitude => ActuatorMode::RotorSpeeds,
+            ActionMode::RotorSpeeds | ActionMode::ThrustMoments | ActionMode::Attitude => {
+                ActuatorMode::RotorSpeeds
+            }
         }
     }
 }
@@ -102,12 +109,14 @@ impl ActionScale {
     pub fn command(&self, a: &[f64; ACT_DIM]) -> Command {
         match self.mode {
             ActionMode::RotorSpeeds => Command::RotorSpeeds(a.map(|x| half(x) * self.omega_max)),
-            ActionMode::Wrench | ActionMode::Attitude => Command::Wrench([
-                self.thrust(a[0]),
-                a[1] * self.rotor_thrust,
-                a[2] * self.rotor_thrust,
-                a[3] * self.yaw_moment,
-            ]),
+            ActionMode::Wrench | ActionMode::ThrustMoments | ActionMode::Attitude => {
+                Command::Wrench([
+                    self.thrust(a[0]),
+                    a[1] * self.rotor_thrust,
+                    a[2] * self.rotor_thrust,
+                    a[3] * self.yaw_moment,
+                ])
+            }
         }
     }
 
@@ -154,7 +163,7 @@ impl ActionScale {
                 };
                 w.map(|w| 2.0 * w / self.omega_max - 1.0)
             }
-            ActionMode::Wrench => {
+            ActionMode::Wrench | ActionMode::ThrustMoments => {
                 let u = wrench(command);
                 [
                     thrust(u),

@@ -100,7 +100,9 @@ impl QuadEnv {
                     "action_mode",
                     "`attitude` needs an attitude loop (quadsmc_controllers provides the MSMC one)",
                 )),
-                (ActionMode::RotorSpeeds | ActionMode::Wrench, _) => Actuation::Hold,
+                (ActionMode::RotorSpeeds | ActionMode::Wrench | ActionMode::ThrustMoments, _) => {
+                    Actuation::Hold
+                }
             };
         config.sim.actuator.mode = config.action_mode.actuator_mode();
         let sim = Simulator::new(config.sim, config.scenario.clone())?;

@@ -5,15 +5,24 @@
 # 16 envs x 1024 steps per update and minibatches of 256 (640 gradient steps per 16 k samples):
 # 64 envs x 128 with minibatches of 2048 (40 per 8 k) ran faster per sample but learnt so
 # little per sample that 2 M steps in 15 min never took off from the ground.
+#
+# The policy carries the integral of the position error as its memory (quadsmc.memory, rl-zoo3's
+# vec_env_wrapper key; the bound 0.3 m*s): a static policy settled at a fixed point 0.2-0.9 m
+# off the set-point, a bound of 1 m*s made it wander slowly (docs/BENCHMARK.md). gamma 0.995
+# (a 2 s horizon at 100 Hz, against 1 s): at 4.5 M steps the validation error was 0.30 m
+# against 0.50 m with 0.99, and 0.12 m at 5 M.
+# The shipped `ppo` flies the thrust_moments action mode (quadsmc.benchmark.SHIPPED_TRAINING).
 QuadSMC-v0:
   n_envs: 16
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'
-  normalize: "{'norm_obs': True, 'norm_reward': True, 'gamma': 0.99}"
+  vec_env_wrapper:
+    - quadsmc.memory.VecErrorIntegral: {limit: 0.3}
+  normalize: "{'norm_obs': True, 'norm_reward': True, 'gamma': 0.995}"
   n_steps: 1024
   batch_size: 256
   n_epochs: 10
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   learning_rate: !!float 3e-4
   clip_range: 0.2

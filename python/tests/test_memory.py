@@ -1,0 +1,117 @@
+"""The policy memory (quadsmc.memory): the integral of the position error a policy observes."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from quadsmc.memory import MEMORY_DIM, ErrorIntegral
+
+
+def _obs(n, ex):
+    o = np.zeros((n, 24), np.float32)
+    o[:, 0] = ex
+    return o
+
+
+def test_the_integral_accumulates_clips_and_restarts_per_env():
+    mem = ErrorIntegral(n_envs=2, dt=0.1, limit=0.25)
+    out = mem.start(_obs(2, [1.0, -1.0]))
+    assert out.shape == (2, 24 + MEMORY_DIM) and out.dtype == np.float32
+    np.testing.assert_allclose(out[:, 24], [0.1, -0.1], rtol=1e-6)
+    out = mem.step(_obs(2, [1.0, -1.0]), np.array([False, False]))
+    np.testing.assert_allclose(out[:, 24], [0.2, -0.2], rtol=1e-6)
+    out = mem.step(_obs(2, [1.0, -1.0]), np.array([False, True]))
+    # env 0 hits the bound; env 1 started a new episode at this observation
+    np.testing.assert_allclose(out[:, 24], [0.25, -0.1], rtol=1e-6)
+    np.testing.assert_array_equal(out[:, :24], _obs(2, [1.0, -1.0]))
+    assert np.all(out[:, 25:] == 0)
+
+
+def test_the_terminal_observation_carries_the_integral_before_the_restart():
+    mem = ErrorIntegral(n_envs=1, dt=0.5, limit=10.0)
+    mem.start(_obs(1, [2.0]))  # 1.0
+    last = mem.terminal(0, _obs(1, [2.0])[0])
+    assert last.shape == (27,) and last[24] == pytest.approx(2.0)
+    assert mem.value[0, 0] == pytest.approx(1.0)  # terminal() does not advance the memory
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [({"n_envs": 0}, "n_envs"), ({"dt": 0.0}, "dt"), ({"limit": float("nan")}, "limit"),
+     ({"limit": -1.0}, "limit")],
+)
+def test_bad_settings_are_refused_by_name(kw, match):
+    with pytest.raises(ValueError, match=match):
+        ErrorIntegral(**kw)
+
+
+def test_a_wrong_observation_shape_is_refused():
+    mem = ErrorIntegral(n_envs=2)
+    with pytest.raises(ValueError, match="shape"):
+        mem.start(np.zeros((3, 24), np.float32))
+
+
+def test_the_vec_wrapper_augments_steps_resets_and_terminal_observations():
+    pytest.importorskip("stable_baselines3")
+    from quadsmc.memory import VecErrorIntegral
+    from quadsmc.sb3 import QuadSMCSB3VecEnv
+
+    base = QuadSMCSB3VecEnv(num_envs=2, scenario="hover", episode_seconds=0.05)
+    venv = VecErrorIntegral(base, dt=0.01, limit=1.0)
+    assert venv.observation_space.shape == (27,)
+    venv.seed(0)
+    obs = venv.reset()
+    np.testing.assert_allclose(obs[:, 24:], obs[:, :3] * 0.01, rtol=1e-6)
+    total = obs[:, 24:].astype(np.float64).copy()
+    for k in range(5):  # the 5th step ends the 0.05 s episodes
+        o, _, dones, infos = venv.step(np.zeros((2, 4), np.float32))
+        if k < 4:
+            total += o[:, :3] * 0.01
+            np.testing.assert_allclose(o[:, 24:], total, rtol=1e-4, atol=1e-7)
+    assert dones.all()
+    for i in range(2):
+        last = infos[i]["terminal_observation"]
+        assert last.shape == (27,)
+        np.testing.assert_allclose(last[24:], total[i] + last[:3] * 0.01, rtol=1e-4, atol=1e-7)
+    # after the autoreset the integral starts again from the new episode's first observation
+    np.testing.assert_allclose(o[:, 24:], o[:, :3] * 0.01, rtol=1e-6)
+
+
+def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("yaml")
+    from quadsmc import benchmark
+    from quadsmc.train import train
+
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(
+        "QuadSMC-v0:\n  n_envs: 4\n  policy: 'MlpPolicy'\n  n_steps: 256\n  batch_size: 256\n"
+        "  vec_env_wrapper:\n    - quadsmc.memory.VecErrorIntegral: {limit: 0.5}\n"
+        "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
+    )
+    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=str(hp),
+          eval_every=512, max_minutes=None, verbose=False)
+    rec = json.loads((tmp_path / "p" / "training.json").read_text())
+    assert rec["error_integral"] == {"dt": 0.01, "limit": 0.5}
+    assert len(json.loads((tmp_path / "p" / "normalize.json").read_text())["mean"]) == 27
+    policy = benchmark.LearnedPolicy.load(tmp_path / "p")
+    assert policy.memory is not None and policy.memory.limit == 0.5
+    a = benchmark.rollout(policy, {"scenario": "hover", "episode_seconds": 0.5}, seed=0)
+    b = benchmark.rollout(policy, {"scenario": "hover", "episode_seconds": 0.5}, seed=0)
+    # reset() restarts the memory: the same flight twice, bit for bit
+    assert a["final_position_error"] == b["final_position_error"]
+
+
+def test_an_unknown_vec_env_wrapper_is_named(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    pytest.importorskip("yaml")
+    from quadsmc.train import train
+
+    hp = tmp_path / "ppo.yml"
+    hp.write_text("QuadSMC-v0:\n  policy: 'MlpPolicy'\n  vec_env_wrapper: quadsmc.memory.Nope\n")
+    with pytest.raises(ValueError, match=r"quadsmc\.memory\.Nope"):
+        train("ppo", "hover", str(tmp_path / "p"), timesteps=64, n_envs=2, hyperparams=str(hp),
+              max_minutes=None, verbose=False)
