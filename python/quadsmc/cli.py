@@ -586,7 +586,8 @@ def _parser() -> argparse.ArgumentParser:
     tr.add_argument("--n-envs", type=positive_int, default=None,
                     help="native vector envs (default: the hyperparameter file's n_envs)")
     tr.add_argument("--hyperparams", default=None,
-                    help="rl-zoo3 YAML file (default: the package's hyperparams/<algo>.yml)")
+                    help="rl-zoo3 YAML file, or the name of a packaged one such as ppo_static "
+                         "(default: the package's hyperparams/<algo>.yml)")
     tr.add_argument("--action-mode", default="rotor_speeds",
                     choices=list(quadsmc.ACTION_MODES),
                     help="what the policy commands (default: rotor_speeds)")

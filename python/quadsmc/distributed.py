@@ -75,8 +75,8 @@ class RayExecutor:
             problem), raised by ``tune``.
 
     ``tasks`` and ``task_seconds`` count what was submitted (the benchmark's overhead figure
-    comes from them). Ctrl-C while a batch runs cancels its tasks and raises
-    ``KeyboardInterrupt``.
+    comes from them). Ctrl-C while a batch runs lets the batch's chunks land (at most 5 s) and
+    raises ``KeyboardInterrupt``.
     """
 
     def __init__(
@@ -131,8 +131,13 @@ class RayExecutor:
         try:
             out: list[str] = ray.get(refs)
         except KeyboardInterrupt:
-            for r in refs:
-                ray.cancel(r, force=True)
+            # No ray.cancel: cancelling (forced or not) a chunk whose reply is in flight trips
+            # an internal check of Ray's task manager that aborts the driver at exit (about 1
+            # run in 20 here). The chunks are short: let them land, then stop.
+            try:
+                ray.wait(refs, num_returns=len(refs), timeout=5.0)
+            except Exception:  # best effort: the interrupt is what matters
+                pass
             raise
         finally:
             self.task_seconds += time.perf_counter() - start
