@@ -86,23 +86,28 @@ fn bad_tasks_name_the_field() {
         .contains("task.setpoint"));
 }
 
+/// The reward of the paper's hover's first step at the hover action, with `weights`.
+fn first_hover_reward(weights: RewardWeights) -> f64 {
+    let mut c = hover_task(RandomTask::default());
+    c.reward = weights;
+    let mut env = QuadEnv::new(c).unwrap();
+    env.reset(Some(0));
+    let hover = env.hover_action();
+    env.step(&hover).unwrap().reward
+}
+
 #[test]
 fn continuous_yaw_reward_counts_the_long_turn() {
     // Hover starts at ψ = 0 against ψd = 5 rad: wrapped, the error is 5 − 2π ≈ −1.28 rad.
     let first_reward = |wrap_yaw: bool| {
-        let mut c = hover_task(RandomTask::default());
-        c.reward = RewardWeights {
+        first_hover_reward(RewardWeights {
             position: 0.0,
             velocity: 0.0,
             control: 0.0,
             yaw: 1.0,
             wrap_yaw,
             ..RewardWeights::default()
-        };
-        let mut env = QuadEnv::new(c).unwrap();
-        env.reset(Some(0));
-        let hover = env.hover_action();
-        env.step(&hover).unwrap().reward
+        })
     };
     let dt = 0.01;
     let (wrapped, continuous) = (first_reward(true), first_reward(false));
@@ -118,19 +123,14 @@ fn distance_reward_is_linear_in_the_position_error() {
     // The paper's hover starts 3 m from its set-point (1, 2, 2): the distance term alone costs
     // 3 per second, the squared term 9 per second.
     let first_reward = |position: f64, distance: f64| {
-        let mut c = hover_task(RandomTask::default());
-        c.reward = RewardWeights {
+        first_hover_reward(RewardWeights {
             position,
             distance,
             velocity: 0.0,
             control: 0.0,
             yaw: 0.0,
             ..RewardWeights::default()
-        };
-        let mut env = QuadEnv::new(c).unwrap();
-        env.reset(Some(0));
-        let hover = env.hover_action();
-        env.step(&hover).unwrap().reward
+        })
     };
     let dt = 0.01;
     assert!((first_reward(0.0, 1.0) + dt * 3.0).abs() < 1e-4);

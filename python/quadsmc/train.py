@@ -117,20 +117,17 @@ def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
     yaml = require("yaml", "rl")
 
     package = resources.files("quadsmc").joinpath("hyperparams")
-    if path is None:
-        text = package.joinpath(f"{algo}.yml").read_text()
-    elif not Path(path).exists() and "/" not in path and package.joinpath(
-        path if path.endswith(".yml") else f"{path}.yml"
-    ).is_file():
-        text = package.joinpath(path if path.endswith(".yml") else f"{path}.yml").read_text()
-    else:
-        if not Path(path).is_file():
-            shipped = sorted(p.name for p in package.iterdir() if p.name.endswith(".yml"))
-            raise ValueError(
-                f"hyperparameter file {path!r} not found (the package ships: "
-                f"{', '.join(shipped)})"
-            )
+    name = f"{algo}.yml" if path is None else path
+    packaged = package.joinpath(name if name.endswith(".yml") else f"{name}.yml")
+    if path is not None and Path(path).is_file():
         text = Path(path).read_text()
+    elif "/" not in name and packaged.is_file():
+        text = packaged.read_text()
+    else:
+        shipped = sorted(p.name for p in package.iterdir() if p.name.endswith(".yml"))
+        raise ValueError(
+            f"hyperparameter file {path!r} not found (the package ships: {', '.join(shipped)})"
+        )
     data = yaml.safe_load(text)
     if not isinstance(data, dict) or ENV_ID not in data:
         raise ValueError(f"hyperparameter file {path or algo + '.yml'} has no {ENV_ID} entry")
@@ -296,14 +293,18 @@ class TrainResult:
     curve: list[dict[str, float]] = field(default_factory=list)
 
 
-def _hover_eval(
-    model: Any, norm: Any, action_mode: str, seed: int, memory: Optional[Any] = None
-) -> dict[str, Any]:
-    from quadsmc.benchmark import LearnedPolicy, rollout
+def _policy(model: Any, norm: Any, action_mode: str, memory: Optional[Any]) -> Any:
+    """The live model as the benchmark flies it, with a single-env copy of the memory."""
+    from quadsmc.benchmark import LearnedPolicy
     from quadsmc.memory import ErrorIntegral
 
     single = None if memory is None else ErrorIntegral(1, **memory.config())
-    policy = LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
+    return LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
+
+
+def _hover_eval(policy: Any, seed: int) -> dict[str, Any]:
+    from quadsmc.benchmark import rollout
+
     r = rollout(policy, {"scenario": "hover"}, seed=seed, metrics="cheap")
     return {"hover_final_error": r["final_position_error"], "hover_crashed": r["crashed"]}
 
@@ -312,20 +313,17 @@ def _hover_eval(
 #: nominal plant) from seeds the benchmark does not use, flown on rapier.
 VALIDATION_SEEDS = (5000, 5001, 5002, 5003)
 KEEP = ("best", "last")
+# What a learning-curve point says of the policy (the record's final_eval and kept).
+_EVAL_KEYS = ("hover_final_error", "hover_crashed", "validation_error")
 
 
-def _validation_eval(
-    model: Any, norm: Any, action_mode: str, memory: Optional[Any] = None
-) -> float:
+def _validation_eval(policy: Any) -> float:
     """Mean final position error over the validation tasks, m; a crash counts 10 m."""
-    from quadsmc.benchmark import LearnedPolicy, rollout
-    from quadsmc.memory import ErrorIntegral
+    from quadsmc.benchmark import rollout
 
     task = {k: v for k, v in _HOVER.items() if k != "randomize"}
     errors = []
-    for s in VALIDATION_SEEDS:
-        single = None if memory is None else ErrorIntegral(1, **memory.config())
-        policy = LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
+    for s in VALIDATION_SEEDS:  # rollout resets the policy's memory for each flight
         r = rollout(policy, task, seed=s, metrics="cheap")
         errors.append(10.0 if r["crashed"] else float(r["final_position_error"]))
     return float(np.mean(errors))
@@ -416,21 +414,20 @@ def train(
 
         def _point(self) -> None:
             rets = [e["r"] for e in self.model.ep_info_buffer] if self.model.ep_info_buffer else []
+            policy = _policy(self.model, norm, action_mode, memory)
             point = {
                 "steps": float(self.num_timesteps),
                 "seconds": time.perf_counter() - t0,
                 "episode_return": float(np.mean(rets)) if rets else math.nan,
-                **_hover_eval(self.model, norm, action_mode, seed, memory),
-                "validation_error": _validation_eval(self.model, norm, action_mode, memory),
+                **_hover_eval(policy, seed),
+                "validation_error": _validation_eval(policy),
             }
             curve.append(point)
-            if self.best is None or point["validation_error"] < self.best["validation_error"]:
+            best = self.best
+            if best is None or point["validation_error"] < best["point"]["validation_error"]:
                 # a snapshot: the model's parameters and the normaliser's statistics now
                 self.best = {
-                    "steps": point["steps"],
-                    "validation_error": point["validation_error"],
-                    "hover_final_error": point["hover_final_error"],
-                    "hover_crashed": point["hover_crashed"],
+                    "point": point,
                     "params": copy.deepcopy(self.model.get_parameters()),
                     "normalize": _normalize_stats(norm),
                 }
@@ -469,20 +466,19 @@ def train(
     steps = int(model.num_timesteps)
     if not curve or cb.updated:
         cb._point()
-    final = {k: v for k, v in curve[-1].items() if k.startswith("hover")}
-    final["validation_error"] = curve[-1]["validation_error"]
+    final = {k: curve[-1][k] for k in _EVAL_KEYS}
 
     kept: dict[str, Any] = {"which": "last", "steps": steps, **final}
     stats = _normalize_stats(norm)
     best = cb.best
-    if keep == "best" and best is not None and best["steps"] != steps:
+    if keep == "best" and best is not None and best["point"] is not curve[-1]:
         model.save(out_dir / "last_model.zip")
         if stats is not None:
             (out_dir / "normalize_last.json").write_text(json.dumps(stats, indent=1))
         model.set_parameters(best["params"])
         stats = best["normalize"]
-        kept = {"which": "best", **{k: v for k, v in best.items()
-                                    if k not in ("params", "normalize")}}
+        p = best["point"]
+        kept = {"which": "best", "steps": p["steps"], **{k: p[k] for k in _EVAL_KEYS}}
     model.save(out_dir / "model.zip")
     if stats is not None:
         (out_dir / "normalize.json").write_text(json.dumps(stats, indent=1))

@@ -109,16 +109,13 @@ def test_hyperparameter_files_take_rl_zoo_schedules_and_refuse_other_strings():
         _schedule("learning_rate", "lin_x")
 
 
-def test_a_reward_only_normaliser_leaves_the_observation_alone(tmp_path):
+def test_a_reward_only_normaliser_leaves_the_observation_alone(tmp_path, hyperparams):
     from quadsmc.train import train
 
-    hp = tmp_path / "ppo.yml"
-    hp.write_text(
-        "QuadSMC-v0:\n  n_envs: 4\n  policy: 'MlpPolicy'\n  n_steps: 256\n  batch_size: 256\n"
-        "  learning_rate: lin_3e-4\n"
-        "  normalize: \"{'norm_obs': False, 'norm_reward': True}\"\n"
-    )
-    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=str(hp),
+    hp = hyperparams("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 256", "batch_size: 256",
+                     "learning_rate: lin_3e-4",
+                     "normalize: \"{'norm_obs': False, 'norm_reward': True}\"")
+    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=hp,
           eval_every=10**9, max_minutes=None, verbose=False)
     assert not (tmp_path / "p" / "normalize.json").exists()
     policy = benchmark.LearnedPolicy.load(tmp_path / "p")
@@ -214,15 +211,12 @@ def test_the_core_package_does_not_import_the_rl_stack():
     assert out.strip() == "[]"
 
 
-def test_keep_best_ships_the_validation_minimum_and_it_flies_as_recorded(tmp_path):
+def test_keep_best_ships_the_validation_minimum_and_it_flies_as_recorded(tmp_path, hyperparams):
     from quadsmc.train import _HOVER, VALIDATION_SEEDS, train
 
-    hp = tmp_path / "ppo.yml"
-    hp.write_text(
-        "QuadSMC-v0:\n  n_envs: 4\n  policy: 'MlpPolicy'\n  n_steps: 128\n  batch_size: 128\n"
-        "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
-    )
-    r = train("ppo", "hover", str(tmp_path / "p"), timesteps=4096, seed=1, hyperparams=str(hp),
+    hp = hyperparams("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 128", "batch_size: 128",
+                     "normalize: \"{'norm_obs': True, 'norm_reward': True}\"")
+    r = train("ppo", "hover", str(tmp_path / "p"), timesteps=4096, seed=1, hyperparams=hp,
               eval_every=1024, max_minutes=None, verbose=False)
     rec = r.record
     vals = [p["validation_error"] for p in r.curve]

@@ -80,19 +80,16 @@ def test_the_vec_wrapper_augments_steps_resets_and_terminal_observations():
     np.testing.assert_allclose(o[:, 24:], o[:, :3] * 0.01, rtol=1e-6)
 
 
-def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path):
+def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path, hyperparams):
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("yaml")
     from quadsmc import benchmark
     from quadsmc.train import train
 
-    hp = tmp_path / "ppo.yml"
-    hp.write_text(
-        "QuadSMC-v0:\n  n_envs: 4\n  policy: 'MlpPolicy'\n  n_steps: 256\n  batch_size: 256\n"
-        "  vec_env_wrapper:\n    - quadsmc.memory.VecErrorIntegral: {limit: 0.5}\n"
-        "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
-    )
-    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=str(hp),
+    hp = hyperparams("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 256", "batch_size: 256",
+                     "vec_env_wrapper:\n    - quadsmc.memory.VecErrorIntegral: {limit: 0.5}",
+                     "normalize: \"{'norm_obs': True, 'norm_reward': True}\"")
+    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=hp,
           eval_every=512, max_minutes=None, verbose=False)
     rec = json.loads((tmp_path / "p" / "training.json").read_text())
     assert rec["error_integral"] == {"dt": 0.01, "limit": 0.5}
@@ -105,13 +102,12 @@ def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path):
     assert a["final_position_error"] == b["final_position_error"]
 
 
-def test_an_unknown_vec_env_wrapper_is_named(tmp_path):
+def test_an_unknown_vec_env_wrapper_is_named(tmp_path, hyperparams):
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("yaml")
     from quadsmc.train import train
 
-    hp = tmp_path / "ppo.yml"
-    hp.write_text("QuadSMC-v0:\n  policy: 'MlpPolicy'\n  vec_env_wrapper: quadsmc.memory.Nope\n")
+    hp = hyperparams("policy: 'MlpPolicy'", "vec_env_wrapper: quadsmc.memory.Nope")
     with pytest.raises(ValueError, match=r"quadsmc\.memory\.Nope"):
-        train("ppo", "hover", str(tmp_path / "p"), timesteps=64, n_envs=2, hyperparams=str(hp),
+        train("ppo", "hover", str(tmp_path / "p"), timesteps=64, n_envs=2, hyperparams=hp,
               max_minutes=None, verbose=False)
