@@ -5,11 +5,12 @@ path is checked writable before the flights run (docs/LIMITS.md)."""
 from __future__ import annotations
 
 import argparse
+import ast
 import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Callable, Union
+from typing import Any, Callable, Optional, Sequence, Union
 
 
 def _int(text: str) -> int:
@@ -64,6 +65,40 @@ def list_of(item: Callable[[str], int]) -> Callable[[str], list[int]]:
         return [item(p) for p in parts]
 
     return parse
+
+
+def env_kwarg(text: str) -> tuple[str, Any]:
+    """rl-zoo3's ``--env-kwargs`` item ``KEY:VALUE``: VALUE a Python literal
+    (``"reward:{'yaw': 0.5}"``, ``episode_seconds:10.0``), or a bare word as a string."""
+    key, sep, value = text.partition(":")
+    if not sep or not key.strip().isidentifier():
+        raise argparse.ArgumentTypeError(f"expected KEY:VALUE with KEY a name, got {text!r}")
+    try:
+        return key.strip(), ast.literal_eval(value.strip())
+    except (ValueError, SyntaxError):
+        if value.strip().isidentifier():
+            return key.strip(), value.strip()
+        raise argparse.ArgumentTypeError(
+            f"{key.strip()}: {value.strip()!r} is not a Python literal") from None
+
+
+class MergeDict(argparse.Action):
+    """Collects :func:`env_kwarg` pairs into one dict (a key given twice is refused)."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Union[str, Sequence[Any], None],
+        option_string: Optional[str] = None,
+    ) -> None:
+        merged = dict(getattr(namespace, self.dest) or {})
+        pairs: Sequence[tuple[str, Any]] = values if isinstance(values, list) else []
+        for key, value in pairs:
+            if key in merged:
+                parser.error(f"{option_string}: {key} given twice")
+            merged[key] = value
+        setattr(namespace, self.dest, merged)
 
 
 def _writable_parent(p: Path) -> None:

@@ -660,8 +660,8 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
 
 
 SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
-    "ppo": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "thrust_moments",
-            "eval_every": 500_000},
+    "ppo": {"algo": "ppo", "task": "all", "seed": 1, "action_mode": "thrust_moments",
+            "eval_every": 500_000, "env_kwargs": {"reward": {"yaw": 0.5}}},
     "ppo_rotors": {"algo": "ppo", "task": "all", "seed": 0, "hyperparams": "ppo_static"},
     "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude",
                      "hyperparams": "ppo_static"},
@@ -690,6 +690,8 @@ def train_shipped(
             args.append(f"--hyperparams={kw['hyperparams']}")
         if "eval_every" in kw:
             args.append(f"--eval-every={kw['eval_every']}")
+        if "env_kwargs" in kw:
+            args += ["--env-kwargs", *(f"{k}:{v!r}" for k, v in kw["env_kwargs"].items())]
         run = dict(kw)
         if timesteps is not None:
             args += [f"--timesteps={timesteps}", "--max-minutes=0"]

@@ -12,6 +12,8 @@ from typing import Any, Optional, Sequence
 import numpy as np
 
 from quadsmc._cliargs import (
+    MergeDict,
+    env_kwarg,
     finite_float,
     list_of,
     non_negative_int,
@@ -353,7 +355,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
         n_envs=args.n_envs, hyperparams=args.hyperparams, action_mode=args.action_mode,
         backend=args.backend,
         max_minutes=args.max_minutes, eval_every=args.eval_every, keep=args.keep,
-        command=["quadsmc", *sys.argv[1:]] if args.argv is None else args.argv,
+        env_kwargs=args.env_kwargs,
+        command=args.argv,
         verbose=not args.quiet,
     )
     rec = r.record
@@ -602,8 +605,13 @@ def _parser() -> argparse.ArgumentParser:
                     help="model.zip: the best learning-curve point on the validation tasks "
                          "(early stopping; the last one in last_model.zip) or the last "
                          "(default: best)")
+    tr.add_argument("--env-kwargs", type=env_kwarg, nargs="+", default=None,
+                    action=MergeDict, metavar="KEY:VALUE",
+                    help="env arguments laid over every task part, as rl-zoo3's --env-kwargs "
+                         "(VALUE a Python literal; a dict updates the part's dict), e.g. "
+                         "--env-kwargs \"reward:{'yaw': 0.5}\"")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
-    tr.set_defaults(func=_cmd_train, argv=None)
+    tr.set_defaults(func=_cmd_train)
 
     tg = sub.add_parser("train-grid", help="train one policy per point of a grid with Ray Tune "
                         "(needs pip install quadsmc[rl,ray])")
@@ -644,6 +652,8 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the ``quadsmc`` console script."""
     args = _parser().parse_args(argv)
+    # the command as given, for the records that keep it (train)
+    args.argv = ["quadsmc", *(sys.argv[1:] if argv is None else argv)]
     try:
         return int(args.func(args))
     except (ValueError, TypeError, ImportError) as e:

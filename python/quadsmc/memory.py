@@ -8,6 +8,9 @@ is part of the policy, not of the environment: the env and its observation space
 
 ``I_k = clip(I_{k-1} + e_k Δt, ±limit)`` per axis, with ``I`` zero before an episode's first
 observation (``Δt`` the control period, ``limit`` in m·s against wind-up during the climb).
+With ``frame="heading"`` the augmented observation is handed to the policy in the heading frame
+(:func:`to_heading_frame`: its vectors turned by the vehicle's measured yaw), so one position
+law serves every heading and turning the yaw no longer moves the policy off what it learnt.
 Training wraps the vector env with :func:`VecErrorIntegral` (rl-zoo3's ``vec_env_wrapper`` key
 in the hyperparameter file); :class:`quadsmc.benchmark.LearnedPolicy` keeps one
 :class:`ErrorIntegral` for the single env it flies, reset with the episode.
@@ -23,38 +26,87 @@ in the hyperparameter file); :class:`quadsmc.benchmark.LearnedPolicy` keeps one
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
 from quadsmc._optional import require
 
-__all__ = ["MEMORY_DIM", "ErrorIntegral", "VecErrorIntegral"]
+__all__ = ["FRAMES", "MEMORY_DIM", "ErrorIntegral", "VecErrorIntegral", "to_heading_frame"]
 
 #: Components :class:`ErrorIntegral` appends: the integral of the x, y, z position error.
 MEMORY_DIM = 3
+
+#: The frames :class:`ErrorIntegral` can express the observation in.
+FRAMES = ("inertial", "heading")
+
+# The horizontal vectors of the augmented observation: position and velocity error, reference
+# acceleration, the error integral (x, y at i, i + 1; z unchanged by a turn about z).
+_HORIZONTAL = (0, 3, 19, 24)
+
+
+def to_heading_frame(obs: np.ndarray) -> np.ndarray:
+    """Augmented observations ``(n, 27)`` with their vectors turned into the heading frame: the
+    frame that turns with the vehicle's yaw ``ψ = atan2(R₁₀, R₀₀)`` about the inertial z axis.
+    Position and velocity error, reference acceleration and the integral become ``R_z(ψ)ᵀ v``
+    and the attitude ``R_z(ψ)ᵀ R`` (its tilt alone); the yaw error and body rates stay.
+
+    The information is the observation's own, re-expressed: a policy that sees it needs one
+    position law for every heading instead of one per heading, so turning the yaw does not move
+    it off the states it learnt on.
+
+    >>> o = np.zeros((1, 27)); o[0, 6:15] = [0, -1, 0, 1, 0, 0, 0, 0, 1]  # ψ = 90°
+    >>> o[0, 0] = 1.0  # 1 m east of the set-point: 1 m to the vehicle's right
+    >>> h = np.round(to_heading_frame(o)[0], 6) + 0.0
+    >>> h[:2].tolist(), h[6:15].tolist()
+    ([0.0, -1.0], [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+    """
+    o = np.array(obs, dtype=np.float64)
+    psi = np.arctan2(o[:, 9], o[:, 6])
+    c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
+    for i in _HORIZONTAL:
+        x, y = o[:, i : i + 1].copy(), o[:, i + 1 : i + 2].copy()
+        o[:, i : i + 1], o[:, i + 1 : i + 2] = c * x + s * y, -s * x + c * y
+    r0, r1 = o[:, 6:9].copy(), o[:, 9:12].copy()
+    o[:, 6:9], o[:, 9:12] = c * r0 + s * r1, -s * r0 + c * r1
+    return o.astype(np.asarray(obs).dtype)
 
 
 class ErrorIntegral:
     """The clipped running integral of the position error of ``n_envs`` envs, m·s.
 
     ``dt``: the control period, s (0.01 at the env's default 100 Hz); ``limit``: the bound on
-    each axis, m·s (positive)."""
+    each axis, m·s (positive): one number for all three, or ``[x, y, z]``."""
 
-    def __init__(self, n_envs: int = 1, dt: float = 0.01, limit: float = 1.0) -> None:
+    def __init__(
+        self,
+        n_envs: int = 1,
+        dt: float = 0.01,
+        limit: Union[float, Sequence[float]] = 1.0,
+        frame: str = "inertial",
+    ) -> None:
         if not (isinstance(n_envs, int) and n_envs >= 1):
             raise ValueError(f"n_envs must be a positive int, got {n_envs!r}")
-        for name, v in (("dt", dt), ("limit", limit)):
+        if frame not in FRAMES:
+            raise ValueError(f"unknown frame {frame!r} (expected one of: {', '.join(FRAMES)})")
+        self.frame = frame
+        bound = np.asarray(limit, dtype=np.float64)
+        if bound.shape not in ((), (MEMORY_DIM,)):
+            raise ValueError(f"limit must be a number or [x, y, z], got {limit!r}")
+        for name, v in (("dt", dt), *(("limit", b) for b in bound.reshape(-1))):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and positive, got {v!r}")
         self.dt = float(dt)
-        self.limit = float(limit)
+        self.limit: Union[float, list[float]] = (
+            float(bound) if bound.ndim == 0 else [float(b) for b in bound]
+        )
+        self._bound = np.broadcast_to(bound, (MEMORY_DIM,))
         self.value = np.zeros((n_envs, MEMORY_DIM))
 
-    def config(self) -> dict[str, float]:
-        """What rebuilds it (``ErrorIntegral(**config)`` with ``n_envs``): its ``dt`` and
-        ``limit``."""
-        return {"dt": self.dt, "limit": self.limit}
+    def config(self) -> dict[str, Any]:
+        """What rebuilds it (``ErrorIntegral(**config)`` with ``n_envs``): its ``dt``,
+        ``limit`` and ``frame``."""
+        return {"dt": self.dt, "limit": self.limit, "frame": self.frame}
 
     def _check(self, obs: np.ndarray) -> np.ndarray:
         o = np.asarray(obs)
@@ -65,10 +117,12 @@ class ErrorIntegral:
         return o
 
     def _integrate(self, obs: np.ndarray, value: np.ndarray) -> np.ndarray:
-        return np.clip(value + obs[:, :3].astype(np.float64) * self.dt, -self.limit, self.limit)
+        return np.clip(value + obs[:, :3].astype(np.float64) * self.dt, -self._bound, self._bound)
 
-    def _out(self, obs: np.ndarray) -> np.ndarray:
-        return np.concatenate([obs, self.value.astype(obs.dtype)], axis=1)
+    def _out(self, obs: np.ndarray, value: Optional[np.ndarray] = None) -> np.ndarray:
+        v = self.value if value is None else value
+        out = np.concatenate([obs, v.astype(obs.dtype)], axis=1)
+        return to_heading_frame(out) if self.frame == "heading" else out
 
     def start(self, obs: np.ndarray) -> np.ndarray:
         """Every env starts an episode at ``obs``: the integrals restart from it."""
@@ -88,11 +142,15 @@ class ErrorIntegral:
         """Env ``i``'s last observation of the episode that just ended, augmented with the
         integral it would have had (before :meth:`step` restarts it)."""
         o = np.asarray(obs).reshape(1, -1)
-        v = self._integrate(o, self.value[i : i + 1])
-        return np.concatenate([o[0], v[0].astype(o.dtype)])
+        return self._out(o, self._integrate(o, self.value[i : i + 1]))[0]
 
 
-def VecErrorIntegral(venv: Any, dt: float = 0.01, limit: float = 1.0) -> Any:
+def VecErrorIntegral(
+    venv: Any,
+    dt: float = 0.01,
+    limit: Union[float, Sequence[float]] = 1.0,
+    frame: str = "inertial",
+) -> Any:
     """``venv`` (an SB3 ``VecEnv`` of ``QuadSMC-v0``) with the observation augmented by
     :class:`ErrorIntegral` (24 + 3 components). Apply it below ``VecNormalize`` so the
     normaliser sees the integral too."""
@@ -105,7 +163,7 @@ def VecErrorIntegral(venv: Any, dt: float = 0.01, limit: float = 1.0) -> Any:
             n = base.shape[0] + MEMORY_DIM
             space = spaces.Box(-np.inf, np.inf, (n,), dtype=base.dtype)
             super().__init__(venv, observation_space=space)
-            self.memory = ErrorIntegral(venv.num_envs, dt, limit)
+            self.memory = ErrorIntegral(venv.num_envs, dt, limit, frame)
 
         def reset(self) -> np.ndarray:
             return self.memory.start(self.venv.reset())
@@ -126,4 +184,7 @@ def VecErrorIntegral(venv: Any, dt: float = 0.01, limit: float = 1.0) -> Any:
 def memory_from_record(record: Mapping[str, Any]) -> Optional[ErrorIntegral]:
     """The single-env memory of a policy from its ``training.json`` (``None`` if it has none)."""
     cfg = record.get("error_integral")
-    return None if not cfg else ErrorIntegral(1, float(cfg["dt"]), float(cfg["limit"]))
+    if not cfg:
+        return None
+    # Records written before the frame option are inertial.
+    return ErrorIntegral(1, float(cfg["dt"]), cfg["limit"], cfg.get("frame", "inertial"))

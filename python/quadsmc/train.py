@@ -6,7 +6,8 @@ package never imports them. Hyperparameters are rl-zoo3 YAML files keyed by env 
 (``quadsmc/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
 Of rl-zoo3's keys beyond the algorithm's own it reads ``n_envs``, ``n_timesteps``, ``policy``,
 ``normalize`` and ``vec_env_wrapper`` (e.g. :func:`quadsmc.memory.VecErrorIntegral`, the
-policy's integral of the position error).
+policy's integral of the position error); ``env_kwargs`` (``--env-kwargs``, rl-zoo3's option)
+lays env arguments over every part of the task (:func:`task_parts`).
 
 A run writes into ``out``:
 
@@ -46,8 +47,11 @@ from typing import Any, Mapping, Optional, Sequence
 import numpy as np
 
 from quadsmc._optional import require
+from quadsmc.envs import make_config
 
-__all__ = ["ALGOS", "TASKS", "TrainResult", "load_hyperparams", "require_rl", "train"]
+__all__ = [
+    "ALGOS", "TASKS", "TrainResult", "load_hyperparams", "require_rl", "task_parts", "train",
+]
 
 ALGOS = ("ppo", "sac")
 ENV_ID = "QuadSMC-v0"
@@ -260,18 +264,44 @@ class MultiTaskVecEnv:
         return _MultiTask(parts)
 
 
+def task_parts(
+    task: str, env_kwargs: Optional[Mapping[str, Any]] = None
+) -> list[tuple[float, dict[str, Any]]]:
+    """The (share, env arguments) parts of ``task`` (:data:`TASKS`) with ``env_kwargs`` (rl-zoo3's
+    ``--env-kwargs``) laid over every part: a dict value (``reward``, ``task``) updates the
+    part's dict key by key, any other value replaces it.
+
+    >>> task_parts("hover", {"reward": {"yaw": 0.5}})[0][1]["reward"]["yaw"]
+    0.5
+    """
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r} (expected one of: {', '.join(TASKS)})")
+    parts = []
+    for share, kw in TASKS[task]:
+        merged = copy.deepcopy(kw)
+        for key, value in (env_kwargs or {}).items():
+            if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+                merged[key] = {**merged[key], **value}
+            else:
+                merged[key] = copy.deepcopy(value)
+        parts.append((share, merged))
+    return parts
+
+
 def make_task_env(
-    task: str, n_envs: int, action_mode: str = "rotor_speeds", backend: str = "analytic"
+    task: str,
+    n_envs: int,
+    action_mode: str = "rotor_speeds",
+    backend: str = "analytic",
+    env_kwargs: Optional[Mapping[str, Any]] = None,
 ) -> Any:
-    """The training vector env of ``task`` (:data:`TASKS`) with ``n_envs`` envs on ``backend``,
-    in an SB3 ``VecMonitor``."""
+    """The training vector env of ``task`` (:data:`TASKS`, with ``env_kwargs`` laid over its
+    parts: :func:`task_parts`) with ``n_envs`` envs on ``backend``, in an SB3 ``VecMonitor``."""
     from quadsmc.sb3 import QuadSMCSB3VecEnv
 
     VecMonitor = require("stable_baselines3.common.vec_env", "rl").VecMonitor
 
-    if task not in TASKS:
-        raise ValueError(f"unknown task {task!r} (expected one of: {', '.join(TASKS)})")
-    shares = TASKS[task]
+    shares = task_parts(task, env_kwargs)
     counts = [max(1, round(share * n_envs)) for share, _ in shares]
     counts[0] += n_envs - sum(counts)
     if counts[0] < 1:
@@ -343,6 +373,7 @@ def train(
     max_minutes: Optional[float] = 15.0,
     eval_every: int = 250_000,
     keep: str = "best",
+    env_kwargs: Optional[Mapping[str, Any]] = None,
     command: Optional[Sequence[str]] = None,
     verbose: bool = True,
 ) -> TrainResult:
@@ -354,7 +385,9 @@ def train(
     integrated by RK4, 20x faster); the learning curve's evaluation and the benchmark fly
     rapier. ``keep``: which model ``model.zip`` holds, ``best`` (the learning-curve point with
     the lowest validation error, :data:`VALIDATION_SEEDS`: early stopping on tasks the
-    benchmark does not fly) or ``last``; with ``best`` the last one is ``last_model.zip``."""
+    benchmark does not fly) or ``last``; with ``best`` the last one is ``last_model.zip``.
+    ``env_kwargs``: env arguments laid over every task part (rl-zoo3's ``--env-kwargs``, e.g.
+    ``{"reward": {"yaw": 0.5}}``: :func:`task_parts`); the validation tasks stay as they are."""
     require_rl()
     stable_baselines3 = require("stable_baselines3", "rl")
     torch = require("torch", "rl")
@@ -380,12 +413,15 @@ def train(
     for key in ("learning_rate", "clip_range"):
         if key in hp:
             hp[key] = _schedule(key, hp[key])
+    parts = task_parts(task, env_kwargs)
+    for _, kw in parts:  # a bad env argument is named before the output directory is made
+        make_config(**kw, action_mode=action_mode, backend=backend)
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
 
     torch.manual_seed(seed)
     torch.set_num_threads(1)  # the env's rayon pool has the cores; small nets gain nothing
-    venv = make_task_env(task, n, action_mode, backend)
+    venv = make_task_env(task, n, action_mode, backend, env_kwargs)
     memory = None
     for path, kw in wrappers:
         venv = _import_object(path)(venv, **kw)
@@ -490,9 +526,8 @@ def train(
         "control_hz": 100.0,
         "backend": backend,
         "eval_backend": "rapier",
-        "env_parts": [
-            {"share": share, "env_kwargs": kw} for share, kw in TASKS[task]
-        ],
+        "env_kwargs": dict(env_kwargs or {}),  # laid over the parts below
+        "env_parts": [{"share": share, "env_kwargs": kw} for share, kw in parts],
         "n_envs": n,
         "hyperparams": hp_record,
         # The policy's memory (quadsmc.memory): LearnedPolicy.load rebuilds it from this.

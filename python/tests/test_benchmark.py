@@ -253,3 +253,56 @@ def test_hyperparameter_files_are_found_by_package_name_and_missing_ones_are_nam
     assert "vec_env_wrapper" in load_hyperparams("ppo")
     with pytest.raises(ValueError, match=r"'nope'.*ppo_static\.yml"):
         load_hyperparams("ppo", "nope")
+
+
+def test_env_kwargs_lay_over_every_task_part_and_reach_the_env_and_the_record(tmp_path):
+    import copy
+
+    from quadsmc import train as T
+    from quadsmc.cli import main
+
+    before = copy.deepcopy(T.TASKS)
+    parts = T.task_parts("all", {"reward": {"yaw": 0.5}, "episode_seconds": 0.05})
+    assert T.TASKS == before  # the module's tasks are not touched
+    for (share, kw), (share0, kw0) in zip(parts, before["all"]):
+        assert share == share0 and kw["episode_seconds"] == 0.05
+        assert kw["reward"] == {**kw0["reward"], "yaw": 0.5}  # the other reward terms stay
+        assert kw["task"] == kw0["task"]
+    # the built env flies them: 0.05 s episodes end at the 5th step in every part
+    venv = T.make_task_env("all", 8, env_kwargs={"episode_seconds": 0.05})
+    venv.seed(0)
+    venv.reset()
+    dones = [venv.step(np.zeros((8, 4), np.float32))[2] for _ in range(5)]
+    assert not np.any(dones[:4]) and np.all(dones[4])
+
+    out = tmp_path / "p"
+    assert main(["train", "--task", "hover", "--timesteps", "512", "--n-envs", "4",
+                 "--eval-every", "100000", "--max-minutes", "0", "--quiet", "--out", str(out),
+                 "--env-kwargs", "reward:{'yaw': 0.5}", "episode_seconds:2.0"]) == 0
+    rec = json.loads((out / "training.json").read_text())
+    assert rec["env_kwargs"] == {"reward": {"yaw": 0.5}, "episode_seconds": 2.0}
+    kw = rec["env_parts"][0]["env_kwargs"]
+    assert kw["reward"]["yaw"] == 0.5 and kw["reward"]["crash"] == 200.0
+    assert kw["episode_seconds"] == 2.0 and "--env-kwargs" in rec["command"]
+
+
+@pytest.mark.parametrize(
+    "items, match",
+    [(["reward"], "KEY:VALUE"), (["reward:{'yaw': 0.5"], "not a Python literal"),
+     (["a:1", "a:2"], "a given twice"), (["9x:1"], "KEY a name")],
+)
+def test_bad_env_kwargs_are_usage_errors_that_name_the_item(items, match, capsys):
+    from quadsmc.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(["train", "--out", "unused", "--env-kwargs", *items])
+    assert e.value.code == 2 and match in capsys.readouterr().err
+
+
+def test_an_unknown_env_kwarg_is_named_before_training(tmp_path, capsys):
+    from quadsmc.cli import main
+
+    assert main(["train", "--task", "hover", "--timesteps", "512", "--quiet",
+                 "--out", str(tmp_path / "p"), "--env-kwargs", "nope:1"]) == 2
+    assert "['nope']" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()  # nothing written

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from quadsmc.memory import MEMORY_DIM, ErrorIntegral
+from quadsmc.memory import MEMORY_DIM, ErrorIntegral, memory_from_record, to_heading_frame
 
 
 def _obs(n, ex):
@@ -30,6 +30,17 @@ def test_the_integral_accumulates_clips_and_restarts_per_env():
     assert np.all(out[:, 25:] == 0)
 
 
+def test_a_bound_per_axis_clips_each_axis_at_its_own_and_is_recorded():
+    mem = ErrorIntegral(n_envs=1, dt=1.0, limit=[0.3, 0.3, 1.0])
+    o = np.zeros((1, 24), np.float32)
+    o[0, :3] = [0.5, -0.5, 0.5]
+    np.testing.assert_allclose(mem.start(o)[0, 24:], [0.3, -0.3, 0.5], rtol=1e-6)
+    np.testing.assert_allclose(mem.step(o, np.zeros(1))[0, 24:], [0.3, -0.3, 1.0], rtol=1e-6)
+    again = memory_from_record({"error_integral": json.loads(json.dumps(mem.config()))})
+    assert again is not None and again.config() == mem.config()
+    assert mem.config()["limit"] == [0.3, 0.3, 1.0]
+
+
 def test_the_terminal_observation_carries_the_integral_before_the_restart():
     mem = ErrorIntegral(n_envs=1, dt=0.5, limit=10.0)
     mem.start(_obs(1, [2.0]))  # 1.0
@@ -40,12 +51,78 @@ def test_the_terminal_observation_carries_the_integral_before_the_restart():
 
 @pytest.mark.parametrize(
     "kw, match",
-    [({"n_envs": 0}, "n_envs"), ({"dt": 0.0}, "dt"), ({"limit": float("nan")}, "limit"),
-     ({"limit": -1.0}, "limit")],
+    [
+        ({"n_envs": 0}, "n_envs"),
+        ({"dt": 0.0}, "dt"),
+        ({"limit": float("nan")}, "limit"),
+        ({"limit": -1.0}, "limit"),
+        ({"limit": [0.3, 0.3]}, "limit"),
+        ({"limit": [0.3, 0.0, 1.0]}, "limit"),
+        ({"frame": "body"}, "frame"),
+    ],
 )
 def test_bad_settings_are_refused_by_name(kw, match):
     with pytest.raises(ValueError, match=match):
         ErrorIntegral(**kw)
+
+
+def _rot_z(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _state_obs(rng, turn):
+    """An observation of a random tilted state, and the same state turned by ``turn`` about z."""
+    e, v, acc = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+    phi, theta = rng.uniform(-0.5, 0.5, size=2)
+    cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
+    tilt = np.array([[1, 0, 0], [0, cp, -sp], [0, sp, cp]]) @ np.array(
+        [[ct, 0, st], [0, 1, 0], [-st, 0, ct]]
+    )
+    rates, rest = rng.normal(size=3), rng.normal(size=3)
+    out = []
+    for a in (0.0, turn):
+        q = _rot_z(a)
+        o = np.zeros(24)
+        o[0:3], o[3:6], o[6:15] = q @ e, q @ v, (q @ _rot_z(1.0) @ tilt).ravel()
+        o[15], o[16:19], o[19:22], o[22:24] = rest[0], rates, q @ acc, rest[1:]
+        out.append(o)
+    return out
+
+
+def test_the_heading_frame_sees_a_flight_turned_about_z_as_the_same_flight():
+    rng = np.random.default_rng(3)
+    turn = 2.3
+    a, b = ErrorIntegral(1, 0.1, 5.0, "heading"), ErrorIntegral(1, 0.1, 5.0, "heading")
+    plain = ErrorIntegral(1, 0.1, 5.0)
+    for k in range(4):
+        o, o_turned = _state_obs(rng, turn)
+        if k == 0:
+            ha, hb, p = a.start(o[None])[0], b.start(o_turned[None])[0], plain.start(o[None])[0]
+        else:
+            go = np.zeros(1)
+            ha, hb = a.step(o[None], go)[0], b.step(o_turned[None], go)[0]
+            p = plain.step(o[None], go)[0]
+        np.testing.assert_allclose(ha, hb, atol=1e-9)
+        # the same information: lengths, heights and the yaw error are the inertial frame's
+        for i in (0, 3, 19, 24):
+            assert np.linalg.norm(ha[i : i + 3]) == pytest.approx(np.linalg.norm(p[i : i + 3]))
+            assert ha[i + 2] == p[i + 2]
+        assert ha[15] == p[15] and np.all(ha[16:19] == p[16:19])
+        # the attitude keeps its tilt (R_zz) and loses its heading (R_10 = 0, R_00 > 0)
+        assert ha[14] == pytest.approx(p[14]) and abs(ha[9]) < 1e-12 and ha[6] > 0
+
+
+def test_the_heading_frame_is_recorded_and_rebuilt():
+    mem = ErrorIntegral(1, 0.01, 0.3, "heading")
+    again = memory_from_record({"error_integral": json.loads(json.dumps(mem.config()))})
+    assert again is not None and again.config() == mem.config()
+    # records written before the option are inertial
+    old = memory_from_record({"error_integral": {"dt": 0.01, "limit": 0.3}})
+    assert old is not None and old.frame == "inertial"
+    o = np.zeros((1, 27))
+    o[0, 6:15], o[0, :2] = np.eye(3).ravel(), [1.0, 2.0]
+    np.testing.assert_array_equal(to_heading_frame(o), o)  # ψ = 0: nothing turns
 
 
 def test_a_wrong_observation_shape_is_refused():
@@ -86,16 +163,30 @@ def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path, hyp
     from quadsmc import benchmark
     from quadsmc.train import train
 
-    hp = hyperparams("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 256", "batch_size: 256",
-                     "vec_env_wrapper:\n    - quadsmc.memory.VecErrorIntegral: {limit: 0.5}",
-                     "normalize: \"{'norm_obs': True, 'norm_reward': True}\"")
-    train("ppo", "hover", str(tmp_path / "p"), timesteps=1024, seed=0, hyperparams=hp,
-          eval_every=512, max_minutes=None, verbose=False)
+    hp = hyperparams(
+        "n_envs: 4",
+        "policy: 'MlpPolicy'",
+        "n_steps: 256",
+        "batch_size: 256",
+        "vec_env_wrapper:\n    - quadsmc.memory.VecErrorIntegral: {limit: 0.5, frame: heading}",
+        "normalize: \"{'norm_obs': True, 'norm_reward': True}\"",
+    )
+    train(
+        "ppo",
+        "hover",
+        str(tmp_path / "p"),
+        timesteps=1024,
+        seed=0,
+        hyperparams=hp,
+        eval_every=512,
+        max_minutes=None,
+        verbose=False,
+    )
     rec = json.loads((tmp_path / "p" / "training.json").read_text())
-    assert rec["error_integral"] == {"dt": 0.01, "limit": 0.5}
+    assert rec["error_integral"] == {"dt": 0.01, "limit": 0.5, "frame": "heading"}
     assert len(json.loads((tmp_path / "p" / "normalize.json").read_text())["mean"]) == 27
     policy = benchmark.LearnedPolicy.load(tmp_path / "p")
-    assert policy.memory is not None and policy.memory.limit == 0.5
+    assert policy.memory is not None and policy.memory.config() == rec["error_integral"]
     a = benchmark.rollout(policy, {"scenario": "hover", "episode_seconds": 0.5}, seed=0)
     b = benchmark.rollout(policy, {"scenario": "hover", "episode_seconds": 0.5}, seed=0)
     # reset() restarts the memory: the same flight twice, bit for bit
@@ -109,5 +200,13 @@ def test_an_unknown_vec_env_wrapper_is_named(tmp_path, hyperparams):
 
     hp = hyperparams("policy: 'MlpPolicy'", "vec_env_wrapper: quadsmc.memory.Nope")
     with pytest.raises(ValueError, match=r"quadsmc\.memory\.Nope"):
-        train("ppo", "hover", str(tmp_path / "p"), timesteps=64, n_envs=2, hyperparams=hp,
-              max_minutes=None, verbose=False)
+        train(
+            "ppo",
+            "hover",
+            str(tmp_path / "p"),
+            timesteps=64,
+            n_envs=2,
+            hyperparams=hp,
+            max_minutes=None,
+            verbose=False,
+        )

@@ -11,13 +11,17 @@
 # off the set-point, a bound of 1 m*s made it wander slowly (docs/BENCHMARK.md). gamma 0.995
 # (a 2 s horizon at 100 Hz, against 1 s): at 4.5 M steps the validation error was 0.30 m
 # against 0.50 m with 0.99, and 0.12 m at 5 M.
-# The shipped `ppo` flies the thrust_moments action mode (quadsmc.benchmark.SHIPPED_TRAINING).
+# The integral and the observation are handed to the policy in the heading frame (frame:
+# heading, turned by the vehicle's yaw): no inertial-frame run learnt to turn the yaw, every
+# heading-frame run did.
+# The shipped `ppo` flies the thrust_moments action mode with the yaw term of the reward at 0.5
+# (--env-kwargs "reward:{'yaw': 0.5}"; quadsmc.benchmark.SHIPPED_TRAINING).
 QuadSMC-v0:
   n_envs: 16
   n_timesteps: !!float 1e7
   policy: 'MlpPolicy'
   vec_env_wrapper:
-    - quadsmc.memory.VecErrorIntegral: {limit: 0.3}
+    - quadsmc.memory.VecErrorIntegral: {limit: 0.3, frame: heading}
   normalize: "{'norm_obs': True, 'norm_reward': True, 'gamma': 0.995}"
   n_steps: 1024
   batch_size: 256
