@@ -210,3 +210,14 @@ def test_an_unknown_vec_env_wrapper_is_named(tmp_path, hyperparams):
             max_minutes=None,
             verbose=False,
         )
+
+
+def test_the_docstring_examples_of_memory_and_train_hold():
+    import doctest
+
+    import quadsmc.memory
+    import quadsmc.train
+
+    for module in (quadsmc.memory, quadsmc.train):
+        result = doctest.testmod(module)
+        assert result.attempted > 0 and result.failed == 0, (module.__name__, result)
