@@ -70,16 +70,15 @@ def list_of(item: Callable[[str], int]) -> Callable[[str], list[int]]:
 def env_kwarg(text: str) -> tuple[str, Any]:
     """rl-zoo3's ``--env-kwargs`` item ``KEY:VALUE``: VALUE a Python literal
     (``"reward:{'yaw': 0.5}"``, ``episode_seconds:10.0``), or a bare word as a string."""
-    key, sep, value = text.partition(":")
-    if not sep or not key.strip().isidentifier():
+    key, sep, value = (part.strip() for part in text.partition(":"))
+    if not sep or not key.isidentifier():
         raise argparse.ArgumentTypeError(f"expected KEY:VALUE with KEY a name, got {text!r}")
     try:
-        return key.strip(), ast.literal_eval(value.strip())
+        return key, ast.literal_eval(value)
     except (ValueError, SyntaxError):
-        if value.strip().isidentifier():
-            return key.strip(), value.strip()
-        raise argparse.ArgumentTypeError(
-            f"{key.strip()}: {value.strip()!r} is not a Python literal") from None
+        if value.isidentifier():
+            return key, value
+        raise argparse.ArgumentTypeError(f"{key}: {value!r} is not a Python literal") from None
 
 
 class MergeDict(argparse.Action):

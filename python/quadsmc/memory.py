@@ -40,9 +40,10 @@ MEMORY_DIM = 3
 #: The frames :class:`ErrorIntegral` can express the observation in.
 FRAMES = ("inertial", "heading")
 
-# The horizontal vectors of the augmented observation: position and velocity error, reference
-# acceleration, the error integral (x, y at i, i + 1; z unchanged by a turn about z).
-_HORIZONTAL = (0, 3, 19, 24)
+# The (x, y) component pairs a turn about z mixes: position and velocity error, reference
+# acceleration, the error integral, and the first two rows of R (its columns stay body axes).
+_TURN_X = [0, 3, 19, 24, 6, 7, 8]
+_TURN_Y = [1, 4, 20, 25, 9, 10, 11]
 
 
 def to_heading_frame(obs: np.ndarray) -> np.ndarray:
@@ -64,11 +65,8 @@ def to_heading_frame(obs: np.ndarray) -> np.ndarray:
     o = np.array(obs, dtype=np.float64)
     psi = np.arctan2(o[:, 9], o[:, 6])
     c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
-    for i in _HORIZONTAL:
-        x, y = o[:, i : i + 1].copy(), o[:, i + 1 : i + 2].copy()
-        o[:, i : i + 1], o[:, i + 1 : i + 2] = c * x + s * y, -s * x + c * y
-    r0, r1 = o[:, 6:9].copy(), o[:, 9:12].copy()
-    o[:, 6:9], o[:, 9:12] = c * r0 + s * r1, -s * r0 + c * r1
+    x, y = o[:, _TURN_X], o[:, _TURN_Y]  # fancy indexing: copies
+    o[:, _TURN_X], o[:, _TURN_Y] = c * x + s * y, -s * x + c * y
     return o.astype(np.asarray(obs).dtype)
 
 
