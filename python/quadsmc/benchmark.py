@@ -661,7 +661,7 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
 
 SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
     "ppo": {"algo": "ppo", "task": "all", "seed": 1, "action_mode": "thrust_moments",
-            "eval_every": 500_000, "env_kwargs": {"reward": {"yaw": 0.5}}},
+            "eval_every": 100_000, "env_kwargs": {"reward": {"yaw": 0.5}}},
     "ppo_rotors": {"algo": "ppo", "task": "all", "seed": 0, "hyperparams": "ppo_static"},
     "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude",
                      "hyperparams": "ppo_static"},

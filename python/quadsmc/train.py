@@ -5,8 +5,10 @@ Needs the ``rl`` extra (``pip install quadsmc[rl]``: stable-baselines3, torch, P
 package never imports them. Hyperparameters are rl-zoo3 YAML files keyed by env id
 (``quadsmc/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
 Of rl-zoo3's keys beyond the algorithm's own it reads ``n_envs``, ``n_timesteps``, ``policy``,
-``normalize`` and ``vec_env_wrapper`` (e.g. :func:`quadsmc.memory.VecErrorIntegral`, the
-policy's integral of the position error); ``env_kwargs`` (``--env-kwargs``, rl-zoo3's option)
+``normalize``, ``vec_env_wrapper`` (e.g. :func:`quadsmc.memory.VecErrorIntegral`, the
+policy's integral of the position error) and ``callback`` (e.g.
+:func:`quadsmc.callbacks.ExplorationDecay`, which narrows the action noise late in training);
+``env_kwargs`` (``--env-kwargs``, rl-zoo3's option)
 lays env arguments over every part of the task (:func:`task_parts`).
 
 A run writes into ``out``:
@@ -163,9 +165,10 @@ def _schedule(key: str, v: Any) -> Any:
     return v
 
 
-def _vec_env_wrappers(spec: Any) -> list[tuple[str, dict[str, Any]]]:
-    """rl-zoo3's ``vec_env_wrapper``: a class path, a ``{path: kwargs}`` dict, or a list of
-    those, applied in order (below ``VecNormalize``)."""
+def _class_specs(key: str, spec: Any) -> list[tuple[str, dict[str, Any]]]:
+    """rl-zoo3's ``vec_env_wrapper`` and ``callback`` entries: a class path, a
+    ``{path: kwargs}`` dict, or a list of those (wrappers applied in order, below
+    ``VecNormalize``)."""
     if spec is None:
         return []
     items = spec if isinstance(spec, list) else [spec]
@@ -178,18 +181,18 @@ def _vec_env_wrappers(spec: Any) -> list[tuple[str, dict[str, Any]]]:
             out.append((str(path), dict(kw or {})))
         else:
             raise ValueError(
-                f"vec_env_wrapper entries are 'module.Class' or {{'module.Class': {{kwargs}}}}, "
+                f"{key} entries are 'module.Class' or {{'module.Class': {{kwargs}}}}, "
                 f"got {item!r}"
             )
     return out
 
 
-def _import_object(path: str) -> Any:
+def _import_object(key: str, path: str) -> Any:
     module, _, name = path.rpartition(".")
     try:
         return getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError, ValueError) as e:
-        raise ValueError(f"vec_env_wrapper {path!r} cannot be imported: {e}") from None
+        raise ValueError(f"{key} {path!r} cannot be imported: {e}") from None
 
 
 def _eval_node(node: ast.expr) -> Any:
@@ -407,7 +410,11 @@ def train(
     hp.pop("n_envs", None)
     policy_name = hp.pop("policy", "MlpPolicy")
     normalize = _literal(hp.pop("normalize", False))
-    wrappers = _vec_env_wrappers(hp.pop("vec_env_wrapper", None))
+    wrappers = _class_specs("vec_env_wrapper", hp.pop("vec_env_wrapper", None))
+    callbacks = [
+        _import_object("callback", path)(**kw)
+        for path, kw in _class_specs("callback", hp.pop("callback", None))
+    ]
     if "policy_kwargs" in hp:
         hp["policy_kwargs"] = _literal(hp["policy_kwargs"])
     for key in ("learning_rate", "clip_range"):
@@ -424,7 +431,7 @@ def train(
     venv = make_task_env(task, n, action_mode, backend, env_kwargs)
     memory = None
     for path, kw in wrappers:
-        venv = _import_object(path)(venv, **kw)
+        venv = _import_object("vec_env_wrapper", path)(venv, **kw)
         memory = getattr(venv, "memory", memory)
     norm = None
     if normalize:
@@ -497,7 +504,9 @@ def train(
             return True
 
     cb = _Curve()
-    model.learn(total_timesteps=total, callback=cb, progress_bar=False)
+    # The learning curve's points come first: a point measures the model before any callback
+    # of the hyperparameter file changes it for the next rollout.
+    model.learn(total_timesteps=total, callback=[cb, *callbacks], progress_bar=False)
     wall = time.perf_counter() - t0
     steps = int(model.num_timesteps)
     if not curve or cb.updated:
