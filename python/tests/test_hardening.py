@@ -112,6 +112,10 @@ def test_sigint_stops_long_calls_at_once(name: str) -> None:
     script = textwrap.dedent(
         f"""
         import sys, time
+        import signal
+        # Python leaves SIGINT ignored if it started ignored (a background job of a shell
+        # without job control); Ctrl-C in a terminal gets this handler.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         import numpy as np
         import quadsmc
         print("ready", flush=True)

@@ -242,6 +242,10 @@ def test_ctrl_c_stops_a_ray_tuning_run():
     script = textwrap.dedent(
         """
         import sys, time
+        import signal
+        # Python leaves SIGINT ignored if it started ignored (a background job of a shell
+        # without job control); Ctrl-C in a terminal gets this handler.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         import ray
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
         from quadsmc.tuning import tune
