@@ -76,9 +76,9 @@ def ExplorationDecay(start: float, end: float, final_std: float) -> Any:
                 )
 
         def _on_rollout_start(self) -> None:
-            log_std = self.model.policy.log_std
             if self.num_timesteps < start:
                 return
+            log_std = self.model.policy.log_std
             if self.start_std is None:
                 self.start_std = log_std.detach().exp().tolist()
             caps = [

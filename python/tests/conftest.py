@@ -1,4 +1,5 @@
-"""Shared fixtures: a headless matplotlib, the action modes, hyperparameter files."""
+"""Shared fixtures: a headless matplotlib, the action modes, hyperparameter files, a Python
+child process to interrupt."""
 
 from __future__ import annotations
 
@@ -29,3 +30,21 @@ def hyperparams(tmp_path):
         return str(path)
 
     return write
+
+
+@pytest.fixture
+def python_child():
+    """Starts ``python -c script`` with piped text output and SIGINT at its default, as a
+    terminal starts it: a background job of a shell without job control inherits SIGINT
+    ignored, and Python then installs no KeyboardInterrupt handler."""
+    import signal
+    import subprocess
+    import sys
+
+    def start(script: str) -> subprocess.Popen:
+        return subprocess.Popen(
+            [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+        )
+
+    return start

@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import math
 import signal
-import subprocess
-import sys
 import textwrap
 import time
 from typing import Any, Callable
@@ -108,14 +106,10 @@ LONG_CALLS = {
 
 
 @pytest.mark.parametrize("name", sorted(LONG_CALLS))
-def test_sigint_stops_long_calls_at_once(name: str) -> None:
+def test_sigint_stops_long_calls_at_once(name: str, python_child) -> None:
     script = textwrap.dedent(
         f"""
         import sys, time
-        import signal
-        # Python leaves SIGINT ignored if it started ignored (a background job of a shell
-        # without job control); Ctrl-C in a terminal gets this handler.
-        signal.signal(signal.SIGINT, signal.default_int_handler)
         import numpy as np
         import quadsmc
         print("ready", flush=True)
@@ -127,9 +121,7 @@ def test_sigint_stops_long_calls_at_once(name: str) -> None:
         print("finished", flush=True)
         """
     )
-    p = subprocess.Popen(
-        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
+    p = python_child(script)
     try:
         assert p.stdout is not None
         assert p.stdout.readline().strip() == "ready"

@@ -233,19 +233,14 @@ def test_train_grid_tiny_run(tmp_path):
         train_grid({"learning_rate": [1e-3]}, tmp_path)
 
 
-def test_ctrl_c_stops_a_ray_tuning_run():
+def test_ctrl_c_stops_a_ray_tuning_run(python_child):
     import signal
-    import subprocess
     import textwrap
     import time
 
     script = textwrap.dedent(
         """
         import sys, time
-        import signal
-        # Python leaves SIGINT ignored if it started ignored (a background job of a shell
-        # without job control); Ctrl-C in a terminal gets this handler.
-        signal.signal(signal.SIGINT, signal.default_int_handler)
         import ray
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
         from quadsmc.tuning import tune
@@ -258,8 +253,7 @@ def test_ctrl_c_stops_a_ray_tuning_run():
         print("finished", flush=True)
         """
     )
-    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+    p = python_child(script)
     try:
         assert p.stdout is not None
         assert p.stdout.readline().strip() == "ready"
