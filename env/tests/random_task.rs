@@ -139,6 +139,39 @@ fn distance_reward_is_linear_in_the_position_error() {
 }
 
 #[test]
+fn precision_reward_is_steep_near_the_goal_and_bounded_far_from_it() {
+    // 3 m from the set-point, a scale of 5 cm: the term costs nearly its weight (1 − e⁻⁶⁰);
+    // a scale of 3 m costs (1 − e⁻¹) of it; with a zero weight it is gone.
+    let first_reward = |precision: f64, precision_scale: f64| {
+        first_hover_reward(RewardWeights {
+            position: 0.0,
+            velocity: 0.0,
+            control: 0.0,
+            yaw: 0.0,
+            precision,
+            precision_scale,
+            ..RewardWeights::default()
+        })
+    };
+    let dt = 0.01;
+    assert!((first_reward(2.0, 0.05) + dt * 2.0).abs() < 1e-4);
+    let e = (-1.0f64).exp();
+    assert!((first_reward(2.0, 3.0) + dt * 2.0 * (1.0 - e)).abs() < 1e-4);
+    assert_eq!(first_reward(0.0, 0.05), 0.0);
+}
+
+#[test]
+fn precision_scale_must_be_positive() {
+    let mut c = hover_task(TASK);
+    c.reward.precision_scale = 0.0;
+    let Err(err) = QuadEnv::new(c) else {
+        panic!("a zero scale is refused")
+    };
+    let err = err.to_string();
+    assert!(err.contains("reward.precision_scale"), "{err}");
+}
+
+#[test]
 fn recording_holds_every_physics_step_of_the_episode() {
     let mut c = hover_task(TASK);
     c.action_mode = ActionMode::Wrench;

@@ -165,15 +165,19 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     Per step, from the true state, with ``Δt = 1/control_hz``:
 
-    ``r = −Δt (w_p|e_p|² + w_d|e_p| + w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²))
-    − w_u Δt |a − a_hover|²``
+    ``r = −Δt (w_p|e_p|² + w_d|e_p| + w_g(1 − exp(−|e_p|/σ_g)) + w_v|e_v|² + w_ψ wrap(e_ψ)²
+    + w_tilt(φ² + θ²)) − w_u Δt |a − a_hover|²``
 
     and ``r = −w_crash`` on the step that terminates the episode. Defaults: ``w_p = 1``,
-    ``w_d = 0``, ``w_v = 0.05``, ``w_ψ = 0.1``, ``w_tilt = 0``, ``w_u = 0.01``,
-    ``w_crash = 10``; change them with ``reward={"position": ..., "distance": ...,
+    ``w_d = 0``, ``w_g = 0`` (``σ_g = 0.05`` m), ``w_v = 0.05``, ``w_ψ = 0.1``,
+    ``w_tilt = 0``, ``w_u = 0.01``, ``w_crash = 10``; change them with
+    ``reward={"position": ..., "distance": ..., "precision": ..., "precision_scale": ...,
     "velocity": ..., "yaw": ..., "tilt": ..., "control": ..., "crash": ...}``. The distance
     term ``w_d|e_p|`` does not fade near the goal as the squared one does (1 cm costs
-    10⁻⁴ m²): a policy that must hold a set-point to the centimetre needs it.
+    10⁻⁴ m²): a policy that must hold a set-point to the centimetre needs it. The precision
+    term pulls ``w_g/σ_g`` per metre within a few ``σ_g`` of the goal but costs at most
+    ``w_g`` per second anywhere, so a steep pull for the last centimetres does not make a
+    far-off flight cost more than a crash.
 
     Starting State
     --------------
@@ -268,8 +272,9 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * v0: Initial version. The native vector env autoresets in ``autoreset_mode``, by default
       ``NEXT_STEP`` as gymnasium 1.x (it used to be same-step only: pass
       ``autoreset_mode=AutoresetMode.SAME_STEP`` for that behaviour). The reward's
-      ``distance`` weight (``w_d``, default 0: the reward is unchanged) and the
-      ``thrust_moments`` action mode (a new mode: the others are unchanged) were added later.
+      ``distance`` weight (``w_d``, default 0: the reward is unchanged), the
+      ``thrust_moments`` action mode (a new mode: the others are unchanged) and the
+      ``precision`` term (``w_g``, default 0: the reward is unchanged) were added later.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention: a class-level dict)

@@ -8,6 +8,14 @@ is part of the policy, not of the environment: the env and its observation space
 
 ``I_k = clip(I_{k-1} + e_k Δt, ±limit)`` per axis, with ``I`` zero before an episode's first
 observation (``Δt`` the control period, ``limit`` in m·s against wind-up during the climb).
+With ``radius`` (m) an axis integrates only while its error is within ``±radius`` and holds
+its integral otherwise (conditional integration, a PID's anti-windup): without it the climb to
+a set-point 2 m up drives ``I_z`` to its bound within a second, and there it stays, the
+error near the goal being too small to bring it back within the episode, so the policy's
+memory carries nothing on that axis where it is needed. ``fine_radius`` and ``fine_limit``
+add a second integral beside the first (3 more components): conditional within
+``±fine_radius``, bounded by ``±fine_limit``, so a policy can keep the wound-up first one as a
+bias and still have a working integral near the goal.
 With ``frame="heading"`` the augmented observation is handed to the policy in the heading frame
 (:func:`to_heading_frame`: its vectors turned by the vehicle's measured yaw), so one position
 law serves every heading and turning the yaw no longer moves the policy off what it learnt.
@@ -41,13 +49,16 @@ MEMORY_DIM = 3
 FRAMES = ("inertial", "heading")
 
 # The (x, y) component pairs a turn about z mixes: position and velocity error, reference
-# acceleration, the error integral, and the first two rows of R (its columns stay body axes).
-_TURN_X = [0, 3, 19, 24, 6, 7, 8]
-_TURN_Y = [1, 4, 20, 25, 9, 10, 11]
+# acceleration, the first two rows of R (its columns stay body axes) and, from component 24
+# on, every error integral (x, y, z triples).
+_TURN_X = [0, 3, 19, 6, 7, 8]
+_TURN_Y = [1, 4, 20, 9, 10, 11]
+_OBS_DIM = 24
 
 
 def to_heading_frame(obs: np.ndarray) -> np.ndarray:
-    """Augmented observations ``(n, 27)`` with their vectors turned into the heading frame: the
+    """Augmented observations ``(n, 27)`` (or ``(n, 30)`` with the fine integral) with their
+    vectors turned into the heading frame: the
     frame that turns with the vehicle's yaw ``ψ = atan2(R₁₀, R₀₀)`` about the inertial z axis.
     Position and velocity error, reference acceleration and the integral become ``R_z(ψ)ᵀ v``
     and the attitude ``R_z(ψ)ᵀ R`` (its tilt alone); the yaw error and body rates stay.
@@ -65,8 +76,10 @@ def to_heading_frame(obs: np.ndarray) -> np.ndarray:
     o = np.array(obs, dtype=np.float64)
     psi = np.arctan2(o[:, 9], o[:, 6])
     c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
-    x, y = o[:, _TURN_X], o[:, _TURN_Y]  # fancy indexing: copies
-    o[:, _TURN_X], o[:, _TURN_Y] = c * x + s * y, -s * x + c * y
+    integrals = list(range(_OBS_DIM, o.shape[1], MEMORY_DIM))
+    tx, ty = _TURN_X + integrals, _TURN_Y + [i + 1 for i in integrals]
+    x, y = o[:, tx], o[:, ty]  # fancy indexing: copies
+    o[:, tx], o[:, ty] = c * x + s * y, -s * x + c * y
     return o.astype(np.asarray(obs).dtype)
 
 
@@ -74,7 +87,16 @@ class ErrorIntegral:
     """The clipped running integral of the position error of ``n_envs`` envs, m·s.
 
     ``dt``: the control period, s (0.01 at the env's default 100 Hz); ``limit``: the bound on
-    each axis, m·s (positive): one number for all three, or ``[x, y, z]``."""
+    each axis, m·s (positive): one number for all three, or ``[x, y, z]``; ``radius``: when
+    set (m, positive), an axis integrates only while its error is within ``±radius``;
+    ``fine_radius`` with ``fine_limit`` (m, m·s, both positive): a second integral, conditional
+    within ``±fine_radius`` and bounded by ``±fine_limit``, appended after the first.
+
+    >>> mem = ErrorIntegral(n_envs=1, dt=1.0, limit=10.0, radius=0.5)
+    >>> far = np.array([[2.0, 0.1, -0.4]]); _ = mem.start(far)
+    >>> mem.value.round(6).tolist()  # x is 2 m off: it holds
+    [[0.0, 0.1, -0.4]]
+    """
 
     def __init__(
         self,
@@ -82,6 +104,9 @@ class ErrorIntegral:
         dt: float = 0.01,
         limit: Union[float, Sequence[float]] = 1.0,
         frame: str = "inertial",
+        radius: Optional[float] = None,
+        fine_radius: Optional[float] = None,
+        fine_limit: Optional[float] = None,
     ) -> None:
         if not (isinstance(n_envs, int) and n_envs >= 1):
             raise ValueError(f"n_envs must be a positive int, got {n_envs!r}")
@@ -91,20 +116,37 @@ class ErrorIntegral:
         bound = np.asarray(limit, dtype=np.float64)
         if bound.shape not in ((), (MEMORY_DIM,)):
             raise ValueError(f"limit must be a number or [x, y, z], got {limit!r}")
-        for name, v in (("dt", dt), *(("limit", b) for b in bound.reshape(-1))):
-            if not (np.isfinite(v) and v > 0):
+        if (fine_radius is None) != (fine_limit is None):
+            raise ValueError("fine_radius and fine_limit go together: set both or neither")
+        checks = [("dt", dt), *(("limit", b) for b in bound.reshape(-1))]
+        for name, v in (("radius", radius), ("fine_radius", fine_radius),
+                        ("fine_limit", fine_limit)):
+            if v is not None:
+                checks.append((name, v))
+        for name, v in checks:
+            if not (isinstance(v, (int, float, np.number)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and positive, got {v!r}")
         self.dt = float(dt)
+        self.radius = None if radius is None else float(radius)
+        self.fine_radius = None if fine_radius is None else float(fine_radius)
+        self.fine_limit = None if fine_limit is None else float(fine_limit)
+        #: Components appended to the observation: 3, or 6 with the fine integral.
+        self.dim = MEMORY_DIM if fine_radius is None else 2 * MEMORY_DIM
         self.limit: Union[float, list[float]] = (
             float(bound) if bound.ndim == 0 else [float(b) for b in bound]
         )
         self._bound = np.broadcast_to(bound, (MEMORY_DIM,))
-        self.value = np.zeros((n_envs, MEMORY_DIM))
+        self.value = np.zeros((n_envs, self.dim))
 
     def config(self) -> dict[str, Any]:
         """What rebuilds it (``ErrorIntegral(**config)`` with ``n_envs``): its ``dt``,
-        ``limit`` and ``frame``."""
-        return {"dt": self.dt, "limit": self.limit, "frame": self.frame}
+        ``limit``, ``frame`` and those of ``radius``, ``fine_radius``, ``fine_limit`` that are
+        set."""
+        cfg: dict[str, Any] = {"dt": self.dt, "limit": self.limit, "frame": self.frame}
+        for name in ("radius", "fine_radius", "fine_limit"):
+            if getattr(self, name) is not None:
+                cfg[name] = getattr(self, name)
+        return cfg
 
     def _check(self, obs: np.ndarray) -> np.ndarray:
         o = np.asarray(obs)
@@ -115,7 +157,17 @@ class ErrorIntegral:
         return o
 
     def _integrate(self, obs: np.ndarray, value: np.ndarray) -> np.ndarray:
-        return np.clip(value + obs[:, :3].astype(np.float64) * self.dt, -self._bound, self._bound)
+        e = obs[:, :3].astype(np.float64)
+        out = np.empty_like(value)
+        main = e if self.radius is None else np.where(np.abs(e) <= self.radius, e, 0.0)
+        out[:, :MEMORY_DIM] = np.clip(
+            value[:, :MEMORY_DIM] + main * self.dt, -self._bound, self._bound
+        )
+        if self.fine_radius is not None and self.fine_limit is not None:
+            fine = np.where(np.abs(e) <= self.fine_radius, e, 0.0)
+            lim = self.fine_limit
+            out[:, MEMORY_DIM:] = np.clip(value[:, MEMORY_DIM:] + fine * self.dt, -lim, lim)
+        return out
 
     def _out(self, obs: np.ndarray, value: Optional[np.ndarray] = None) -> np.ndarray:
         v = self.value if value is None else value
@@ -148,20 +200,27 @@ def VecErrorIntegral(
     dt: float = 0.01,
     limit: Union[float, Sequence[float]] = 1.0,
     frame: str = "inertial",
+    radius: Optional[float] = None,
+    fine_radius: Optional[float] = None,
+    fine_limit: Optional[float] = None,
 ) -> Any:
     """``venv`` (an SB3 ``VecEnv`` of ``QuadSMC-v0``) with the observation augmented by
-    :class:`ErrorIntegral` (24 + 3 components). Apply it below ``VecNormalize`` so the
-    normaliser sees the integral too."""
+    :class:`ErrorIntegral` (24 + 3 components, or 24 + 6 with the fine integral; its
+    arguments). Apply it below
+    ``VecNormalize`` so the normaliser sees the integral too."""
     vec_env = require("stable_baselines3.common.vec_env", "rl")
     spaces = require("gymnasium.spaces", "rl")
 
     class _VecErrorIntegral(vec_env.VecEnvWrapper):  # type: ignore[misc, name-defined]
         def __init__(self, venv: Any) -> None:
+            memory = ErrorIntegral(
+                venv.num_envs, dt, limit, frame, radius, fine_radius, fine_limit
+            )
             base = venv.observation_space
-            n = base.shape[0] + MEMORY_DIM
+            n = base.shape[0] + memory.dim
             space = spaces.Box(-np.inf, np.inf, (n,), dtype=base.dtype)
             super().__init__(venv, observation_space=space)
-            self.memory = ErrorIntegral(venv.num_envs, dt, limit, frame)
+            self.memory = memory
 
         def reset(self) -> np.ndarray:
             return self.memory.start(self.venv.reset())
@@ -184,5 +243,8 @@ def memory_from_record(record: Mapping[str, Any]) -> Optional[ErrorIntegral]:
     cfg = record.get("error_integral")
     if not cfg:
         return None
-    # Records written before the frame option are inertial.
-    return ErrorIntegral(1, float(cfg["dt"]), cfg["limit"], cfg.get("frame", "inertial"))
+    # Records written before the frame option are inertial, before the radius unconditional.
+    return ErrorIntegral(
+        1, float(cfg["dt"]), cfg["limit"], cfg.get("frame", "inertial"), cfg.get("radius"),
+        cfg.get("fine_radius"), cfg.get("fine_limit"),
+    )

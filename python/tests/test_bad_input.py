@@ -130,6 +130,7 @@ def test_gymnasium_order_enforcing():
         ({"noise": {"power": 0.1, "sample_time": 0.1, "colour": 1}}, r"unknown field `colour`"),
         ({"reward": {"positon": 1.0}}, r"invalid value for `reward`.*unknown field `positon`"),
         ({"reward": {"crash": -1.0}}, r"reward\.crash"),
+        ({"reward": {"precision_scale": 0.0}}, r"reward\.precision_scale.*> 0"),
         ({"reward": {"crash": float("nan")}}, r"`reward`: contains a NaN"),
         ({"noise": {"power": float("inf"), "sample_time": 1.0}}, r"`noise`: contains a NaN"),
         ({"termination": {"altitude": [5.0, 1.0]}}, r"termination\.altitude"),

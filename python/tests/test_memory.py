@@ -41,6 +41,46 @@ def test_a_bound_per_axis_clips_each_axis_at_its_own_and_is_recorded():
     assert mem.config()["limit"] == [0.3, 0.3, 1.0]
 
 
+def test_with_a_radius_an_axis_integrates_only_near_the_goal_and_holds_otherwise():
+    mem = ErrorIntegral(n_envs=1, dt=1.0, limit=10.0, radius=0.2)
+    o = np.zeros((1, 24), np.float32)
+    o[0, :3] = [-2.0, 0.1, -0.15]  # x 2 m off; y, z near
+    np.testing.assert_allclose(mem.start(o)[0, 24:], [0.0, 0.1, -0.15], rtol=1e-6)
+    o[0, :3] = [-0.1, 0.3, -0.05]  # x arrives, y leaves: y holds its integral
+    np.testing.assert_allclose(mem.step(o, np.zeros(1))[0, 24:], [-0.1, 0.1, -0.2], rtol=1e-6)
+    # without the radius the climb winds x up to the bound
+    plain = ErrorIntegral(n_envs=1, dt=1.0, limit=1.0)
+    o[0, :3] = [-2.0, 0.1, -0.2]
+    assert plain.start(o)[0, 24] == -1.0
+    again = memory_from_record({"error_integral": json.loads(json.dumps(mem.config()))})
+    assert again is not None and again.config() == mem.config() and again.radius == 0.2
+    assert "radius" not in plain.config()  # records without it rebuild as before
+
+
+def test_the_fine_integral_works_near_the_goal_beside_the_wound_up_one():
+    mem = ErrorIntegral(n_envs=1, dt=1.0, limit=0.3, fine_radius=0.1, fine_limit=0.15)
+    assert mem.dim == 6
+    o = np.zeros((1, 24), np.float32)
+    o[0, :3] = [-2.0, 0.05, -0.08]  # the first integral winds up on x; the fine one holds x
+    out = mem.start(o)
+    assert out.shape == (1, 30)
+    np.testing.assert_allclose(out[0, 24:], [-0.3, 0.05, -0.08, 0.0, 0.05, -0.08], rtol=1e-6)
+    o[0, :3] = [-0.05, 0.12, -0.08]  # x arrives, y leaves the fine radius, z hits fine_limit
+    np.testing.assert_allclose(
+        mem.step(o, np.zeros(1))[0, 24:], [-0.3, 0.17, -0.16, -0.05, 0.05, -0.15], rtol=1e-6
+    )
+    again = memory_from_record({"error_integral": json.loads(json.dumps(mem.config()))})
+    assert again is not None and again.config() == mem.config() and again.dim == 6
+
+
+def test_the_heading_frame_turns_the_fine_integral_too():
+    o = np.zeros((1, 30))
+    o[0, 6:15] = [0, -1, 0, 1, 0, 0, 0, 0, 1]  # ψ = 90°
+    o[0, 24:30] = [1.0, 0.0, 0.5, 2.0, 0.0, 0.25]  # both integrals east: to the right
+    h = np.round(to_heading_frame(o)[0], 9) + 0.0
+    assert h[24:30].tolist() == [0.0, -1.0, 0.5, 0.0, -2.0, 0.25]
+
+
 def test_the_terminal_observation_carries_the_integral_before_the_restart():
     mem = ErrorIntegral(n_envs=1, dt=0.5, limit=10.0)
     mem.start(_obs(1, [2.0]))  # 1.0
@@ -59,6 +99,13 @@ def test_the_terminal_observation_carries_the_integral_before_the_restart():
         ({"limit": [0.3, 0.3]}, "limit"),
         ({"limit": [0.3, 0.0, 1.0]}, "limit"),
         ({"frame": "body"}, "frame"),
+        ({"radius": 0.0}, "radius"),
+        ({"radius": float("inf")}, "radius"),
+        ({"radius": "0.2"}, "radius"),
+        ({"fine_radius": 0.1}, "fine_radius and fine_limit go together"),
+        ({"fine_limit": 0.1}, "fine_radius and fine_limit go together"),
+        ({"fine_radius": -0.1, "fine_limit": 0.1}, "fine_radius"),
+        ({"fine_radius": 0.1, "fine_limit": float("nan")}, "fine_limit"),
     ],
 )
 def test_bad_settings_are_refused_by_name(kw, match):
@@ -137,6 +184,8 @@ def test_the_vec_wrapper_augments_steps_resets_and_terminal_observations():
     from quadsmc.sb3 import QuadSMCSB3VecEnv
 
     base = QuadSMCSB3VecEnv(num_envs=2, scenario="hover", episode_seconds=0.05)
+    fine = VecErrorIntegral(base, dt=0.01, limit=1.0, fine_radius=0.1, fine_limit=0.1)
+    assert fine.observation_space.shape == (30,) and fine.memory.dim == 6
     venv = VecErrorIntegral(base, dt=0.01, limit=1.0)
     assert venv.observation_space.shape == (27,)
     venv.seed(0)

@@ -72,13 +72,16 @@ impl Termination {
     }
 }
 
-/// Weights of the reward `r = −Δt (w_p|e_p|² + w_d|e_p| + w_v|e_v|² + w_ψ wrap(e_ψ)² +
-/// w_tilt(φ² + θ²)) − w_u Δt |a − a_hover|² − w_crash [terminated]`, all from the true state
-/// (`e_ψ` itself, not wrapped, with `wrap_yaw = false`).
+/// Weights of the reward `r = −Δt (w_p|e_p|² + w_d|e_p| + w_g(1 − exp(−|e_p|/σ_g)) +
+/// w_v|e_v|² + w_ψ wrap(e_ψ)² + w_tilt(φ² + θ²)) − w_u Δt |a − a_hover|² − w_crash
+/// [terminated]`, all from the true state (`e_ψ` itself, not wrapped, with `wrap_yaw = false`).
 ///
 /// The squared terms fade near the goal (1 cm of error costs 10⁻⁴ m² per second); the distance
 /// term `w_d|e_p|` keeps a constant pull down to the set-point, which a policy needs to learn
-/// centimetre precision.
+/// centimetre precision. The precision term `w_g(1 − exp(−|e_p|/σ_g))` pulls `w_g/σ_g` per
+/// metre near the goal but costs at most `w_g` per second anywhere: a steep pull for the last
+/// centimetres that, unlike a heavier distance term, does not make a far-off flight cost more
+/// than a crash.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RewardWeights {
@@ -86,6 +89,10 @@ pub struct RewardWeights {
     pub position: f64,
     /// `w_d`: penalty per second per metre of position error `|e_p|` (not squared).
     pub distance: f64,
+    /// `w_g`: the most the precision term costs per second (reached far from the goal).
+    pub precision: f64,
+    /// `σ_g`: the precision term's length scale, m (its pull near the goal is `w_g/σ_g`).
+    pub precision_scale: f64,
     /// `w_v`: penalty per second per (m/s)² of squared velocity error.
     pub velocity: f64,
     /// `w_ψ`: penalty per second per rad² of squared (wrapped) yaw error.
@@ -108,6 +115,8 @@ impl Default for RewardWeights {
         Self {
             position: 1.0,
             distance: 0.0,
+            precision: 0.0,
+            precision_scale: 0.05,
             velocity: 0.05,
             yaw: 0.1,
             tilt: 0.0,
@@ -119,11 +128,14 @@ impl Default for RewardWeights {
 }
 
 impl RewardWeights {
-    /// Checks that every weight is finite and not negative (fields named `reward.*`).
+    /// Checks that every weight is finite and not negative and the precision scale positive
+    /// (fields named `reward.*`).
     pub fn validate(&self) -> Result<(), FieldError> {
+        positive("reward.precision_scale", self.precision_scale)?;
         for (name, v) in [
             ("position", self.position),
             ("distance", self.distance),
+            ("precision", self.precision),
             ("velocity", self.velocity),
             ("yaw", self.yaw),
             ("tilt", self.tilt),
@@ -161,9 +173,11 @@ impl RewardWeights {
             } else {
                 errors[3]
             };
+            let dist = ep.sqrt();
             -control_dt
                 * (self.position * ep
-                    + self.distance * ep.sqrt()
+                    + self.distance * dist
+                    + self.precision * -(-dist / self.precision_scale).exp_m1()
                     + self.velocity * ev
                     + self.yaw * ey * ey
                     + self.tilt * tilt
