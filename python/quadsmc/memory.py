@@ -10,9 +10,9 @@ is part of the policy, not of the environment: the env and its observation space
 observation (``Δt`` the control period, ``limit`` in m·s against wind-up during the climb).
 With ``radius`` (m) an axis integrates only while its error is within ``±radius`` and holds
 its integral otherwise (conditional integration, a PID's anti-windup): without it the climb to
-a set-point 2 m up drives ``I_z`` to its bound within a second, and there it stays, the
-error near the goal being too small to bring it back within the episode, so the policy's
-memory carries nothing on that axis where it is needed. ``fine_radius`` and ``fine_limit``
+a set-point 2 m up drives ``I_z`` to its bound within a second, and there it stays while the
+error near the goal keeps the same sign, so the policy's memory carries nothing on that axis
+where it is needed. ``fine_radius`` and ``fine_limit``
 add a second integral beside the first (3 more components): conditional within
 ``±fine_radius``, bounded by ``±fine_limit``, so a policy can keep the wound-up first one as a
 bias and still have a working integral near the goal.
@@ -58,8 +58,8 @@ _OBS_DIM = 24
 
 def to_heading_frame(obs: np.ndarray) -> np.ndarray:
     """Augmented observations ``(n, 27)`` (or ``(n, 30)`` with the fine integral) with their
-    vectors turned into the heading frame: the
-    frame that turns with the vehicle's yaw ``ψ = atan2(R₁₀, R₀₀)`` about the inertial z axis.
+    vectors turned into the heading frame: the frame that turns with the vehicle's yaw
+    ``ψ = atan2(R₁₀, R₀₀)`` about the inertial z axis.
     Position and velocity error, reference acceleration and the integral become ``R_z(ψ)ᵀ v``
     and the attitude ``R_z(ψ)ᵀ R`` (its tilt alone); the yaw error and body rates stay.
 
@@ -118,24 +118,25 @@ class ErrorIntegral:
             raise ValueError(f"limit must be a number or [x, y, z], got {limit!r}")
         if (fine_radius is None) != (fine_limit is None):
             raise ValueError("fine_radius and fine_limit go together: set both or neither")
+        optional = {"radius": radius, "fine_radius": fine_radius, "fine_limit": fine_limit}
         checks = [("dt", dt), *(("limit", b) for b in bound.reshape(-1))]
-        for name, v in (("radius", radius), ("fine_radius", fine_radius),
-                        ("fine_limit", fine_limit)):
-            if v is not None:
-                checks.append((name, v))
+        checks += [(name, v) for name, v in optional.items() if v is not None]
         for name, v in checks:
             if not (isinstance(v, (int, float, np.number)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and positive, got {v!r}")
         self.dt = float(dt)
-        self.radius = None if radius is None else float(radius)
-        self.fine_radius = None if fine_radius is None else float(fine_radius)
-        self.fine_limit = None if fine_limit is None else float(fine_limit)
-        #: Components appended to the observation: 3, or 6 with the fine integral.
-        self.dim = MEMORY_DIM if fine_radius is None else 2 * MEMORY_DIM
+        self.radius, self.fine_radius, self.fine_limit = (
+            None if v is None else float(v) for v in optional.values()
+        )
         self.limit: Union[float, list[float]] = (
             float(bound) if bound.ndim == 0 else [float(b) for b in bound]
         )
-        self._bound = np.broadcast_to(bound, (MEMORY_DIM,))
+        # One (gate radius or None, per-axis bound) per integral, in observation order.
+        self._stages = [(self.radius, np.broadcast_to(bound, (MEMORY_DIM,)))]
+        if self.fine_radius is not None:
+            self._stages.append((self.fine_radius, np.full(MEMORY_DIM, self.fine_limit)))
+        #: Components appended to the observation: 3, or 6 with the fine integral.
+        self.dim = MEMORY_DIM * len(self._stages)
         self.value = np.zeros((n_envs, self.dim))
 
     def config(self) -> dict[str, Any]:
@@ -159,14 +160,10 @@ class ErrorIntegral:
     def _integrate(self, obs: np.ndarray, value: np.ndarray) -> np.ndarray:
         e = obs[:, :3].astype(np.float64)
         out = np.empty_like(value)
-        main = e if self.radius is None else np.where(np.abs(e) <= self.radius, e, 0.0)
-        out[:, :MEMORY_DIM] = np.clip(
-            value[:, :MEMORY_DIM] + main * self.dt, -self._bound, self._bound
-        )
-        if self.fine_radius is not None and self.fine_limit is not None:
-            fine = np.where(np.abs(e) <= self.fine_radius, e, 0.0)
-            lim = self.fine_limit
-            out[:, MEMORY_DIM:] = np.clip(value[:, MEMORY_DIM:] + fine * self.dt, -lim, lim)
+        for k, (radius, bound) in enumerate(self._stages):
+            gated = e if radius is None else np.where(np.abs(e) <= radius, e, 0.0)
+            cols = slice(k * MEMORY_DIM, (k + 1) * MEMORY_DIM)
+            out[:, cols] = np.clip(value[:, cols] + gated * self.dt, -bound, bound)
         return out
 
     def _out(self, obs: np.ndarray, value: Optional[np.ndarray] = None) -> np.ndarray:
@@ -206,8 +203,7 @@ def VecErrorIntegral(
 ) -> Any:
     """``venv`` (an SB3 ``VecEnv`` of ``QuadSMC-v0``) with the observation augmented by
     :class:`ErrorIntegral` (24 + 3 components, or 24 + 6 with the fine integral; its
-    arguments). Apply it below
-    ``VecNormalize`` so the normaliser sees the integral too."""
+    arguments). Apply it below ``VecNormalize`` so the normaliser sees the integral too."""
     vec_env = require("stable_baselines3.common.vec_env", "rl")
     spaces = require("gymnasium.spaces", "rl")
 
@@ -243,8 +239,9 @@ def memory_from_record(record: Mapping[str, Any]) -> Optional[ErrorIntegral]:
     cfg = record.get("error_integral")
     if not cfg:
         return None
-    # Records written before the frame option are inertial, before the radius unconditional.
+    # Records written before an option lack its key and rebuild with its default (inertial,
+    # unconditional, no fine integral).
+    options = ("frame", "radius", "fine_radius", "fine_limit")
     return ErrorIntegral(
-        1, float(cfg["dt"]), cfg["limit"], cfg.get("frame", "inertial"), cfg.get("radius"),
-        cfg.get("fine_radius"), cfg.get("fine_limit"),
+        1, float(cfg["dt"]), cfg["limit"], **{k: cfg[k] for k in options if k in cfg}
     )
