@@ -9,10 +9,17 @@ set-point can settle off it when flown deterministically: the first heading-fram
 :func:`ExplorationDecay` narrows the noise over the last part of training so the policy ends up
 trained on the flight it will fly.
 
+Late in a 15-minute PPO run the policy's error swings by 2-10x from one update to the next at a
+constant learning rate. :func:`LearningRateDecay` holds the rate until a step count and then
+lowers it geometrically: unlike rl-zoo3's ``lin_<x>``, which falls over the whole requested run
+(and so slows the early learning a wall-time-capped run depends on), the run before ``start``
+is the run without it.
+
 In ``quadsmc/hyperparams/ppo.yml``::
 
     callback:
       - quadsmc.callbacks.ExplorationDecay: {start: 3.0e6, end: 4.0e6, final_std: 0.05}
+      - quadsmc.callbacks.LearningRateDecay: {start: 3.0e6, end: 4.0e6, final_lr: 3.0e-5}
 """
 
 from __future__ import annotations
@@ -22,13 +29,31 @@ from typing import Any
 
 from quadsmc._optional import require
 
-__all__ = ["ExplorationDecay", "std_cap"]
+__all__ = ["ExplorationDecay", "LearningRateDecay", "geometric", "std_cap"]
+
+
+def geometric(steps: float, start: float, end: float, first: float, last: float) -> float:
+    """The value after ``steps`` environment steps of a schedule that runs geometrically from
+    ``first`` at step ``start`` to ``last`` at step ``end`` and holds ``last`` after (``first``
+    before ``start``).
+
+    >>> round(geometric(15, 10, 20, 0.4, 0.1), 6)
+    0.2
+    >>> geometric(5, 10, 20, 0.4, 0.1), geometric(30, 10, 20, 0.4, 0.1)
+    (0.4, 0.1)
+    """
+    if steps <= start:
+        return first
+    if steps >= end:
+        return last
+    f = (steps - start) / (end - start)
+    return math.exp((1.0 - f) * math.log(first) + f * math.log(last))
 
 
 def std_cap(steps: float, start: float, end: float, start_std: float, final_std: float) -> float:
     """The largest action std allowed after ``steps`` environment steps: no cap (``inf``)
-    before ``start``, then geometric from ``start_std`` at ``start`` to ``final_std`` at ``end``,
-    and ``final_std`` after.
+    before ``start``, then :func:`geometric` from ``start_std`` at ``start`` to ``final_std``
+    at ``end``, and ``final_std`` after.
 
     >>> std_cap(0, 10, 20, 0.4, 0.1)
     inf
@@ -39,10 +64,19 @@ def std_cap(steps: float, start: float, end: float, start_std: float, final_std:
     """
     if steps < start:
         return math.inf
-    if steps >= end:
-        return final_std
-    f = (steps - start) / (end - start)
-    return math.exp((1.0 - f) * math.log(start_std) + f * math.log(final_std))
+    return geometric(steps, start, end, start_std, final_std)
+
+
+def _check_window(name: str, start: float, end: float, final: tuple[str, float]) -> None:
+    """The schedule arguments both decays share, refused by name: finite, ``start >= 0``,
+    ``end`` after ``start``, a positive final value."""
+    for what, v in (("start", start), ("end", end), final):
+        if not math.isfinite(v) or v < 0:
+            raise ValueError(f"{name}: {what} must be finite and >= 0, got {v!r}")
+    if end <= start:
+        raise ValueError(f"{name}: end ({end}) must be after start ({start})")
+    if final[1] <= 0:
+        raise ValueError(f"{name}: {final[0]} must be > 0, got {final[1]}")
 
 
 def ExplorationDecay(start: float, end: float, final_std: float) -> Any:
@@ -53,13 +87,7 @@ def ExplorationDecay(start: float, end: float, final_std: float) -> Any:
     capped policy; PPO's update may raise ``log_std`` again and the next cap takes it back.
     Before ``start`` it changes nothing: a run with it is the run without it up to ``start``."""
     start, end, final_std = float(start), float(end), float(final_std)
-    for name, v in (("start", start), ("end", end), ("final_std", final_std)):
-        if not math.isfinite(v) or v < 0:
-            raise ValueError(f"ExplorationDecay: {name} must be finite and >= 0, got {v!r}")
-    if end <= start:
-        raise ValueError(f"ExplorationDecay: end ({end}) must be after start ({start})")
-    if final_std <= 0:
-        raise ValueError(f"ExplorationDecay: final_std must be > 0, got {final_std}")
+    _check_window("ExplorationDecay", start, end, ("final_std", final_std))
     BaseCallback = require("stable_baselines3.common.callbacks", "rl").BaseCallback
     torch = require("torch", "rl")
 
@@ -93,3 +121,34 @@ def ExplorationDecay(start: float, end: float, final_std: float) -> Any:
             return True
 
     return _ExplorationDecay()
+
+
+def LearningRateDecay(start: float, end: float, final_lr: float) -> Any:
+    """An SB3 callback that lowers the learning rate from step ``start`` on: geometrically from
+    the run's rate at ``start`` down to ``final_lr`` at step ``end`` (:func:`geometric`), then
+    held there. It sets the rate SB3 hands the optimiser before each update, so every update
+    after ``start`` uses the rate of the steps it follows; before ``start`` it changes nothing
+    (a run with it is the run without it up to ``start``). ``final_lr`` above the run's rate
+    raises it instead (geometric either way)."""
+    start, end, final_lr = float(start), float(end), float(final_lr)
+    _check_window("LearningRateDecay", start, end, ("final_lr", final_lr))
+    BaseCallback = require("stable_baselines3.common.callbacks", "rl").BaseCallback
+
+    class _LearningRateDecay(BaseCallback):  # type: ignore[misc, valid-type]
+        def __init__(self) -> None:
+            super().__init__()
+            self.start_lr: Any = None  # the run's rate when `start` is reached
+
+        def _on_rollout_end(self) -> None:  # an update follows
+            if self.num_timesteps < start:
+                return
+            if self.start_lr is None:
+                progress = self.model._current_progress_remaining
+                self.start_lr = float(self.model.lr_schedule(progress))
+            lr = geometric(self.num_timesteps, start, end, self.start_lr, final_lr)
+            self.model.lr_schedule = lambda _progress: lr
+
+        def _on_step(self) -> bool:
+            return True
+
+    return _LearningRateDecay()

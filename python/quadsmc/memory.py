@@ -15,7 +15,11 @@ error near the goal keeps the same sign, so the policy's memory carries nothing 
 where it is needed. ``fine_radius`` and ``fine_limit``
 add a second integral beside the first (3 more components): conditional within
 ``±fine_radius``, bounded by ``±fine_limit``, so a policy can keep the wound-up first one as a
-bias and still have a working integral near the goal.
+bias and still have a working integral near the goal. ``error_scale`` (m) appends the position
+error as the policy sees it, squashed: ``tanh(e/error_scale)`` (3 more components, last). The
+observation normaliser scales the raw error by its spread over training (metres: starts and
+set-points are metres apart), so a centimetre near the goal reaches the network as a few
+thousandths; the squashed error is steep there (a slope of ``1/error_scale``) and bounded far off.
 With ``frame="heading"`` the augmented observation is handed to the policy in the heading frame
 (:func:`to_heading_frame`: its vectors turned by the vehicle's measured yaw), so one position
 law serves every heading and turning the yaw no longer moves the policy off what it learnt.
@@ -54,6 +58,8 @@ FRAMES = ("inertial", "heading")
 _TURN_X = [0, 3, 19, 6, 7, 8]
 _TURN_Y = [1, 4, 20, 9, 10, 11]
 _OBS_DIM = 24
+# The optional settings, off unless set; a record holds those that are set.
+_OPTIONS = ("radius", "fine_radius", "fine_limit", "error_scale")
 
 
 def to_heading_frame(obs: np.ndarray) -> np.ndarray:
@@ -90,7 +96,9 @@ class ErrorIntegral:
     each axis, m·s (positive): one number for all three, or ``[x, y, z]``; ``radius``: when
     set (m, positive), an axis integrates only while its error is within ``±radius``;
     ``fine_radius`` with ``fine_limit`` (m, m·s, both positive): a second integral, conditional
-    within ``±fine_radius`` and bounded by ``±fine_limit``, appended after the first.
+    within ``±fine_radius`` and bounded by ``±fine_limit``, appended after the first;
+    ``error_scale`` (m, positive): ``tanh(e/error_scale)`` of the position error in the
+    observation's frame, appended last.
 
     >>> mem = ErrorIntegral(n_envs=1, dt=1.0, limit=10.0, radius=0.5)
     >>> far = np.array([[2.0, 0.1, -0.4]]); _ = mem.start(far)
@@ -107,6 +115,7 @@ class ErrorIntegral:
         radius: Optional[float] = None,
         fine_radius: Optional[float] = None,
         fine_limit: Optional[float] = None,
+        error_scale: Optional[float] = None,
     ) -> None:
         if not (isinstance(n_envs, int) and n_envs >= 1):
             raise ValueError(f"n_envs must be a positive int, got {n_envs!r}")
@@ -118,14 +127,19 @@ class ErrorIntegral:
             raise ValueError(f"limit must be a number or [x, y, z], got {limit!r}")
         if (fine_radius is None) != (fine_limit is None):
             raise ValueError("fine_radius and fine_limit go together: set both or neither")
-        optional = {"radius": radius, "fine_radius": fine_radius, "fine_limit": fine_limit}
+        optional = {
+            "radius": radius,
+            "fine_radius": fine_radius,
+            "fine_limit": fine_limit,
+            "error_scale": error_scale,
+        }
         checks = [("dt", dt), *(("limit", b) for b in bound.reshape(-1))]
         checks += [(name, v) for name, v in optional.items() if v is not None]
         for name, v in checks:
             if not (isinstance(v, (int, float, np.number)) and np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be finite and positive, got {v!r}")
         self.dt = float(dt)
-        self.radius, self.fine_radius, self.fine_limit = (
+        self.radius, self.fine_radius, self.fine_limit, self.error_scale = (
             None if v is None else float(v) for v in optional.values()
         )
         self.limit: Union[float, list[float]] = (
@@ -135,16 +149,17 @@ class ErrorIntegral:
         self._stages = [(self.radius, np.broadcast_to(bound, (MEMORY_DIM,)))]
         if self.fine_radius is not None:
             self._stages.append((self.fine_radius, np.full(MEMORY_DIM, self.fine_limit)))
-        #: Components appended to the observation: 3, or 6 with the fine integral.
-        self.dim = MEMORY_DIM * len(self._stages)
-        self.value = np.zeros((n_envs, self.dim))
+        # The integrals' state; the squashed error is a function of the observation alone.
+        self.value = np.zeros((n_envs, MEMORY_DIM * len(self._stages)))
+        #: Components appended to the observation: 3 per integral, 3 more with error_scale.
+        self.dim = self.value.shape[1] + (MEMORY_DIM if self.error_scale is not None else 0)
 
     def config(self) -> dict[str, Any]:
         """What rebuilds it (``ErrorIntegral(**config)`` with ``n_envs``): its ``dt``,
-        ``limit``, ``frame`` and those of ``radius``, ``fine_radius``, ``fine_limit`` that are
-        set."""
+        ``limit``, ``frame`` and those of ``radius``, ``fine_radius``, ``fine_limit``,
+        ``error_scale`` that are set."""
         cfg: dict[str, Any] = {"dt": self.dt, "limit": self.limit, "frame": self.frame}
-        for name in ("radius", "fine_radius", "fine_limit"):
+        for name in _OPTIONS:
             if getattr(self, name) is not None:
                 cfg[name] = getattr(self, name)
         return cfg
@@ -169,7 +184,12 @@ class ErrorIntegral:
     def _out(self, obs: np.ndarray, value: Optional[np.ndarray] = None) -> np.ndarray:
         v = self.value if value is None else value
         out = np.concatenate([obs, v.astype(obs.dtype)], axis=1)
-        return to_heading_frame(out) if self.frame == "heading" else out
+        if self.frame == "heading":
+            out = to_heading_frame(out)
+        if self.error_scale is None:
+            return out
+        squashed = np.tanh(out[:, :3].astype(np.float64) / self.error_scale)
+        return np.concatenate([out, squashed.astype(out.dtype)], axis=1)
 
     def start(self, obs: np.ndarray) -> np.ndarray:
         """Every env starts an episode at ``obs``: the integrals restart from it."""
@@ -200,17 +220,19 @@ def VecErrorIntegral(
     radius: Optional[float] = None,
     fine_radius: Optional[float] = None,
     fine_limit: Optional[float] = None,
+    error_scale: Optional[float] = None,
 ) -> Any:
     """``venv`` (an SB3 ``VecEnv`` of ``QuadSMC-v0``) with the observation augmented by
-    :class:`ErrorIntegral` (24 + 3 components, or 24 + 6 with the fine integral; its
-    arguments). Apply it below ``VecNormalize`` so the normaliser sees the integral too."""
+    :class:`ErrorIntegral` (24 + 3 components, 3 more with the fine integral, 3 more with
+    ``error_scale``; its arguments). Apply it below ``VecNormalize`` so the normaliser sees
+    the integral too."""
     vec_env = require("stable_baselines3.common.vec_env", "rl")
     spaces = require("gymnasium.spaces", "rl")
 
     class _VecErrorIntegral(vec_env.VecEnvWrapper):  # type: ignore[misc, name-defined]
         def __init__(self, venv: Any) -> None:
             memory = ErrorIntegral(
-                venv.num_envs, dt, limit, frame, radius, fine_radius, fine_limit
+                venv.num_envs, dt, limit, frame, radius, fine_radius, fine_limit, error_scale
             )
             base = venv.observation_space
             n = base.shape[0] + memory.dim
@@ -240,8 +262,8 @@ def memory_from_record(record: Mapping[str, Any]) -> Optional[ErrorIntegral]:
     if not cfg:
         return None
     # Records written before an option lack its key and rebuild with its default (inertial,
-    # unconditional, no fine integral).
-    options = ("frame", "radius", "fine_radius", "fine_limit")
+    # unconditional, no fine integral, no squashed error).
+    options = ("frame", *_OPTIONS)
     return ErrorIntegral(
         1, float(cfg["dt"]), cfg["limit"], **{k: cfg[k] for k in options if k in cfg}
     )

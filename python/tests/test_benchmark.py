@@ -149,9 +149,7 @@ def test_shipped_policies_load_and_fly_the_paper_hover(name):
     assert math.isfinite(hover["metrics"]["cf1"])
 
 
-# The target. The shipped PPO misses it (docs/BENCHMARK.md, "Measured"): strict, so the
-# marker must go when a retrained policy meets it.
-@pytest.mark.xfail(strict=True, reason="the shipped PPO misses the 2 cm hover target")
+# The target (docs/BENCHMARK.md, "Measured": the shipped PPO ends the hover 0.6 cm off).
 def test_shipped_ppo_hovers_within_the_target_and_never_crashes():
     policy = _shipped("ppo")
     hover = benchmark.rollout(policy, {"scenario": "hover"}, seed=0)

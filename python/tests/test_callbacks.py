@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 import quadsmc.callbacks
-from quadsmc.callbacks import ExplorationDecay, std_cap
+from quadsmc.callbacks import ExplorationDecay, LearningRateDecay, geometric, std_cap
 from quadsmc.train import train
 
 _BASE = ("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 128", "batch_size: 128",
@@ -20,6 +20,11 @@ _BASE = ("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 128", "batch_size: 128",
 def _decay(start: float, end: float, std: float) -> str:
     return ("callback:\n    - quadsmc.callbacks.ExplorationDecay: "
             f"{{start: {start}, end: {end}, final_std: {std}}}")
+
+
+def _lr_decay(start: float, end: float, lr: float) -> str:
+    return ("callback:\n    - quadsmc.callbacks.LearningRateDecay: "
+            f"{{start: {start}, end: {end}, final_lr: {lr}}}")
 
 
 def _train(tmp_path, hyperparams, name, *lines, timesteps=4096):
@@ -54,6 +59,33 @@ def test_the_decay_narrows_the_policy_std_and_before_its_start_changes_nothing(
     # the last update after the last cap may widen it a little, nowhere near the 0.6 it had
     assert float(std.max()) < 0.08, std
     assert float(plain.policy.log_std.detach().exp().min()) > 0.4
+
+
+def test_the_learning_rate_decay_lowers_the_rate_and_before_its_start_changes_nothing(
+        tmp_path, hyperparams):
+    import torch
+
+    assert geometric(20, 10, 20, 3e-4, 3e-5) == pytest.approx(3e-5)
+    plain = _train(tmp_path, hyperparams, "plain")
+    late = _train(tmp_path, hyperparams, "late", _lr_decay(1e9, 2e9, 1e-5))
+    early = _train(tmp_path, hyperparams, "early", _lr_decay(1024, 3072, 1e-5))
+    for a, b in zip(plain.policy.parameters(), late.policy.parameters()):
+        assert torch.equal(a, b)  # bit for bit: the callback waits for its start
+    assert [g["lr"] for g in plain.policy.optimizer.param_groups] == [3e-4]
+    # the last update (after 4096 steps, past `end`) ran at the final rate
+    assert [g["lr"] for g in early.policy.optimizer.param_groups] == [pytest.approx(1e-5)]
+    assert not all(torch.equal(a, b)
+                   for a, b in zip(plain.policy.parameters(), early.policy.parameters()))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"start": 10, "end": 5, "final_lr": 1e-5}, "LearningRateDecay: end"),
+    ({"start": 0, "end": 10, "final_lr": -1e-5}, "final_lr"),
+    ({"start": math.inf, "end": 10, "final_lr": 1e-5}, "start"),
+])
+def test_bad_learning_rate_decay_arguments_are_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        LearningRateDecay(**kwargs)
 
 
 @pytest.mark.parametrize("kwargs, match", [

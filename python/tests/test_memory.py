@@ -81,6 +81,24 @@ def test_the_heading_frame_turns_the_fine_integral_too():
     assert h[24:30].tolist() == [0.0, -1.0, 0.5, 0.0, -2.0, 0.25]
 
 
+def test_the_squashed_error_is_steep_near_the_goal_bounded_far_off_and_in_the_heading_frame():
+    mem = ErrorIntegral(n_envs=1, dt=1.0, limit=0.3, frame="heading", error_scale=0.05)
+    assert mem.dim == 6 and mem.value.shape == (1, 3)  # the integral alone is state
+    o = np.zeros((1, 24), np.float32)
+    o[0, 6:15] = [0, -1, 0, 1, 0, 0, 0, 0, 1]  # ψ = 90°
+    o[0, :3] = [0.01, 0.0, -3.0]  # 1 cm east (1 cm to the right), 3 m low
+    out = mem.start(o)
+    assert out.shape == (1, 30)
+    np.testing.assert_allclose(out[0, :2], [0.0, -0.01], atol=1e-7)
+    np.testing.assert_allclose(out[0, 27:], [0.0, np.tanh(-0.2), -1.0], atol=1e-6)
+    np.testing.assert_allclose(out[0, 24:27], [0.0, -0.01, -0.3], atol=1e-7)  # turned too
+    # beside the fine integral it comes last; a record rebuilds it
+    both = ErrorIntegral(1, 0.01, 0.3, fine_radius=0.1, fine_limit=0.1, error_scale=0.05)
+    assert both.dim == 9 and both.start(np.zeros((1, 24), np.float32)).shape == (1, 33)
+    again = memory_from_record({"error_integral": json.loads(json.dumps(both.config()))})
+    assert again is not None and again.config() == both.config() and again.dim == 9
+
+
 def test_the_terminal_observation_carries_the_integral_before_the_restart():
     mem = ErrorIntegral(n_envs=1, dt=0.5, limit=10.0)
     mem.start(_obs(1, [2.0]))  # 1.0
@@ -106,6 +124,8 @@ def test_the_terminal_observation_carries_the_integral_before_the_restart():
         ({"fine_limit": 0.1}, "fine_radius and fine_limit go together"),
         ({"fine_radius": -0.1, "fine_limit": 0.1}, "fine_radius"),
         ({"fine_radius": 0.1, "fine_limit": float("nan")}, "fine_limit"),
+        ({"error_scale": 0.0}, "error_scale"),
+        ({"error_scale": float("nan")}, "error_scale"),
     ],
 )
 def test_bad_settings_are_refused_by_name(kw, match):
@@ -186,6 +206,8 @@ def test_the_vec_wrapper_augments_steps_resets_and_terminal_observations():
     base = QuadSMCSB3VecEnv(num_envs=2, scenario="hover", episode_seconds=0.05)
     fine = VecErrorIntegral(base, dt=0.01, limit=1.0, fine_radius=0.1, fine_limit=0.1)
     assert fine.observation_space.shape == (30,) and fine.memory.dim == 6
+    squashed = VecErrorIntegral(base, dt=0.01, limit=1.0, error_scale=0.05)
+    assert squashed.observation_space.shape == (30,)
     venv = VecErrorIntegral(base, dt=0.01, limit=1.0)
     assert venv.observation_space.shape == (27,)
     venv.seed(0)

@@ -16,6 +16,10 @@
 # heading-frame run did.
 # The shipped `ppo` flies the thrust_moments action mode with the yaw term of the reward at 0.5
 # (--env-kwargs "reward:{'yaw': 0.5}"; quadsmc.benchmark.SHIPPED_TRAINING).
+# The learning rate is held at 3e-4 to 3 M steps and falls geometrically to 3e-5 at 4 M
+# (quadsmc.callbacks.LearningRateDecay; rl-zoo3's lin_ form falls over the whole run): at a
+# constant rate the error swung 2-10x between updates after 3 M steps (seed 1: validation
+# 0.041 m at best, 0.18 m at 4.3 M); with the decay the same run reached 0.012 m at 3.9 M.
 QuadSMC-v0:
   n_envs: 16
   n_timesteps: !!float 1e7
@@ -34,3 +38,5 @@ QuadSMC-v0:
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-0.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  callback:
+    - quadsmc.callbacks.LearningRateDecay: {start: 3.0e6, end: 4.0e6, final_lr: 3.0e-5}
