@@ -25,7 +25,7 @@ In ``quadsmc/hyperparams/ppo.yml``::
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Optional
 
 from quadsmc._optional import require
 
@@ -70,13 +70,14 @@ def std_cap(steps: float, start: float, end: float, start_std: float, final_std:
 def _check_window(name: str, start: float, end: float, final: tuple[str, float]) -> None:
     """The schedule arguments both decays share, refused by name: finite, ``start >= 0``,
     ``end`` after ``start``, a positive final value."""
-    for what, v in (("start", start), ("end", end), final):
+    for what, v in (("start", start), ("end", end)):
         if not math.isfinite(v) or v < 0:
             raise ValueError(f"{name}: {what} must be finite and >= 0, got {v!r}")
     if end <= start:
         raise ValueError(f"{name}: end ({end}) must be after start ({start})")
-    if final[1] <= 0:
-        raise ValueError(f"{name}: {final[0]} must be > 0, got {final[1]}")
+    what, v = final
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name}: {what} must be finite and > 0, got {v!r}")
 
 
 def ExplorationDecay(start: float, end: float, final_std: float) -> Any:
@@ -137,7 +138,7 @@ def LearningRateDecay(start: float, end: float, final_lr: float) -> Any:
     class _LearningRateDecay(BaseCallback):  # type: ignore[misc, valid-type]
         def __init__(self) -> None:
             super().__init__()
-            self.start_lr: Any = None  # the run's rate when `start` is reached
+            self.start_lr: Optional[float] = None  # the run's rate when `start` is reached
 
         def _on_rollout_end(self) -> None:  # an update follows
             if self.num_timesteps < start:
