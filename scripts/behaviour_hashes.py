@@ -30,7 +30,7 @@ import quadsmc
 import quadsmc.tuning
 
 _VOLATILE = ("wall", "seconds_elapsed", "elapsed", "time_s", "duration_s", "threads", "host",
-             "version", "command", "created", "started", "finished", "per_second")
+             "version", "command", "created", "started", "finished", "per_second", "per_s")
 
 
 def _scrub(value: Any) -> Any:
@@ -40,6 +40,8 @@ def _scrub(value: Any) -> Any:
                 if not any(s in str(k) for s in _VOLATILE)}
     if isinstance(value, (list, tuple)):
         return [_scrub(v) for v in value]
+    if isinstance(value, np.ndarray) and value.dtype == object:
+        return [_scrub(v) for v in value.tolist()]  # bytes of an object array are pointers
     if isinstance(value, np.ndarray):
         return {"dtype": str(value.dtype), "shape": value.shape, "sha": _digest(value.tobytes())}
     if isinstance(value, (np.floating, float)):
