@@ -7,8 +7,8 @@
 # this file; the tasks' env arguments (rl-zoo3's --env-kwargs) are in quadsmc.train.TASKS.
 # Versioned with the shipped policies: a change here is a change of their training record.
 # 16 envs x 1024 steps per update and minibatches of 256 (640 gradient steps per 16 k samples):
-# 64 envs x 128 with minibatches of 2048 (40 per 8 k) ran faster per sample but learnt so
-# little per sample that 2 M steps in 15 min never took off from the ground.
+# fewer, larger minibatches learn too little per sample for the 15-minute budget
+# (docs/notes/2026-12-21-history.md, round 1).
 QuadSMC-v0:
   n_envs: 16
   n_timesteps: !!float 1e7
