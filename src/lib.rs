@@ -1,9 +1,12 @@
 //! # quadsmc
 //!
 //! The umbrella package of the workspace: its `tests/` are the closed-loop tests (the
-//! controllers flying the simulator) and its `examples/` the runnable jobs (`quickstart`,
-//! `reproduce`, `convergence`, `tune`, `tune_compare`, `bench`). It re-exports the two core crates under short
-//! names. The crates' own tests are in `env/tests/`, `controllers/tests/` and `python/tests/`.
+//! controllers flying the simulator) and its `examples/` short programs on the public API:
+//! `quickstart` (one flight), `reproduce` (the paper's comparison), `convergence` (the
+//! physics-rate study), `tune` (gain tuning on a small budget), `tune_compare` (the tuning
+//! methods at equal budget), `bench` (throughput of the layers) and `vec_scaling` (the vector
+//! env across sizes and threads). It re-exports the two core crates under short names. The
+//! crates' own tests are in `env/tests/`, `controllers/tests/` and `python/tests/`.
 
 pub use quadsmc_controllers as controllers;
 pub use quadsmc_env as env;

@@ -1,69 +1,75 @@
 //! # quadsmc-controllers
 //!
 //! The paper's sliding-mode controller family (SMC, S-SMC, SSF-SMC, MSMC), two baselines (cascaded
-//! PID, geometric SE(3)), the closed-loop runner and the metrics of the benchmark.
+//! PID, geometric SE(3)), the closed-loop runner and the metrics of the benchmark. One folder per
+//! concept:
 //!
-//! * [`SlidingSurface`] `S = e' + λe` and a [`ReachingLaw`] (`σ(S)`: [`SignLaw`], [`SaturationLaw`],
-//!   [`SmoothSignLaw`], [`ModifiedExponentialLaw`]) make an [`SmcChannel`], whose control law
-//!   `U = (1/b)[Xd'' − f − σ(S) − 2λe' − λ²e]` is written once.
-//! * [`SlidingModeController`]: six channels in the paper's cascade ([`cascade`]), gains from
-//!   [`SmcGains`] (Table 2, JSON, flat vectors for the tuner).
-//! * [`PidController`], [`Se3Controller`]: baselines.
+//! * [`sliding_mode`]: [`SlidingSurface`] `S = e' + λe` and a [`ReachingLaw`] (`σ(S)`:
+//!   [`SignLaw`], [`SaturationLaw`], [`SmoothSignLaw`], [`ModifiedExponentialLaw`]) make an
+//!   [`SmcChannel`], whose control law `U = (1/b)[Xd'' − f − σ(S) − 2λe' − λ²e]` is written once;
+//!   [`SlidingModeController`] is six channels in the cascade, gains from [`SmcGains`] (Table 2,
+//!   JSON, flat vectors for the tuner); [`MsmcAttitudeLoop`] is the environment's attitude action
+//!   mode, [`attitude_env`] / [`attitude_vec_env`] build an environment of any action mode with
+//!   the loop it needs.
+//! * [`cascade`]: eq 27 (the position loops' force → attitude set-points and thrust) and the
+//!   allocation of the wrench to the actuators ([`cascade::allocation`]).
+//! * [`baselines`]: [`PidController`], [`Se3Controller`].
 //! * [`Controller`]: the interface of all six; [`ControllerSpec`] builds any of them by name.
-//! * [`runner`]: fly a scenario, early stops, cheap or full recording, parallel batches;
-//!   [`paper_sim`] is the paper's simulator set-up.
-//! * [`metrics`]: ISE, MSE, IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy.
-//! * [`MsmcAttitudeLoop`]: the environment's attitude action mode; [`attitude_env`] /
-//!   [`attitude_vec_env`] build an environment of any action mode with the loop it needs.
-//! * [`paper_model`]: the paper's simplified Euler-angle model, the independent check's plant.
-//! * [`reproduce`]: the paper's comparison flown (Table 3, every scenario, the baselines) as `results.json`.
-//! * [`convergence`]: the same flights at several physics rates on both backends.
-//! * [`tuning`]: PSO gain tuning; [`tuning::TuneOptions`] is a run's settings by name, what
-//!   every front end builds from.
+//! * [`flight`]: fly a scenario ([`runner`]: early stops, cheap or full recording, parallel
+//!   batches; [`paper_sim`] is the paper's simulator set-up) and score it ([`metrics`]: ISE, MSE,
+//!   IAE, Mp, ts, tr, CF1, CF2, PI, chattering, control energy).
+//! * [`tuning`]: gain tuning (the paper's PSO, CMA-ES, cold-start searches);
+//!   [`tuning::TuneOptions`] is a run's settings by name, what every front end builds from.
+//! * [`paper`]: [`reproduce`], the paper's comparison flown (Table 3, every scenario, the
+//!   baselines) as `results.json`; [`paper_model`], the paper's simplified Euler-angle model, the
+//!   independent check's plant; [`convergence`], the same flights at several physics rates on
+//!   both backends.
 
 #![warn(missing_docs)]
 
-pub mod allocation;
-pub mod attitude_loop;
+pub mod baselines;
 pub mod cascade;
 pub mod controller;
-pub mod convergence;
 pub mod error;
-pub mod metrics;
-pub mod model;
-pub mod paper_model;
-pub mod pid;
-pub mod presets;
-pub mod reaching;
-pub mod reproduce;
-pub mod runner;
-pub mod se3;
-pub mod smc;
+pub mod flight;
+pub mod paper;
+pub mod sliding_mode;
 pub mod spec;
-mod spectrum;
-pub mod surface;
 pub mod tuning;
 
-pub use allocation::{Allocation, OutputMode, OutputStage};
-pub use attitude_loop::{
-    attitude_env, attitude_vec_env, env_attitude_loop, MsmcAttitudeLoop, TORQUE_LIMIT_FRACTION,
+// The module paths front ends name (`quadsmc_controllers::runner::...`, `reproduce::run`,
+// `metrics::*`, ...): each concept's own module, reachable from the crate root as before the
+// crate was grouped into folders.
+pub use flight::{metrics, runner};
+pub use paper::{convergence, paper_model, reproduce};
+pub use sliding_mode::presets;
+
+// The other flat module paths of before the grouping, so that code naming them (`reaching::Law`,
+// `allocation::OutputMode`, ...) still compiles; hidden from the documentation, which shows
+// where each lives now.
+#[doc(hidden)]
+pub use baselines::{pid, se3};
+#[doc(hidden)]
+pub use cascade::allocation;
+#[doc(hidden)]
+pub use sliding_mode::{attitude_loop, model, reaching, smc, surface};
+
+pub use baselines::{PidController, PidGains, Se3Controller, Se3Gains};
+pub use cascade::{
+    attitude_setpoints, Allocation, CascadeOptions, Eq27Yaw, OutputMode, OutputStage,
+    SetpointRates, ThrustMode,
 };
-pub use cascade::{attitude_setpoints, CascadeOptions, Eq27Yaw, SetpointRates, ThrustMode};
 pub use controller::{ControlOutput, Controller};
 pub use error::ControlError;
-pub use metrics::{ChannelMetrics, ControlMetrics, FlightMetrics, MetricOptions, StepMetrics};
-pub use model::{ControlModel, CHANNELS};
-pub use pid::{PidController, PidGains};
-pub use presets::SmcGains;
-pub use reaching::{
-    Law, LawKind, ModifiedExponentialLaw, ReachingLaw, SaturationLaw, SignLaw, SmoothSignBoundary,
-    SmoothSignLaw,
-};
-pub use runner::{
+pub use flight::{
     check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim,
-    Flight, FlightJob, FlightOptions, Record, Signals, StopConditions, StopReason,
+    ChannelMetrics, ControlMetrics, Flight, FlightJob, FlightMetrics, FlightOptions, MetricOptions,
+    Record, Signals, StepMetrics, StopConditions, StopReason,
 };
-pub use se3::{Se3Controller, Se3Gains};
-pub use smc::{SlidingModeController, SmcBuilder, SmcChannel, SmcDiagnostics};
+pub use sliding_mode::{
+    attitude_env, attitude_vec_env, env_attitude_loop, ControlModel, Law, LawKind,
+    ModifiedExponentialLaw, MsmcAttitudeLoop, ReachingLaw, SaturationLaw, SignLaw,
+    SlidingModeController, SlidingSurface, SmcBuilder, SmcChannel, SmcDiagnostics, SmcGains,
+    SmoothSignBoundary, SmoothSignLaw, CHANNELS, TORQUE_LIMIT_FRACTION,
+};
 pub use spec::ControllerSpec;
-pub use surface::SlidingSurface;

@@ -3,15 +3,15 @@
 use quadsmc_env::{QuadParams, Scenario};
 use serde::{Deserialize, Serialize};
 
-use crate::allocation::OutputMode;
-use crate::cascade::CascadeOptions;
+use crate::baselines::pid::{PidController, PidGains};
+use crate::baselines::se3::{Se3Controller, Se3Gains};
+use crate::cascade::allocation::OutputMode;
+use crate::cascade::setpoints::CascadeOptions;
 use crate::controller::Controller;
 use crate::error::ControlError;
-use crate::pid::{PidController, PidGains};
-use crate::presets::SmcGains;
-use crate::reaching::LawKind;
-use crate::se3::{Se3Controller, Se3Gains};
-use crate::smc::SlidingModeController;
+use crate::sliding_mode::presets::SmcGains;
+use crate::sliding_mode::reaching::LawKind;
+use crate::sliding_mode::smc::SlidingModeController;
 
 /// One of the six controllers with its settings.
 ///

@@ -1,7 +1,12 @@
-//! The public API: gain files, flat vectors, controller descriptions, runner options, and the
-//! errors bad input gets.
+//! The public API: gain files, flat vectors, controller descriptions, runner options, the
+//! errors bad input gets, the bounds on a flight's length and cancellation (docs/LIMITS.md).
 
+use std::time::{Duration, Instant};
+
+use proptest::prelude::*;
+use quadsmc_controllers::tuning::{tune, TuningProblem};
 use quadsmc_controllers::*;
+use quadsmc_env::limits::MAX_FLIGHT_STEPS;
 use quadsmc_env::*;
 
 #[test]
@@ -191,4 +196,68 @@ fn early_stop_on_an_error_bound() {
     assert_eq!(f.steps, 0);
     let m = f.metrics(&MetricOptions::cheap());
     assert_eq!(m.duration, 0.0);
+}
+
+fn job(duration: f64) -> FlightJob {
+    let mut j = FlightJob::new(
+        paper_sim(BackendKind::Analytic),
+        Scenario::preset("hover").unwrap(),
+        ControllerSpec::by_name("msmc").unwrap(),
+    );
+    j.options.duration = Some(duration);
+    j
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Classes 1 and 7: a flight of any duration is refused naming `duration` (empty or too
+    /// long to record), or flies at least one step, quickly refused before any allocation.
+    #[test]
+    fn flight_lengths_are_bounded(duration in prop_oneof![1e-12f64..1e-3, 1e-3f64..0.05, 1e5f64..1e300]) {
+        let j = job(duration);
+        let t = Instant::now();
+        match j.check_size().and_then(|_| j.fly()) {
+            Ok(f) => {
+                prop_assert!(f.steps >= 1);
+                prop_assert!((f.steps as f64) <= MAX_FLIGHT_STEPS);
+            }
+            Err(e) => prop_assert!(e.to_string().contains("`duration`"), "{e}"),
+        }
+        prop_assert!(t.elapsed() < Duration::from_secs(5));
+    }
+}
+
+/// Class 3: a cancelled batch and tune stop at once with `Interrupted` (the Python test sends
+/// SIGINT to running calls).
+#[test]
+fn cancelled_calls_stop_at_once() {
+    let scope = CancelScope::new();
+    let mut jobs: Vec<FlightJob> = (0..64).map(|_| job(20.0)).collect();
+    for j in &mut jobs {
+        j.options.cancel = scope.token();
+    }
+    scope.cancel();
+    let t = Instant::now();
+    let out = fly_batch(&jobs);
+    assert!(out
+        .iter()
+        .all(|r| matches!(r, Err(ControlError::Interrupted))));
+    assert!(
+        t.elapsed() < Duration::from_millis(500),
+        "{:?}",
+        t.elapsed()
+    );
+
+    let mut problem = TuningProblem::paper(
+        LawKind::ModifiedExponential,
+        Scenario::preset("hover").unwrap(),
+        BackendKind::Analytic,
+    );
+    problem.flight.cancel = scope.token();
+    let pso = problem.pso_config(0);
+    let t = Instant::now();
+    let e = tune(&problem, &pso, &mut ()).unwrap_err();
+    assert!(e.to_string().contains("interrupted"), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(1), "{:?}", t.elapsed());
 }

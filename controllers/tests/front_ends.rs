@@ -1,10 +1,12 @@
 //! What the front ends (the examples, the Python binding) build from the core: tuning options,
 //! partial gain dicts, the attitude-mode environment, the flight-size guard.
 
+use proptest::prelude::*;
 use quadsmc_controllers::tuning::{
     tune, BoundaryHandling, Cost, PsoConfig, TuneOptions, TuningProblem,
 };
 use quadsmc_controllers::*;
+use quadsmc_env::limits::MAX_PARTICLES;
 use quadsmc_env::*;
 
 #[test]
@@ -203,4 +205,24 @@ fn flight_size_guard_names_the_setting() {
     assert!(job.check_size().is_ok());
     job.options.duration = Some(1e9);
     assert!(job.check_size().is_err());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Classes 1 and 10: swarm sizes are bounded and negative or NaN stop bounds refused, each
+    /// error naming the option.
+    #[test]
+    fn tuning_sizes_and_stop_bounds_are_checked(
+        particles in prop_oneof![Just(0usize), MAX_PARTICLES + 1..usize::MAX / 2],
+        bound in prop_oneof![-1e300f64..0.0, Just(f64::NAN)],
+    ) {
+        let opts = TuneOptions { particles, ..TuneOptions::default() };
+        let e = opts.build(Scenario::preset("hover").unwrap()).unwrap_err().to_string();
+        prop_assert!(e.contains("`particles`"), "{e}");
+        let mut o = FlightOptions::default();
+        o.stop.max_tilt = Some(bound);
+        let e = o.validate().unwrap_err().to_string();
+        prop_assert!(e.contains("`stop.max_tilt`"), "{e}");
+    }
 }

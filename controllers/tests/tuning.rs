@@ -467,3 +467,72 @@ fn a_remote_executor_gives_the_local_run_for_every_method() {
     let e = tune_with_on(&problem, &pso, TuneMethod::Paper, &mut (), &mut Short).unwrap_err();
     assert!(e.to_string().contains("expected 8"), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// No free lunch: the tuner cannot win by not flying.
+
+use quadsmc_controllers::tuning::TuneOptions;
+use quadsmc_env::SimConfig;
+
+/// Class 7: the tuner cannot win by not flying. An empty flight is refused; a flight stopped at
+/// its first step costs more than any finished flight.
+#[test]
+fn no_free_lunch_for_the_tuner() {
+    let scenario = Scenario::preset("hover").unwrap();
+    let mut problem = TuningProblem::paper(
+        LawKind::ModifiedExponential,
+        scenario,
+        BackendKind::Analytic,
+    );
+    problem.flight.duration = Some(2.0);
+    let real = problem.evaluate_gains(&SmcGains::paper(LawKind::ModifiedExponential));
+    assert!(matches!(real.outcome, Outcome::Finished { .. }), "{real:?}");
+
+    // An empty flight: refused before anything flies.
+    let mut empty = problem.clone();
+    empty.flight.duration = Some(1e-9);
+    let e = empty.validate().unwrap_err().to_string();
+    assert!(e.contains("`duration`"), "{e}");
+    let mut opts = TuneOptions {
+        duration: Some(1e-9),
+        particles: 2,
+        iterations: 1,
+        ..TuneOptions::default()
+    };
+    assert!(opts.build(Scenario::preset("hover").unwrap()).is_err());
+    // A physics rate so low that the flight has no step.
+    opts.duration = None;
+    let mut slow = problem.clone();
+    slow.sim = SimConfig {
+        physics_dt: 0.9,
+        ..slow.sim
+    };
+    slow.flight.duration = Some(0.4);
+    assert!(slow.validate().is_err());
+
+    // Gains that stop the flight at step 0 (a tight error bound fires at once).
+    let mut stopped = problem.clone();
+    stopped.flight.stop.max_abs_error = Some([1e-12; 6]);
+    let first = stopped.evaluate_gains(&SmcGains::paper(LawKind::ModifiedExponential));
+    assert!(
+        matches!(first.outcome, Outcome::Diverged { time, .. } if time == 0.0),
+        "{first:?}"
+    );
+    println!(
+        "real flight cost {:.6}, stopped-at-step-0 cost {:.3e}",
+        real.cost, first.cost
+    );
+    assert!(first.cost > real.cost);
+    let r = tune(
+        &stopped,
+        &{
+            let mut p = stopped.pso_config(1);
+            p.particles = 4;
+            p.iterations = 2;
+            p
+        },
+        &mut (),
+    )
+    .unwrap();
+    assert!(r.best_cost > real.cost, "{} <= {}", r.best_cost, real.cost);
+}

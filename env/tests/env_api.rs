@@ -1,4 +1,5 @@
-//! The environment API: determinism, vector env equivalence, episode ends, bad input.
+//! The environment API: determinism, vector env equivalence, episode ends (and the rounding of
+//! their length), cancellation, bad input.
 
 use proptest::prelude::*;
 use quadsmc_env::*;
@@ -410,4 +411,30 @@ fn thrust_moments_asks_the_clamped_rotors_for_the_wrench() {
             "{i}: {realised:?}"
         );
     }
+}
+
+#[test]
+fn a_cancelled_vector_step_stops_and_needs_a_reset() {
+    let c = EnvConfig::new(Scenario::preset("hover").unwrap());
+    let mut venv = VecEnv::new(c, 4, None).unwrap();
+    venv.reset(Some(0));
+    let scope = CancelScope::new();
+    scope.cancel();
+    let a = vec![0.0f32; 16];
+    assert_eq!(
+        venv.step_cancellable(&a, scope.token()),
+        Err(StepError::Interrupted)
+    );
+    assert_eq!(venv.step(&a), Err(StepError::NotReset));
+}
+
+#[test]
+fn rounded_episodes_say_so() {
+    let mut c = EnvConfig::new(Scenario::preset("hover").unwrap());
+    c.episode_seconds = Some(1.004);
+    assert_eq!(c.max_steps(), 100);
+    let d = c.episode_rounding().unwrap();
+    assert!((d + 0.004).abs() < 1e-9, "{d}");
+    c.episode_seconds = Some(1.0);
+    assert_eq!(c.episode_rounding(), None);
 }

@@ -80,3 +80,23 @@ fn control_substeps_need_a_whole_ratio() {
         .unwrap();
     assert_eq!(config.substeps, 10);
 }
+
+#[test]
+fn user_facing_names_are_the_arguments() {
+    let e = SimOptions {
+        omega_max: Some(1e300),
+        ..SimOptions::default()
+    }
+    .build()
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("`omega_max`"), "{e}");
+    let e = SimOptions {
+        physics_hz: 1e30,
+        ..SimOptions::default()
+    }
+    .build()
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("`physics_hz`"), "{e}");
+}

@@ -5,10 +5,10 @@ use std::fmt;
 use std::str::FromStr;
 
 use super::TuningError;
-use crate::metrics::FlightMetrics;
-use crate::model::CHANNELS;
+use crate::flight::metrics::FlightMetrics;
+use crate::sliding_mode::model::CHANNELS;
 
-/// A per-channel figure of [`crate::metrics::ChannelMetrics`].
+/// A per-channel figure of [`crate::flight::metrics::ChannelMetrics`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ChannelStat {
     /// Integral of the squared error, ∫e² dt.
@@ -29,7 +29,7 @@ pub enum ChannelStat {
     RiseTime,
 }
 
-/// A per-control figure of [`crate::metrics::ControlMetrics`], controls `[U1, U2, U3, U4]`.
+/// A per-control figure of [`crate::flight::metrics::ControlMetrics`], controls `[U1, U2, U3, U4]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ControlStat {
     /// Largest |U|.
@@ -386,7 +386,7 @@ impl fmt::Display for Cost {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::{ChannelMetrics, StepMetrics};
+    use crate::flight::metrics::{ChannelMetrics, StepMetrics};
 
     fn metrics() -> FlightMetrics {
         let mut m = FlightMetrics {
@@ -405,8 +405,8 @@ mod tests {
                 ..Default::default()
             };
         }
-        m.cf1 = crate::metrics::cf1(&m.channels);
-        m.cf2 = crate::metrics::cf2(&m.channels);
+        m.cf1 = crate::flight::metrics::cf1(&m.channels);
+        m.cf2 = crate::flight::metrics::cf2(&m.channels);
         m.control.energy = [1.0, 2.0, 3.0, 4.0];
         m
     }

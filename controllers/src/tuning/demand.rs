@@ -3,8 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::{TuningError, TuningProblem};
-use crate::presets::SmcGains;
-use crate::runner::Flight;
+use crate::flight::runner::Flight;
+use crate::sliding_mode::presets::SmcGains;
 
 /// The rotor speeds a flight asked for. With ideal actuation (`wrench` mode) these are the
 /// speeds the mixer would need for the applied wrench, unclamped; with `rotor_speeds` mode they

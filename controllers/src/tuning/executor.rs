@@ -33,7 +33,8 @@
 //! ```
 
 use super::fitness::{Evaluation, TuningProblem};
-use super::pso::{self, Observer};
+use super::observer::Observer;
+use super::parallel::evaluate_parallel;
 use super::TuningError;
 
 /// Flies batches of positions for a tuning run.
@@ -63,7 +64,7 @@ impl Executor for Local {
         positions: &[Vec<f64>],
         tick: &(dyn Fn(usize, usize) + Sync),
     ) -> Result<Vec<Evaluation>, TuningError> {
-        Ok(pso::evaluate_parallel(positions, &Tick(tick), |x| {
+        Ok(evaluate_parallel(positions, &Tick(tick), |x| {
             problem.evaluate(x)
         }))
     }
@@ -76,7 +77,7 @@ impl Executor for Local {
 /// The evaluations of `positions` for `problem`, in order, in parallel on the current rayon
 /// pool: what a remote worker runs for one chunk of a batch (the same flights as [`Local`]).
 pub fn evaluate_batch(problem: &TuningProblem, positions: &[Vec<f64>]) -> Vec<Evaluation> {
-    pso::evaluate_parallel(positions, &(), |x| problem.evaluate(x))
+    evaluate_parallel(positions, &(), |x| problem.evaluate(x))
 }
 
 /// Checks an executor's answer: one evaluation per position.

@@ -5,11 +5,11 @@ use quadsmc_env::{BackendKind, Scenario, SimConfig, Simulator};
 use serde::{Deserialize, Serialize};
 
 use super::{Cost, GainSpace, PsoConfig, TuningError};
-use crate::cascade::CascadeOptions;
-use crate::metrics::{FlightMetrics, MetricOptions};
-use crate::presets::SmcGains;
-use crate::reaching::LawKind;
-use crate::runner::{Flight, FlightJob, FlightOptions, Record, StopConditions, StopReason};
+use crate::cascade::setpoints::CascadeOptions;
+use crate::flight::metrics::{FlightMetrics, MetricOptions};
+use crate::flight::runner::{Flight, FlightJob, FlightOptions, Record, StopConditions, StopReason};
+use crate::sliding_mode::presets::SmcGains;
+use crate::sliding_mode::reaching::LawKind;
 use crate::spec::ControllerSpec;
 
 /// How failed flights are scored, so that the swarm never prefers one to a finished flight.
@@ -177,7 +177,7 @@ impl TuningProblem {
         // so tuned gains would not be comparable with Table 2. Set `sim.plant.ground = true` to
         // tune for take-off from the ground.
         Self {
-            sim: crate::runner::paper_sim(backend),
+            sim: crate::flight::runner::paper_sim(backend),
             cost: Cost::for_scenario(&scenario),
             scenario,
             extra_scenarios: Vec::new(),
@@ -218,7 +218,7 @@ impl TuningProblem {
         for scenario in self.scenarios() {
             let sim = Simulator::new(self.sim, scenario.clone())?;
             // At least one physics step: an empty flight would cost nothing (a free lunch).
-            crate::runner::flight_steps(self.planned(scenario), self.sim.physics_dt)?;
+            crate::flight::runner::flight_steps(self.planned(scenario), self.sim.physics_dt)?;
             ControllerSpec::Smc {
                 gains: self.space.base.clone(),
                 cascade: self.cascade,
@@ -247,10 +247,10 @@ impl TuningProblem {
         Ok(())
     }
 
-    fn output(&self) -> crate::allocation::OutputMode {
-        self.flight
-            .output
-            .unwrap_or_else(|| crate::allocation::OutputMode::for_actuator(&self.sim.actuator))
+    fn output(&self) -> crate::cascade::allocation::OutputMode {
+        self.flight.output.unwrap_or_else(|| {
+            crate::cascade::allocation::OutputMode::for_actuator(&self.sim.actuator)
+        })
     }
 
     fn metric_options(&self) -> MetricOptions {

@@ -2,7 +2,10 @@
 //!
 //! * [`pso`]: the optimiser, generic over the cost ([`minimize`], [`minimize_batch`]); its
 //!   semantics (iterations, boundary handling, velocity clamp, reproducibility) are documented
-//!   there.
+//!   there. [`method`]: the other searches ([`TuneMethod`]: log-scale PSO, staged, CMA-ES, ...)
+//!   on the same budget.
+//! * [`observer`]: what every method reports after each batch ([`IterationRecord`],
+//!   [`Progress`]) to an [`Observer`], which may stop the run.
 //! * [`GainSpace`]: which gains are searched, which are fixed.
 //! * [`Cost`]: CF1, CF2 or a weighted sum of named metrics.
 //! * [`TuningProblem`]: scenario + simulator + controller + cost; one evaluation is one
@@ -31,7 +34,9 @@ pub mod demand;
 pub mod executor;
 pub mod fitness;
 pub mod method;
+pub mod observer;
 pub mod options;
+mod parallel;
 pub mod pso;
 pub mod space;
 
@@ -40,11 +45,9 @@ pub use demand::ActuatorDemand;
 pub use executor::{evaluate_batch, Executor, Local};
 pub use fitness::{Evaluation, Outcome, Penalty, TuningProblem};
 pub use method::{tune_with, tune_with_on, TuneMethod};
+pub use observer::{IterationRecord, Observer, OnIteration, Progress};
 pub use options::TuneOptions;
-pub use pso::{
-    minimize, minimize_batch, BoundaryHandling, IterationRecord, Observer, OnIteration, Progress,
-    PsoConfig, PsoResult,
-};
+pub use pso::{minimize, minimize_batch, BoundaryHandling, PsoConfig, PsoResult};
 pub use space::GainSpace;
 
 use serde::{Deserialize, Serialize};
@@ -52,8 +55,8 @@ use std::path::Path;
 use thiserror::Error;
 
 use crate::error::ControlError;
-use crate::metrics::{FlightMetrics, MetricOptions};
-use crate::presets::SmcGains;
+use crate::flight::metrics::{FlightMetrics, MetricOptions};
+use crate::sliding_mode::presets::SmcGains;
 
 /// Why a tuning run could not be set up or carried out. Every variant names what is wrong.
 #[derive(Debug, Clone, PartialEq, Error)]

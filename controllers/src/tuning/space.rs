@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use super::TuningError;
 use crate::error::ControlError;
-use crate::presets::SmcGains;
-use crate::reaching::LawKind;
+use crate::sliding_mode::presets::SmcGains;
+use crate::sliding_mode::reaching::LawKind;
 
 /// The search space of a tuning run: a base gain set and the entries of its flat vector
 /// ([`SmcGains::to_vector`]: `[λ1..λ6, k1..k6]`, then `R1..R6` for MSMC, channels

@@ -6,140 +6,20 @@
 //! state; the simulator steps. Early-stop checks run on the state at `t_k` and after each step.
 
 use quadsmc_env::limits::{at_most, count, MAX_BATCH_FLIGHTS, MAX_BATCH_STEPS, MAX_SUBSTEPS};
-use quadsmc_env::{
-    ActuatorMode, BackendKind, Cancel, Measurement, RefPoint, Scenario, SimConfig, Simulator,
-    Wrench,
-};
+use quadsmc_env::{BackendKind, Cancel, Measurement, Scenario, SimConfig, Simulator};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::allocation::OutputMode;
+use crate::cascade::allocation::OutputMode;
 use crate::controller::Controller;
 use crate::error::{positive, ControlError};
-use crate::metrics::{FlightMetrics, MetricOptions};
-use crate::model::CHANNELS;
+use crate::sliding_mode::model::CHANNELS;
 use crate::spec::ControllerSpec;
 
-/// When to give up on a flight early. Non-finite states always stop it.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct StopConditions {
-    /// Largest `|e_i|` per channel `[φ, θ, ψ, x, y, z]` (rad, m).
-    pub max_abs_error: Option<[f64; 6]>,
-    /// Largest tilt of the body z axis from vertical, rad.
-    pub max_tilt: Option<f64>,
-    /// Largest downward speed at ground contact, m/s.
-    pub max_impact_speed: Option<f64>,
-    /// Largest body rate `|Ω|`, rad/s. A flight past [`RUNAWAY_BODY_RATE`] has left physics
-    /// behind (its rates grow without bound until the integrator overflows), so a flight
-    /// without this bound that "completes" may have run away on the way.
-    pub max_body_rate: Option<f64>,
-}
-
-/// A body rate no flight that stays physical reaches, rad/s (about 95 000 rpm of the whole
-/// airframe): the converged flights of the reproduction peak at 250–600 rad/s, the runaways of
-/// the literal cascade pass 10³ rad/s within 0.1 s of losing the attitude and 10⁶⁰ soon after.
-pub const RUNAWAY_BODY_RATE: f64 = 1e4;
-
-impl StopConditions {
-    /// Checks that every bound is a number > 0 (a negative or NaN bound would stop every
-    /// flight at its first step; +∞ is allowed and means no bound).
-    pub fn validate(&self) -> Result<(), ControlError> {
-        let bound = |field: &str, v: f64| {
-            if v > 0.0 {
-                Ok(())
-            } else {
-                Err(ControlError::invalid(
-                    field,
-                    format!("must be > 0, got {v}"),
-                ))
-            }
-        };
-        if let Some(b) = &self.max_abs_error {
-            for (i, v) in b.iter().enumerate() {
-                bound(&format!("stop.max_abs_error[{i}]"), *v)?;
-            }
-        }
-        for (field, v) in [
-            ("stop.max_tilt", self.max_tilt),
-            ("stop.max_impact_speed", self.max_impact_speed),
-            ("stop.max_body_rate", self.max_body_rate),
-        ] {
-            if let Some(v) = v {
-                bound(field, v)?;
-            }
-        }
-        Ok(())
-    }
-
-    /// None but non-finite: the paper flies without limits.
-    pub fn none() -> Self {
-        Self::default()
-    }
-
-    /// Bounds for tuning: 10 m and π rad of error in any channel (ψ: 4π), tilt past 90°, a
-    /// touchdown faster than 3 m/s.
-    pub fn divergence() -> Self {
-        use std::f64::consts::PI;
-        Self {
-            max_abs_error: Some([PI, PI, 4.0 * PI, 10.0, 10.0, 10.0]),
-            max_tilt: Some(PI / 2.0),
-            max_impact_speed: Some(3.0),
-            max_body_rate: None,
-        }
-    }
-
-    /// Only a runaway stops the flight: a non-finite state or a body rate past
-    /// [`RUNAWAY_BODY_RATE`]. For flying past the tuner's bounds without counting a flight whose
-    /// state ran off to 10⁶⁰ rad/s as completed.
-    pub fn runaway() -> Self {
-        Self {
-            max_body_rate: Some(RUNAWAY_BODY_RATE),
-            ..Self::none()
-        }
-    }
-}
-
-/// Why a flight stopped before its end.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "reason", rename_all = "snake_case")]
-pub enum StopReason {
-    /// The state (or the controller's command) stopped being finite.
-    NonFinite,
-    /// `|e|` of `channel` (a name of [`CHANNELS`]) passed its bound.
-    ErrorBound {
-        /// The channel's name.
-        channel: String,
-        /// Its `|e|` then (rad or m).
-        value: f64,
-    },
-    /// The vehicle tilted past the bound, rad.
-    Tilt {
-        /// The tilt, rad.
-        tilt: f64,
-    },
-    /// It hit the ground faster than the bound, m/s.
-    GroundImpact {
-        /// The downward speed, m/s.
-        speed: f64,
-    },
-    /// The body rate passed the bound ([`StopConditions::max_body_rate`]).
-    BodyRate {
-        /// `|Ω|` then, rad/s.
-        rate: f64,
-    },
-}
-
-/// How much of the flight is kept beyond the signals the metrics need.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(tag = "kind", content = "every", rename_all = "snake_case")]
-pub enum Record {
-    /// Only [`Signals`] (errors and applied controls at the physics rate): the cheap mode.
-    #[default]
-    Off,
-    /// A full [`Sample`] every `n` physics steps (1 = every step).
-    Every(usize),
-}
+// What a flight keeps and why it stops, re-exported: `runner::Flight`, `runner::StopConditions`
+// and the rest are the paths front ends and users have always named them by.
+pub use super::record::{Flight, Record, Sample, Signals};
+pub use super::stop::{StopConditions, StopReason, RUNAWAY_BODY_RATE};
 
 /// Settings of a flight.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -193,123 +73,6 @@ impl FlightOptions {
             o.validate()?;
         }
         Ok(())
-    }
-}
-
-/// The signals every flight keeps at the physics rate (struct of arrays).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Signals {
-    /// Physics step, s.
-    pub dt: f64,
-    /// `e_i(t_k)` per channel `[φ, θ, ψ, x, y, z]`, true state: `φ − φd`, `θ − θd` against the
-    /// commanded set-points, `ψ − ψd`, `x − xd`, ... against the reference.
-    pub errors: [Vec<f64>; 6],
-    /// The wrench `[U1..U4]` the actuators applied over `[t_k, t_k+1)`.
-    pub wrench: [Vec<f64>; 4],
-    /// The rotor speeds behind it, rad/s.
-    pub rotor_speeds: [Vec<f64>; 4],
-}
-
-impl Signals {
-    fn with_capacity(n: usize, dt: f64) -> Self {
-        let v = || Vec::with_capacity(n);
-        Self {
-            dt,
-            errors: std::array::from_fn(|_| v()),
-            wrench: std::array::from_fn(|_| v()),
-            rotor_speeds: std::array::from_fn(|_| v()),
-        }
-    }
-
-    /// Number of samples.
-    pub fn len(&self) -> usize {
-        self.errors[0].len()
-    }
-
-    /// Whether there are no samples.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// Sample times `t_k = k·dt`.
-    pub fn time(&self) -> Vec<f64> {
-        (0..self.len()).map(|k| k as f64 * self.dt).collect()
-    }
-}
-
-/// Everything about one instant of a recorded flight.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Sample {
-    /// Time, s.
-    pub time: f64,
-    /// The true state (continuous yaw).
-    pub truth: Measurement,
-    /// What the controller saw at its last control instant.
-    pub measurement: Measurement,
-    /// The reference.
-    pub reference: RefPoint,
-    /// Commanded `[φd, θd, ψd]`.
-    pub setpoint: [f64; 3],
-    /// The wrench the controller asked for.
-    pub commanded: Wrench,
-    /// The wrench and rotor speeds the actuators applied.
-    pub wrench: Wrench,
-    /// The rotor speeds, rad/s.
-    pub rotor_speeds: [f64; 4],
-    /// Tracking errors `[φ, θ, ψ, x, y, z]` as in [`Signals::errors`] (rad, m).
-    pub errors: [f64; 6],
-}
-
-/// A flown flight.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Flight {
-    /// The controller's display name.
-    pub controller: String,
-    /// The scenario's name.
-    pub scenario: String,
-    /// The backend's name.
-    pub backend: String,
-    /// The actuator mode.
-    pub actuator: ActuatorMode,
-    /// Planned length, s.
-    pub duration: f64,
-    /// Physics steps flown.
-    pub steps: usize,
-    /// Why it stopped early, if it did.
-    pub stop: Option<StopReason>,
-    /// Errors, wrench and rotor speeds at the physics rate.
-    pub signals: Signals,
-    /// Full samples (empty with [`Record::Off`]).
-    pub samples: Vec<Sample>,
-}
-
-impl Flight {
-    /// Whether the flight ran its whole length.
-    pub fn completed(&self) -> bool {
-        self.stop.is_none()
-    }
-
-    /// Seconds flown.
-    pub fn time_flown(&self) -> f64 {
-        self.steps as f64 * self.signals.dt
-    }
-
-    /// Metrics of the flown part. A flight stopped before its first step has none: its costs
-    /// and channel integrals are NaN (not the 0 of an empty integral, which would read as a
-    /// perfect flight).
-    pub fn metrics(&self, opts: &MetricOptions) -> FlightMetrics {
-        let s = &self.signals;
-        let mut m = FlightMetrics::compute(&s.errors, &s.wrench, &s.rotor_speeds, s.dt, opts);
-        if self.steps == 0 {
-            m.cf1 = f64::NAN;
-            m.cf2 = f64::NAN;
-            for c in &mut m.channels {
-                c.ise = f64::NAN;
-                c.mse = f64::NAN;
-                c.iae = f64::NAN;
-            }
-        }
-        m
     }
 }
 

@@ -2,14 +2,16 @@
 
 use quadsmc_env::{Measurement, QuadParams, RefPoint};
 
-use crate::allocation::{OutputMode, OutputStage};
-use crate::cascade::{attitude_setpoints, CascadeOptions, SetpointFilter, SetpointRates};
+use super::model::{channel, ControlModel};
+use super::presets::SmcGains;
+use super::reaching::{Law, LawKind, ReachingLaw};
+use super::surface::SlidingSurface;
+use crate::cascade::allocation::{OutputMode, OutputStage};
+use crate::cascade::setpoints::{
+    attitude_setpoints, CascadeOptions, SetpointFilter, SetpointRates,
+};
 use crate::controller::{ControlOutput, Controller};
 use crate::error::ControlError;
-use crate::model::{channel, ControlModel};
-use crate::presets::SmcGains;
-use crate::reaching::{Law, LawKind, ReachingLaw};
-use crate::surface::SlidingSurface;
 
 /// One channel of a sliding-mode controller: a surface and a reaching law.
 ///

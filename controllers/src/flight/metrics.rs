@@ -7,8 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::spectrum::band_power;
 use crate::error::{positive, ControlError};
-use crate::spectrum::band_power;
 
 /// `ISE = ∫ e² dt ≈ Σ_k e_k² dt`: the rectangle rule, i.e. the exact integral of the
 /// sample-and-hold error that the discrete controller acts on (what a fixed-step simulation

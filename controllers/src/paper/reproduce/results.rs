@@ -6,11 +6,9 @@ use serde::ser::SerializeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 
-use crate::metrics::FlightMetrics;
-use crate::runner::StopReason;
-
-use super::paper::PaperRow;
-pub use crate::metrics::Channels;
+use super::table3::PaperRow;
+use crate::flight::metrics::{Channels, FlightMetrics};
+use crate::flight::stop::StopReason;
 
 /// `∫ U_i² dt` of the four applied controls (N²·s, N²·s, N²·s, N²·m²·s).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -109,7 +107,7 @@ impl<'de, T: Deserialize<'de>> Deserialize<'de> for OrderedMap<T> {
 }
 
 /// The results of one flight (`results.json` → `scenarios.SCENARIO.CONTROLLER`). Metrics cover
-/// the flown part (all of it when `completed`); errors as in [`crate::metrics`] (attitude
+/// the flown part (all of it when `completed`); errors as in [`crate::flight::metrics`] (attitude
 /// against the commanded set-points, yaw and position against the reference), SI units, rad.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FlightResult {
@@ -260,14 +258,14 @@ pub struct Results {
     /// Table 3 as published.
     pub paper: OrderedMap<PaperRow>,
     /// The sliding-mode gains flown, per controller key.
-    pub gains: OrderedMap<crate::presets::SmcGains>,
+    pub gains: OrderedMap<crate::sliding_mode::presets::SmcGains>,
     /// Table 2's gains of the controllers flown with other (tuned) gains; absent otherwise.
     #[serde(default, skip_serializing_if = "OrderedMap::is_empty")]
-    pub table2: OrderedMap<crate::presets::SmcGains>,
-    /// The backend × physics-rate study of the hover flights ([`crate::convergence`]), when
+    pub table2: OrderedMap<crate::sliding_mode::presets::SmcGains>,
+    /// The backend × physics-rate study of the hover flights ([`crate::paper::convergence`]), when
     /// asked for (`ReproduceOptions::convergence`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub convergence: Option<crate::convergence::ConvergenceStudy>,
+    pub convergence: Option<crate::paper::convergence::ConvergenceStudy>,
 }
 
 /// The time series of one flight of the main section, for the figures.
@@ -298,4 +296,11 @@ pub struct Series {
     pub zoom_t: Vec<f64>,
     /// Applied `[U1, U2, U3, U4]` at each `zoom_t`, N and N·m.
     pub zoom_wrench: [Vec<f64>; 4],
+}
+
+impl Results {
+    /// `results.json`'s text.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("results serialise")
+    }
 }

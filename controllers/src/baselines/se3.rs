@@ -5,7 +5,7 @@ use quadsmc_env::math::{euler_zyx, quat_from_euler_zyx, DMat3, DQuat, DVec3};
 use quadsmc_env::{Measurement, QuadParams, RefPoint};
 use serde::{Deserialize, Serialize};
 
-use crate::allocation::{OutputMode, OutputStage};
+use crate::cascade::allocation::{OutputMode, OutputStage};
 use crate::controller::{ControlOutput, Controller};
 use crate::error::{non_negative, positive, ControlError};
 

@@ -1,7 +1,7 @@
-//! Hostile inputs, generated: every size and rate is bounded with an error naming the argument,
-//! every configuration path (builders, JSON) checks the same bounds, and a non-finite
-//! reference or measurement ends the episode with `non_finite` instead of reaching the
-//! observation (docs/LIMITS.md).
+//! The limits of docs/LIMITS.md against hostile inputs, generated: every size and rate is
+//! bounded with an error naming the argument, every configuration path (builders, JSON) checks
+//! the same bounds, and a non-finite reference or measurement ends the episode with
+//! `non_finite` instead of reaching the observation.
 
 use std::time::{Duration, Instant};
 
@@ -145,50 +145,4 @@ proptest! {
         prop_assert!(e.contains(&format!("`params.{name}`")), "{e}");
         prop_assert_eq!(p, QuadParams::default());
     }
-}
-
-#[test]
-fn user_facing_names_are_the_arguments() {
-    let e = SimOptions {
-        omega_max: Some(1e300),
-        ..SimOptions::default()
-    }
-    .build()
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("`omega_max`"), "{e}");
-    let e = SimOptions {
-        physics_hz: 1e30,
-        ..SimOptions::default()
-    }
-    .build()
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("`physics_hz`"), "{e}");
-}
-
-#[test]
-fn a_cancelled_vector_step_stops_and_needs_a_reset() {
-    let c = EnvConfig::new(Scenario::preset("hover").unwrap());
-    let mut venv = VecEnv::new(c, 4, None).unwrap();
-    venv.reset(Some(0));
-    let scope = CancelScope::new();
-    scope.cancel();
-    let a = vec![0.0f32; 16];
-    assert_eq!(
-        venv.step_cancellable(&a, scope.token()),
-        Err(StepError::Interrupted)
-    );
-    assert_eq!(venv.step(&a), Err(StepError::NotReset));
-}
-
-#[test]
-fn rounded_episodes_say_so() {
-    let mut c = EnvConfig::new(Scenario::preset("hover").unwrap());
-    c.episode_seconds = Some(1.004);
-    assert_eq!(c.max_steps(), 100);
-    let d = c.episode_rounding().unwrap();
-    assert!((d + 0.004).abs() < 1e-9, "{d}");
-    c.episode_seconds = Some(1.0);
-    assert_eq!(c.episode_rounding(), None);
 }

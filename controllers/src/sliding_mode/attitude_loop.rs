@@ -4,11 +4,11 @@
 
 use quadsmc_env::{ActionMode, AttitudeLoop, EnvConfig, Measurement, QuadEnv, QuadParams, VecEnv};
 
+use super::model::ControlModel;
+use super::presets::SmcGains;
+use super::reaching::LawKind;
+use super::smc::SmcChannel;
 use crate::error::ControlError;
-use crate::model::ControlModel;
-use crate::presets::SmcGains;
-use crate::reaching::LawKind;
-use crate::smc::SmcChannel;
 
 /// `[U2, U3, U4]` from attitude set-points `[φd, θd, ψd]` with the φ, θ, ψ channels of a
 /// sliding-mode controller (set-point rates zero, as the trait specifies), for

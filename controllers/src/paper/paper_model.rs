@@ -11,7 +11,7 @@ use quadsmc_env::{Measurement, NoiseStream, QuadParams, RefPoint, RotorMixer, Sc
 
 use crate::controller::{ControlOutput, Controller};
 use crate::error::ControlError;
-use crate::runner::Signals;
+use crate::flight::runner::Signals;
 
 /// State `X = [φ, θ, ψ, x, y, z]`, `X'` of the simplified model.
 ///
@@ -98,7 +98,7 @@ impl PaperModel {
 
 /// Flies `controller` (built for the nominal vehicle, ideal wrench output) through `scenario` on
 /// the simplified model of the scenario's plant parameters, at step `dt`, and returns the same
-/// signals as [`crate::runner::fly`] (errors against the commanded attitude and the reference).
+/// signals as [`crate::flight::runner::fly`] (errors against the commanded attitude and the reference).
 /// Stops early, with the signals so far, if the state stops being finite.
 pub fn fly_paper_model(
     controller: &mut dyn Controller,

@@ -16,10 +16,10 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+use super::model::CHANNELS;
+use super::reaching::{Law, LawKind, SmoothSignBoundary};
+use super::surface::SlidingSurface;
 use crate::error::{non_negative, positive, ControlError};
-use crate::model::CHANNELS;
-use crate::reaching::{Law, LawKind, SmoothSignBoundary};
-use crate::surface::SlidingSurface;
 
 /// Default S-SMC boundary layer μ. **Choice** (docs/PAPER.md §3): the paper gives no value; 0.1 is
 /// small next to the surfaces' initial values
@@ -97,10 +97,10 @@ const TABLE2: [([f64; 6], [f64; 6], [f64; 6]); 4] = [
 /// (docs/TUNING.md, "Rotor presets": the command that produced them and how they differ from
 /// Table 2).
 const ROTORS: [&str; 4] = [
-    include_str!("../presets/rotors/smc.json"),
-    include_str!("../presets/rotors/s-smc.json"),
-    include_str!("../presets/rotors/ssf-smc.json"),
-    include_str!("../presets/rotors/msmc.json"),
+    include_str!("../../presets/rotors/smc.json"),
+    include_str!("../../presets/rotors/s-smc.json"),
+    include_str!("../../presets/rotors/ssf-smc.json"),
+    include_str!("../../presets/rotors/msmc.json"),
 ];
 
 impl SmcGains {

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::results::Channels;
+use crate::flight::metrics::Channels;
 
 /// A row of Table 3: hover ISE per channel and CF1, disturbed-circle MSE per channel and CF2.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

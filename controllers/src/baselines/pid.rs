@@ -3,8 +3,8 @@
 use quadsmc_env::{Measurement, QuadParams, RefPoint};
 use serde::{Deserialize, Serialize};
 
-use crate::allocation::{OutputMode, OutputStage};
-use crate::cascade::{attitude_setpoints, ThrustMode};
+use crate::cascade::allocation::{OutputMode, OutputStage};
+use crate::cascade::setpoints::{attitude_setpoints, ThrustMode};
 use crate::controller::{ControlOutput, Controller};
 use crate::error::{non_negative, positive, ControlError};
 

@@ -7,7 +7,7 @@
 //! (zero-order hold) over several physics steps, at physics rates of 1, 2, 4 and 10 kHz, on
 //! the rapier rigid body (first-order, symplectic-Euler-like) and on the analytic Newton–Euler
 //! RK4 integrator, and — where its rate equals the control rate — on the paper's simplified
-//! Euler-angle model ([`crate::paper_model`]) as a reference row.
+//! Euler-angle model ([`crate::paper::paper_model`]) as a reference row.
 //!
 //! Reading the rows: between the two backends at the same rate the plant *equations* are the
 //! same (the shared force model), so their difference is integration error; between the
@@ -25,11 +25,11 @@ use quadsmc_env::{BackendKind, Scenario, SimConfig};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::allocation::OutputMode;
+use super::paper_model::{fly_paper_model_observed, PaperInstant};
+use crate::cascade::allocation::OutputMode;
 use crate::error::ControlError;
-use crate::metrics::{Channels, FlightMetrics, MetricOptions};
-use crate::paper_model::{fly_paper_model_observed, PaperInstant};
-use crate::runner::{FlightJob, FlightOptions, Record, StopConditions};
+use crate::flight::metrics::{Channels, FlightMetrics, MetricOptions};
+use crate::flight::runner::{FlightJob, FlightOptions, Record, StopConditions};
 use crate::spec::ControllerSpec;
 
 /// The backend name of the simplified-model reference rows.
@@ -250,7 +250,7 @@ pub fn study(opts: &ConvergenceOptions) -> Result<ConvergenceStudy, ControlError
         }
     }
     let metrics = metric_options();
-    let flown = crate::runner::fly_batch_map(&jobs, |f| {
+    let flown = crate::flight::runner::fly_batch_map(&jobs, |f| {
         let m = f.metrics(&metrics);
         let max_body_rate = f
             .samples
