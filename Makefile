@@ -77,7 +77,7 @@ bench-peers: develop ## quadsmc against RotorPy and PyFlyt in one run (installs 
 bench-scaling: develop-demo ## Vector-env throughput against N, substeps, threads, workload: out/scaling.jsonl, out/scaling.png
 	mkdir -p out
 	$(CARGO) run --release --example vec_scaling > out/scaling.jsonl
-	$(VPY) -m quadsmc.scaling out/scaling.jsonl out/scaling.png
+	$(VPY) -m quadsmc.perf.scaling out/scaling.jsonl out/scaling.png
 
 clean: ## Remove .venv and target/
 	rm -rf $(VENV) target

@@ -96,8 +96,8 @@ check("tune (4 particles x 2 iterations), gains preset written and flown")
 # The optional extras are absent here: each error names the extra that installs it.
 for make_it, extra in (
     (lambda: gym.make("QuadSMC-v0", render_mode="rgb_array"), "render"),
-    (lambda: __import__("quadsmc.sb3"), "sb3"),
-    (lambda: __import__("quadsmc.distributed").distributed.RayExecutor(), "ray"),
+    (lambda: __import__("quadsmc.gym.sb3"), "sb3"),
+    (lambda: __import__("quadsmc.distributed.executor").distributed.executor.RayExecutor(), "ray"),
 ):
     try:
         make_it()

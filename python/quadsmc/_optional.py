@@ -8,14 +8,15 @@ extra        distribution         what needs it
 ===========  ===================  ==========================================================
 ``render``   matplotlib           ``render_mode="rgb_array"``/``"human"``, ``quadsmc reproduce``
                                   figures, ``quadsmc fly --plot``
-``video``    moviepy              :func:`quadsmc.render.record_video` (gymnasium's
+``video``    moviepy              :func:`quadsmc.gym.render.record_video` (gymnasium's
                                   ``RecordVideo``)
-``sb3``      stable-baselines3    :mod:`quadsmc.sb3`
+``sb3``      stable-baselines3    :mod:`quadsmc.gym.sb3`
 ``rl``       stable-baselines3,   ``quadsmc train``, the learned policies of
-             torch, PyYAML        ``quadsmc benchmark`` (:mod:`quadsmc.train`,
-                                  :mod:`quadsmc.benchmark`)
+             torch, PyYAML        ``quadsmc benchmark`` (:mod:`quadsmc.rl.train`,
+                                  :mod:`quadsmc.rl.benchmark`)
 ``ray``      ray[tune]            the Ray executor, ``quadsmc sweep`` and ``train_grid``
-                                  (:mod:`quadsmc.distributed`, :mod:`quadsmc.sweep`)
+                                  (:mod:`quadsmc.distributed.executor`,
+                                  :mod:`quadsmc.distributed.sweep`)
 ===========  ===================  ==========================================================
 """
 

@@ -241,4 +241,4 @@ def test_flights_too_long_to_record_are_refused():
     with pytest.raises(ValueError, match="duration"):
         quadsmc.fly_batch([{"scenario": "hover", "duration": 1e9}])
     with pytest.raises(ValueError, match="duration"):
-        quadsmc.tuning.tune(duration=1e9, progress=False)
+        quadsmc.control.tuning.tune(duration=1e9, progress=False)

@@ -8,8 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from quadsmc import _core, benchmark, controllers
-from quadsmc.envs import make_config
+from quadsmc import _core
+from quadsmc.control import controllers
+from quadsmc.gym.env import make_config
+from quadsmc.rl import benchmark
 
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("yaml")
@@ -58,7 +60,7 @@ def test_metrics_of_refuses_bad_signals():
 
 
 def test_smoke_training_flies_through_the_benchmark_path(tmp_path):
-    from quadsmc.train import train
+    from quadsmc.rl.train import train
 
     r = train("ppo", "all", str(tmp_path / "ppo"), timesteps=8192, n_envs=4, seed=3,
               eval_every=2048, max_minutes=None, verbose=False)
@@ -98,7 +100,7 @@ def test_train_timesteps_without_train_is_refused(tmp_path):
 
 
 def test_hyperparameter_files_take_rl_zoo_schedules_and_refuse_other_strings():
-    from quadsmc.train import _schedule
+    from quadsmc.rl.train import _schedule
 
     lr = _schedule("learning_rate", "lin_3e-4")
     assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == 0
@@ -110,7 +112,7 @@ def test_hyperparameter_files_take_rl_zoo_schedules_and_refuse_other_strings():
 
 
 def test_a_reward_only_normaliser_leaves_the_observation_alone(tmp_path, hyperparams):
-    from quadsmc.train import train
+    from quadsmc.rl.train import train
 
     hp = hyperparams("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 256", "batch_size: 256",
                      "learning_rate: lin_3e-4",
@@ -123,7 +125,7 @@ def test_a_reward_only_normaliser_leaves_the_observation_alone(tmp_path, hyperpa
 
 
 def test_sac_trains_too(tmp_path):
-    from quadsmc.train import train
+    from quadsmc.rl.train import train
 
     train("sac", "hover", str(tmp_path / "sac"), timesteps=600, n_envs=4, seed=0,
           eval_every=10**9, max_minutes=None, verbose=False,
@@ -162,7 +164,7 @@ def test_shipped_ppo_hovers_within_the_target_and_never_crashes():
 
 
 def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
-    from quadsmc.report import _benchmark_link
+    from quadsmc.paper.report import _benchmark_link
 
     assert _benchmark_link(tmp_path) == ""
     doc = benchmark.run(tmp_path / "benchmark", n_random=1, rates=(100.0,),
@@ -191,7 +193,7 @@ def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
 def test_a_missing_rl_stack_names_the_extra(monkeypatch):
     import sys
 
-    from quadsmc.train import require_rl
+    from quadsmc.rl.train import require_rl
 
     monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # import raises ImportError
     with pytest.raises(ImportError, match=r'pip install "quadsmc\[rl\]"'):
@@ -202,7 +204,7 @@ def test_the_core_package_does_not_import_the_rl_stack():
     import subprocess
     import sys
 
-    code = ("import sys, quadsmc, quadsmc.benchmark, quadsmc.train, quadsmc.cli; "
+    code = ("import sys, quadsmc, quadsmc.rl.benchmark, quadsmc.rl.train, quadsmc.cli; "
             "print(sorted(m for m in ('torch', 'stable_baselines3') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True).stdout
@@ -210,7 +212,7 @@ def test_the_core_package_does_not_import_the_rl_stack():
 
 
 def test_keep_best_ships_the_validation_minimum_and_it_flies_as_recorded(tmp_path, hyperparams):
-    from quadsmc.train import _HOVER, VALIDATION_SEEDS, train
+    from quadsmc.rl.train import _HOVER, VALIDATION_SEEDS, train
 
     hp = hyperparams("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 128", "batch_size: 128",
                      "normalize: \"{'norm_obs': True, 'norm_reward': True}\"")
@@ -236,14 +238,14 @@ def test_keep_best_ships_the_validation_minimum_and_it_flies_as_recorded(tmp_pat
 
 
 def test_an_unknown_keep_is_refused():
-    from quadsmc.train import train
+    from quadsmc.rl.train import train
 
     with pytest.raises(ValueError, match="keep"):
         train("ppo", "hover", "unused", keep="first", verbose=False)
 
 
 def test_hyperparameter_files_are_found_by_package_name_and_missing_ones_are_named():
-    from quadsmc.train import load_hyperparams
+    from quadsmc.rl.train import load_hyperparams
 
     static = load_hyperparams("ppo", "ppo_static")
     assert "vec_env_wrapper" not in static
@@ -256,8 +258,8 @@ def test_hyperparameter_files_are_found_by_package_name_and_missing_ones_are_nam
 def test_env_kwargs_lay_over_every_task_part_and_reach_the_env_and_the_record(tmp_path):
     import copy
 
-    from quadsmc import train as T
     from quadsmc.cli import main
+    from quadsmc.rl import train as T
 
     before = copy.deepcopy(T.TASKS)
     parts = T.task_parts("all", {"reward": {"yaw": 0.5}, "episode_seconds": 0.05})

@@ -1,4 +1,4 @@
-"""quadsmc.callbacks and the hyperparameter file's ``callback`` key."""
+"""quadsmc.rl.callbacks and the hyperparameter file's ``callback`` key."""
 
 from __future__ import annotations
 
@@ -9,21 +9,21 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-import quadsmc.callbacks
-from quadsmc.callbacks import ExplorationDecay, LearningRateDecay, geometric, std_cap
-from quadsmc.train import train
+import quadsmc.rl.callbacks
+from quadsmc.rl.callbacks import ExplorationDecay, LearningRateDecay, geometric, std_cap
+from quadsmc.rl.train import train
 
 _BASE = ("n_envs: 4", "policy: 'MlpPolicy'", "n_steps: 128", "batch_size: 128",
          "policy_kwargs: \"dict(log_std_init=-0.5)\"")
 
 
 def _decay(start: float, end: float, std: float) -> str:
-    return ("callback:\n    - quadsmc.callbacks.ExplorationDecay: "
+    return ("callback:\n    - quadsmc.rl.callbacks.ExplorationDecay: "
             f"{{start: {start}, end: {end}, final_std: {std}}}")
 
 
 def _lr_decay(start: float, end: float, lr: float) -> str:
-    return ("callback:\n    - quadsmc.callbacks.LearningRateDecay: "
+    return ("callback:\n    - quadsmc.rl.callbacks.LearningRateDecay: "
             f"{{start: {start}, end: {end}, final_lr: {lr}}}")
 
 
@@ -37,7 +37,7 @@ def _train(tmp_path, hyperparams, name, *lines, timesteps=4096):
 
 
 def test_the_cap_runs_geometrically_from_the_start_std_to_the_final_one():
-    assert doctest.testmod(quadsmc.callbacks).failed == 0
+    assert doctest.testmod(quadsmc.rl.callbacks).failed == 0
     assert std_cap(9.99, 10, 20, 0.4, 0.1) == math.inf
     assert std_cap(10, 10, 20, 0.4, 0.1) == pytest.approx(0.4)
     caps = [std_cap(s, 10, 20, 0.4, 0.1) for s in range(10, 21)]
@@ -108,7 +108,8 @@ def test_a_policy_without_log_std_is_refused_by_name(tmp_path, hyperparams):
 
 
 @pytest.mark.parametrize("line, match", [
-    ("callback: quadsmc.callbacks.Nope", "callback 'quadsmc.callbacks.Nope' cannot be imported"),
+    ("callback: quadsmc.rl.callbacks.Nope",
+     "callback 'quadsmc.rl.callbacks.Nope' cannot be imported"),
     ("callback: [1]", "callback entries are"),
 ])
 def test_a_bad_callback_entry_is_named_before_training(tmp_path, hyperparams, line, match):

@@ -10,7 +10,7 @@ from conftest import MODES
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from quadsmc.render import HEADLESS_WARNING
+from quadsmc.gym.render import HEADLESS_WARNING
 
 
 def _no_warnings(fn, *args, **kwargs) -> None:

@@ -52,9 +52,9 @@ def test_console_script_module():
 def test_every_option_has_help_and_the_epilog_shows_examples():
     import argparse
 
-    from quadsmc.cli import _parser
+    from quadsmc.cli import parser as make_parser
 
-    parser = _parser()
+    parser = make_parser()
     subparsers = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
     assert len(subparsers) == 1
     commands = subparsers[0].choices

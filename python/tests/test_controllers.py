@@ -10,7 +10,7 @@ import pytest
 from conftest import MODES
 
 import quadsmc
-from quadsmc import controllers
+from quadsmc.control import controllers
 
 
 def run_policy(env, policy, seed: int = 0):

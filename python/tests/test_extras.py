@@ -13,7 +13,7 @@ import pytest
 
 import quadsmc
 from quadsmc._optional import EXTRAS, require
-from quadsmc.report import reproduce
+from quadsmc.paper.report import reproduce
 
 PACKAGE = Path(quadsmc.__file__).parent
 
@@ -51,7 +51,7 @@ def test_rendering_without_matplotlib_names_the_render_extra(monkeypatch):
 
 
 def test_video_without_moviepy_names_the_video_extra(monkeypatch):
-    from quadsmc.render import record_video
+    from quadsmc.gym.render import record_video
 
     hide(monkeypatch, "moviepy")
     env = gym.make("QuadSMC-v0", render_mode="rgb_array")
@@ -61,9 +61,9 @@ def test_video_without_moviepy_names_the_video_extra(monkeypatch):
 
 def test_sb3_adapter_without_sb3_names_the_sb3_extra(monkeypatch):
     hide(monkeypatch, "stable_baselines3")
-    monkeypatch.delitem(sys.modules, "quadsmc.sb3", raising=False)
+    monkeypatch.delitem(sys.modules, "quadsmc.gym.sb3", raising=False)
     with pytest.raises(ImportError, match=r'pip install "quadsmc\[sb3\]"'):
-        importlib.import_module("quadsmc.sb3")
+        importlib.import_module("quadsmc.gym.sb3")
 
 
 def test_every_optional_import_goes_through_require():
@@ -91,9 +91,9 @@ def test_every_optional_import_goes_through_require():
 
 
 def test_ray_features_without_ray_name_the_ray_extra(monkeypatch):
-    from quadsmc.distributed import RayExecutor
-    from quadsmc.sweep import sweep
-    from quadsmc.tuning import tune
+    from quadsmc.control.tuning import tune
+    from quadsmc.distributed.executor import RayExecutor
+    from quadsmc.distributed.sweep import sweep
 
     hide(monkeypatch, "ray")
     for make in (

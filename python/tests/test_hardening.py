@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 import quadsmc
 from quadsmc import QuadSMCEnv, QuadSMCVectorEnv
 from quadsmc.cli import main
-from quadsmc.tuning import tune
+from quadsmc.control.tuning import tune
 
 # Few examples, each call bounded: the whole file adds well under a minute to the suite.
 FEW = settings(
@@ -97,7 +97,7 @@ LONG_CALLS = {
     "fly_batch": "quadsmc.fly_batch([dict(scenario='hover', duration=2000.0, backend='analytic')"
     " for _ in range(64)], metrics='cheap')",
     "fly": "quadsmc.fly('hover', duration=20000.0, backend='analytic', metrics='none')",
-    "tune": "from quadsmc.tuning import tune; tune(particles=200, iterations=1000,"
+    "tune": "from quadsmc.control.tuning import tune; tune(particles=200, iterations=1000,"
     " progress=False)",
     "vector_step": "v = quadsmc.QuadSMCVectorEnv(num_envs=256, physics_hz=100000.0,"
     " control_hz=10.0, backend='analytic'); v.reset(seed=0);"

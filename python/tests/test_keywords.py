@@ -11,8 +11,8 @@ import pytest
 
 import quadsmc
 from quadsmc import _core
-from quadsmc.envs import ENV_KEYWORDS, QuadSMCEnv, make_config
-from quadsmc.vector import QuadSMCVectorEnv
+from quadsmc.gym.env import ENV_KEYWORDS, QuadSMCEnv, make_config
+from quadsmc.gym.vector import QuadSMCVectorEnv
 
 
 def _stub_env_config_new() -> ast.FunctionDef:

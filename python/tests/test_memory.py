@@ -1,4 +1,4 @@
-"""The policy memory (quadsmc.memory): the integral of the position error a policy observes."""
+"""The policy memory (quadsmc.rl.memory): the integral of the position error a policy observes."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from quadsmc.memory import MEMORY_DIM, ErrorIntegral, memory_from_record, to_heading_frame
+from quadsmc.rl.memory import MEMORY_DIM, ErrorIntegral, memory_from_record, to_heading_frame
 
 
 def _obs(n, ex):
@@ -200,8 +200,8 @@ def test_a_wrong_observation_shape_is_refused():
 
 def test_the_vec_wrapper_augments_steps_resets_and_terminal_observations():
     pytest.importorskip("stable_baselines3")
-    from quadsmc.memory import VecErrorIntegral
-    from quadsmc.sb3 import QuadSMCSB3VecEnv
+    from quadsmc.gym.sb3 import QuadSMCSB3VecEnv
+    from quadsmc.rl.memory import VecErrorIntegral
 
     base = QuadSMCSB3VecEnv(num_envs=2, scenario="hover", episode_seconds=0.05)
     fine = VecErrorIntegral(base, dt=0.01, limit=1.0, fine_radius=0.1, fine_limit=0.1)
@@ -231,15 +231,15 @@ def test_the_vec_wrapper_augments_steps_resets_and_terminal_observations():
 def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path, hyperparams):
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("yaml")
-    from quadsmc import benchmark
-    from quadsmc.train import train
+    from quadsmc.rl import benchmark
+    from quadsmc.rl.train import train
 
     hp = hyperparams(
         "n_envs: 4",
         "policy: 'MlpPolicy'",
         "n_steps: 256",
         "batch_size: 256",
-        "vec_env_wrapper:\n    - quadsmc.memory.VecErrorIntegral: {limit: 0.5, frame: heading}",
+        "vec_env_wrapper:\n    - quadsmc.rl.memory.VecErrorIntegral: {limit: 0.5, frame: heading}",
         "normalize: \"{'norm_obs': True, 'norm_reward': True}\"",
     )
     train(
@@ -267,10 +267,10 @@ def test_a_policy_trained_with_memory_records_it_and_flies_with_it(tmp_path, hyp
 def test_an_unknown_vec_env_wrapper_is_named(tmp_path, hyperparams):
     pytest.importorskip("stable_baselines3")
     pytest.importorskip("yaml")
-    from quadsmc.train import train
+    from quadsmc.rl.train import train
 
-    hp = hyperparams("policy: 'MlpPolicy'", "vec_env_wrapper: quadsmc.memory.Nope")
-    with pytest.raises(ValueError, match=r"quadsmc\.memory\.Nope"):
+    hp = hyperparams("policy: 'MlpPolicy'", "vec_env_wrapper: quadsmc.rl.memory.Nope")
+    with pytest.raises(ValueError, match=r"quadsmc\.rl\.memory\.Nope"):
         train(
             "ppo",
             "hover",
@@ -286,9 +286,9 @@ def test_an_unknown_vec_env_wrapper_is_named(tmp_path, hyperparams):
 def test_the_docstring_examples_of_memory_and_train_hold():
     import doctest
 
-    import quadsmc.memory
-    import quadsmc.train
+    import quadsmc.rl.memory
+    import quadsmc.rl.train
 
-    for module in (quadsmc.memory, quadsmc.train):
+    for module in (quadsmc.rl.memory, quadsmc.rl.train):
         result = doctest.testmod(module)
         assert result.attempted > 0 and result.failed == 0, (module.__name__, result)

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from quadsmc import peers
 from quadsmc.cli import main
+from quadsmc.perf import peers
 
 EXPECTED = {
     ("single", "quadsmc"), ("single", "pyflyt"), ("single", "rotorpy"),

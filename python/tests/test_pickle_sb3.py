@@ -84,7 +84,7 @@ def test_sb3_subproc_vec_env():
 
 
 def test_sb3_adapter_matches_native_and_reports_terminal_observation():
-    from quadsmc.sb3 import QuadSMCSB3VecEnv
+    from quadsmc.gym.sb3 import QuadSMCSB3VecEnv
 
     kw = dict(KW, episode_seconds=0.05)
     venv = QuadSMCSB3VecEnv(num_envs=3, **kw)
@@ -114,7 +114,7 @@ def test_ppo_trains_on_the_vector_env():
     torch = pytest.importorskip("torch")
     from stable_baselines3 import PPO
 
-    from quadsmc.sb3 import make_sb3_vec_env
+    from quadsmc.gym.sb3 import make_sb3_vec_env
 
     torch.set_num_threads(1)
     venv = make_sb3_vec_env(num_envs=8, scenario="hover", episode_seconds=2.0)

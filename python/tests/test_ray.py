@@ -16,9 +16,9 @@ ray = pytest.importorskip("ray", reason="ray is not installed (pip install 'quad
 import cloudpickle  # noqa: E402  (installed with ray)
 
 from quadsmc import _core  # noqa: E402
-from quadsmc.distributed import RayExecutor  # noqa: E402
-from quadsmc.sweep import Job, Spec, load_spec, run_job, sweep  # noqa: E402
-from quadsmc.tuning import tune  # noqa: E402
+from quadsmc.control.tuning import tune  # noqa: E402
+from quadsmc.distributed.executor import RayExecutor  # noqa: E402
+from quadsmc.distributed.sweep import Job, Spec, load_spec, run_job, sweep  # noqa: E402
 
 # The job functions below run in Ray workers, which cannot import this test module.
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -220,7 +220,7 @@ def test_evaluation_sweep_and_spec_errors(tmp_path):
 
 def test_train_grid_tiny_run(tmp_path):
     pytest.importorskip("stable_baselines3")
-    from quadsmc.distributed import train_grid
+    from quadsmc.distributed.executor import train_grid
 
     rows = train_grid({"seed": [0, 1], "timesteps": 512, "n_envs": 4, "task": "hover",
                        "eval_every": 256, "max_minutes": 2.0}, tmp_path)
@@ -243,7 +243,7 @@ def test_ctrl_c_stops_a_ray_tuning_run(python_child):
         import sys, time
         import ray
         ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
-        from quadsmc.tuning import tune
+        from quadsmc.control.tuning import tune
         print("ready", flush=True)
         try:
             tune(particles=200, iterations=1000, upper=50.0, progress=False, executor="ray")

@@ -90,7 +90,7 @@ def test_vector_render_members_are_checked():
 
 def test_record_video_writes_an_mp4(tmp_path):
     pytest.importorskip("moviepy", reason="the video extra (moviepy) is not installed")
-    from quadsmc.render import record_video
+    from quadsmc.gym.render import record_video
 
     env = gym.make("QuadSMC-v0", render_mode="rgb_array", episode_seconds=0.3)
     env = record_video(

@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from quadsmc import report
 from quadsmc.cli import main
+from quadsmc.paper import report
 
 SCENARIOS = ["hover", "circle_disturbed"]
 FLIGHT_KEYS = {"ise", "mse", "iae", "overshoot", "settling_time", "cf1", "cf2", "chattering",

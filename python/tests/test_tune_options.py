@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from quadsmc import tuning
 from quadsmc.cli import main
+from quadsmc.control import tuning
 
 SMALL = {"particles": 4, "iterations": 2, "duration": 0.5, "progress": False}
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 import quadsmc
-from quadsmc import tuning
+from quadsmc.control import tuning
 
 SMALL = {"particles": 6, "iterations": 3, "duration": 1.0, "warm_start": True, "progress": False}
 

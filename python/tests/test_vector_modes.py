@@ -149,7 +149,7 @@ def test_reset_mask_is_checked_as_sync_vector_env_checks_it():
 
 
 def test_autoreset_mode_names_and_errors():
-    for mode, name in quadsmc.vector.AUTORESET_NAMES.items():
+    for mode, name in quadsmc.gym.vector.AUTORESET_NAMES.items():
         for spelling in (mode, mode.value, name):
             v = quadsmc.QuadSMCVectorEnv(num_envs=1, autoreset_mode=spelling)
             assert v.autoreset_mode == mode and v.native.autoreset_mode == name
@@ -164,7 +164,7 @@ def test_autoreset_mode_names_and_errors():
     assert gym.make_vec("QuadSMC-v0", num_envs=1).metadata["autoreset_mode"] == (
         AutoresetMode.NEXT_STEP
     )
-    sb3 = pytest.importorskip("quadsmc.sb3")
+    sb3 = pytest.importorskip("quadsmc.gym.sb3")
     assert sb3.QuadSMCSB3VecEnv(num_envs=1)._venv.autoreset_mode == "same_step"
 
 

@@ -5,9 +5,9 @@ Needs the ``rl`` extra (``pip install quadsmc[rl]``: stable-baselines3, torch, P
 package never imports them. Hyperparameters are rl-zoo3 YAML files keyed by env id
 (``quadsmc/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
 Of rl-zoo3's keys beyond the algorithm's own it reads ``n_envs``, ``n_timesteps``, ``policy``,
-``normalize``, ``vec_env_wrapper`` (e.g. :func:`quadsmc.memory.VecErrorIntegral`, the
+``normalize``, ``vec_env_wrapper`` (e.g. :func:`quadsmc.rl.memory.VecErrorIntegral`, the
 policy's integral of the position error) and ``callback`` (e.g.
-:func:`quadsmc.callbacks.ExplorationDecay`, which narrows the action noise late in training);
+:func:`quadsmc.rl.callbacks.ExplorationDecay`, which narrows the action noise late in training);
 ``env_kwargs`` (``--env-kwargs``, rl-zoo3's option)
 lays env arguments over every part of the task (:func:`task_parts`).
 
@@ -49,7 +49,7 @@ from typing import Any, Mapping, Optional, Sequence
 import numpy as np
 
 from quadsmc._optional import require
-from quadsmc.envs import make_config
+from quadsmc.gym.env import make_config
 
 __all__ = [
     "ALGOS", "TASKS", "TrainResult", "load_hyperparams", "require_rl", "task_parts", "train",
@@ -122,7 +122,7 @@ def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
     require_rl()
     yaml = require("yaml", "rl")
 
-    package = resources.files("quadsmc").joinpath("hyperparams")
+    package = resources.files("quadsmc.rl").joinpath("hyperparams")
     name = f"{algo}.yml" if path is None else path
     packaged = package.joinpath(name if name.endswith(".yml") else f"{name}.yml")
     if path is not None and Path(path).is_file():
@@ -300,7 +300,7 @@ def make_task_env(
 ) -> Any:
     """The training vector env of ``task`` (:data:`TASKS`, with ``env_kwargs`` laid over its
     parts: :func:`task_parts`) with ``n_envs`` envs on ``backend``, in an SB3 ``VecMonitor``."""
-    from quadsmc.sb3 import QuadSMCSB3VecEnv
+    from quadsmc.gym.sb3 import QuadSMCSB3VecEnv
 
     VecMonitor = require("stable_baselines3.common.vec_env", "rl").VecMonitor
 
@@ -328,15 +328,15 @@ class TrainResult:
 
 def _policy(model: Any, norm: Any, action_mode: str, memory: Optional[Any]) -> Any:
     """The live model as the benchmark flies it, with a single-env copy of the memory."""
-    from quadsmc.benchmark import LearnedPolicy
-    from quadsmc.memory import ErrorIntegral
+    from quadsmc.rl.benchmark import LearnedPolicy
+    from quadsmc.rl.memory import ErrorIntegral
 
     single = None if memory is None else ErrorIntegral(1, **memory.config())
     return LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
 
 
 def _hover_eval(policy: Any, seed: int) -> dict[str, Any]:
-    from quadsmc.benchmark import rollout
+    from quadsmc.rl.benchmark import rollout
 
     r = rollout(policy, {"scenario": "hover"}, seed=seed, metrics="cheap")
     return {"hover_final_error": r["final_position_error"], "hover_crashed": r["crashed"]}
@@ -352,7 +352,7 @@ _EVAL_KEYS = ("hover_final_error", "hover_crashed", "validation_error")
 
 def _validation_eval(policy: Any) -> float:
     """Mean final position error over the validation tasks, m; a crash counts 10 m."""
-    from quadsmc.benchmark import rollout
+    from quadsmc.rl.benchmark import rollout
 
     task = {k: v for k, v in _HOVER.items() if k != "randomize"}
     errors = []
@@ -539,7 +539,7 @@ def train(
         "env_parts": [{"share": share, "env_kwargs": kw} for share, kw in parts],
         "n_envs": n,
         "hyperparams": hp_record,
-        # The policy's memory (quadsmc.memory): LearnedPolicy.load rebuilds it from this.
+        # The policy's memory (quadsmc.rl.memory): LearnedPolicy.load rebuilds it from this.
         "error_integral": None if memory is None else memory.config(),
         "seed": seed,
         "command": " ".join(shlex.quote(a) for a in (command or sys.argv)),

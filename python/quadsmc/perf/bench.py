@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 
 from quadsmc import _core
-from quadsmc.envs import make_config
+from quadsmc.gym.env import make_config
 
 __all__ = ["BenchRow", "format_table", "run_bench"]
 

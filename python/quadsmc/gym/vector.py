@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from quadsmc import _args, _core
-from quadsmc.envs import (
+from quadsmc.gym.env import (
     action_space,
     check_options,
     check_seed,
@@ -80,7 +80,7 @@ class QuadSMCVectorEnv(VectorEnv):
       observation of the ended episode is in ``info["final_obs"][i]`` (an object array,
       ``None`` for envs that did not end; ``info["_final_obs"]`` is the mask) and its last info
       in ``info["final_info"]`` (``time``, ``errors``, ``end_reason``, ``metrics``). What
-      stable-baselines3 expects (:mod:`quadsmc.sb3` uses it).
+      stable-baselines3 expects (:mod:`quadsmc.gym.sb3` uses it).
     * ``AutoresetMode.DISABLED``: no env is reset by itself; stepping while an env's episode has
       ended raises ``ValueError`` until ``reset(options={"reset_mask": mask})`` resets it.
 
@@ -95,7 +95,7 @@ class QuadSMCVectorEnv(VectorEnv):
     default ``[0]``) with the single env's renderer and ``render()`` returns them tiled row by
     row into one ``uint8`` image (tiles of ``480 × 640``, ``ceil(sqrt(k))`` columns). (Gymnasium's
     ``wrappers.vector.RecordVideo`` wants one frame per env instead; record a single env with
-    :func:`quadsmc.render.record_video`.) Needs the ``render`` extra (matplotlib).
+    :func:`quadsmc.gym.render.record_video`.) Needs the ``render`` extra (matplotlib).
 
     Arguments: those of :class:`quadsmc.QuadSMCEnv` (without ``render_mode="human"``), plus
     ``num_envs``, ``autoreset_mode`` (an ``AutoresetMode`` or ``"next_step"``, ``"same_step"``,
@@ -154,7 +154,7 @@ class QuadSMCVectorEnv(VectorEnv):
                     f"render_members must be a non-empty list of env indices in "
                     f"[0, {self.num_envs}), got {list(render_members)}"
                 )
-            from quadsmc.render import Renderer
+            from quadsmc.gym.render import Renderer
 
             self._renderers = [
                 Renderer(_Member(self._venv, i), label=f"env {i}: ") for i in self.render_members
@@ -238,7 +238,7 @@ class QuadSMCVectorEnv(VectorEnv):
                 'pass render_mode="rgb_array" to gymnasium.make_vec'
             )
             return None
-        from quadsmc.render import tile
+        from quadsmc.gym.render import tile
 
         return tile([r.frame() for r in self._renderers])
 

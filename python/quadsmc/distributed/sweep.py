@@ -21,12 +21,12 @@ node lost, a process killed) is run again by Ray up to ``max_retries`` times; an
 raised by a job is not retried (it would fail the same way) and is reported in ``sweep.json``
 with its message, and the job runs again on the next restart.
 
-A tuning job tunes its controller (:func:`quadsmc.tuning.tune`, ``actuator`` ``ideal`` →
+A tuning job tunes its controller (:func:`quadsmc.control.tuning.tune`, ``actuator`` ``ideal`` →
 ``wrench``, ``rotors`` → ``rotor_speeds``) and flies the tuned gains on its scenario; an
 evaluation job flies the gains ``quadsmc reproduce`` flies (Table 2 for the sliding-mode
 controllers, with either actuator). Both fly through ``_core.reproduce``, the paper
 comparison's own code, so the results are gathered into the shape ``quadsmc reproduce``
-writes (:mod:`quadsmc.report`): one ``results.json`` and ``report.md`` per (kind, backend,
+writes (:mod:`quadsmc.paper.report`): one ``results.json`` and ``report.md`` per (kind, backend,
 actuator, seed) group in ``OUT/<group>/``, plus ``OUT/sweep.json`` (every job, its status
 and group) and ``OUT/sweep.md`` (the index).
 """
@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence
 
 from quadsmc import _core
-from quadsmc._cliargs import write_atomic
+from quadsmc.files import write_text
 
 __all__ = ["Job", "Spec", "SweepResult", "gather", "load_spec", "run_job", "sweep"]
 
@@ -189,7 +189,7 @@ def run_job(job: Job, threads: int = 1) -> dict[str, Any]:
     gains = None
     tuning = None
     if job.kind == "tune":
-        from quadsmc.tuning import tune
+        from quadsmc.control.tuning import tune
 
         r = tune(job.controller, job.scenario, backend=job.backend,
                  actuator=ACTUATORS[job.actuator], seed=job.seed, threads=threads,
@@ -253,9 +253,9 @@ def _merge(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def gather(out: str | Path, jobs: Sequence[Job]) -> dict[str, Path]:
-    """Writes ``results.json`` and ``report.md`` (:func:`quadsmc.report.write_report`) for each
-    group of the finished ``jobs`` found in ``out/jobs``; returns the group directories."""
-    from quadsmc.report import write_report
+    """Writes ``results.json`` and ``report.md`` (:func:`quadsmc.paper.report.write_report`)
+    for each group of the finished ``jobs`` found in ``out/jobs``; returns the group directories."""
+    from quadsmc.paper.report import write_report
 
     out = Path(out)
     by_group: dict[str, list[dict[str, Any]]] = {}
@@ -268,7 +268,7 @@ def gather(out: str | Path, jobs: Sequence[Job]) -> dict[str, Path]:
         results = _merge(records)
         d = out / group
         d.mkdir(parents=True, exist_ok=True)
-        write_atomic(d / "results.json", json.dumps(results, indent=1))
+        write_text(d / "results.json", json.dumps(results, indent=1))
         write_report(results, d / "report.md")
         dirs[group] = d
     return dirs
@@ -287,7 +287,7 @@ def sweep(
     writes each result as it arrives, and gathers them (:func:`gather`). ``job_fn(job,
     threads)`` replaces :func:`run_job` (it must return the same record shape). A tqdm bar
     counts the jobs unless ``progress`` is false."""
-    from quadsmc.distributed import connect
+    from quadsmc.distributed.executor import connect
 
     start = time.perf_counter()
     if isinstance(spec, (str, Path)):
@@ -324,7 +324,7 @@ def sweep(
                 except Exception as e:  # the job's own error, or its retries spent
                     failed[job.id] = _reason(e)
                 else:
-                    write_atomic(out / "jobs" / f"{job.id}.json", json.dumps(record, indent=1))
+                    write_text(out / "jobs" / f"{job.id}.json", json.dumps(record, indent=1))
                     done.append(job.id)
                 if bar is not None:
                     bar.update(1)
@@ -360,7 +360,7 @@ def _write_summary(r: SweepResult) -> None:
                   else "done" if j.id in r.done else "missing")
         rows.append({"id": j.id, "status": status, "group": j.group, "job": j.config(),
                      **({"error": r.failed[j.id]} if j.id in r.failed else {})})
-    write_atomic(r.out / "sweep.json", json.dumps(
+    write_text(r.out / "sweep.json", json.dumps(
         {"jobs": rows, "wall_time_s": r.wall_time_s,
          "groups": {g: str(p.relative_to(r.out)) for g, p in r.groups.items()}}, indent=1))
     md = [f"# Sweep\n\n{len(r.jobs)} jobs: {len(r.done)} run, {len(r.skipped)} already done, "
@@ -369,4 +369,4 @@ def _write_summary(r: SweepResult) -> None:
     if r.failed:
         md.append("\n## Failed\n\n")
         md += [f"- `{i}`: {e}\n" for i, e in r.failed.items()]
-    write_atomic(r.out / "sweep.md", "".join(md))
+    write_text(r.out / "sweep.md", "".join(md))

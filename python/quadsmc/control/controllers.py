@@ -5,7 +5,7 @@ built for one env configuration (nominal vehicle, scenario ε, control period, a
 has ``predict(obs)`` like a stable-baselines3 policy::
 
     env = gym.make("QuadSMC-v0", scenario="hover")
-    policy = quadsmc.controllers.SE3(env)
+    policy = quadsmc.control.controllers.SE3(env)
     obs, _ = env.reset(seed=0)
     policy.reset()
     while True:
@@ -37,7 +37,7 @@ from typing import Any, Mapping, Optional, Union
 import numpy as np
 
 from quadsmc import _core
-from quadsmc.envs import make_config
+from quadsmc.gym.env import make_config
 
 __all__ = [
     "MSMC",

@@ -3,7 +3,7 @@
 ``tune`` wraps ``quadsmc_controllers::tuning::tune`` (the paper's Section 5 PSO: 200 particles,
 50 iterations, ``[0, 500]`` per gain by default; each evaluation is one closed-loop flight,
 the swarm evaluated in parallel). It releases the GIL; ``progress=True`` shows a tqdm bar. (The
-paper comparison is :mod:`quadsmc.report`.)
+paper comparison is :mod:`quadsmc.paper.report`.)
 """
 
 from __future__ import annotations
@@ -77,15 +77,16 @@ def tune(
 
     ``executor`` says where each batch of flights runs: ``"local"`` (this machine's cores,
     ``threads`` of them) or ``"ray"``: Ray tasks of ``chunk_size`` flights each on the cluster
-    at ``address`` (or a local one started here; the ``ray`` extra, :mod:`quadsmc.distributed`),
+    at ``address`` (or a local one started here; the ``ray`` extra,
+    :mod:`quadsmc.distributed.executor`),
     with the same result, bit for bit; ``threads`` is the local executor's. A
-    :class:`quadsmc.distributed.RayExecutor` (or any callable of its shape,
+    :class:`quadsmc.distributed.executor.RayExecutor` (or any callable of its shape,
     ``executor(problem_json, positions) -> [evaluations_json, ...]``) may be passed instead of
     the name. The report's ``executor`` says which ran.
     """
     runner: Any = None
     if executor == "ray":
-        from quadsmc.distributed import RayExecutor
+        from quadsmc.distributed.executor import RayExecutor
 
         runner = RayExecutor(address, chunk_size=chunk_size)
     elif address is not None or chunk_size is not None:

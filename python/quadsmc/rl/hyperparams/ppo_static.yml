@@ -4,7 +4,7 @@
 #
 # PPO hyperparameters for QuadSMC-v0 in rl-zoo3's format (keyed by env id; `policy_kwargs` and
 # `normalize` as Python literals in strings, as rl-zoo3 writes them). `quadsmc train` reads
-# this file; the tasks' env arguments (rl-zoo3's --env-kwargs) are in quadsmc.train.TASKS.
+# this file; the tasks' env arguments (rl-zoo3's --env-kwargs) are in quadsmc.rl.train.TASKS.
 # Versioned with the shipped policies: a change here is a change of their training record.
 # 16 envs x 1024 steps per update and minibatches of 256 (640 gradient steps per 16 k samples):
 # 64 envs x 128 with minibatches of 2048 (40 per 8 k) ran faster per sample but learnt so

@@ -1,20 +1,20 @@
 """Ray: the tuner's swarm on a cluster, and reinforcement-learning training over a grid.
 
-Ray is optional (``pip install "quadsmc[ray]"``); this module and :mod:`quadsmc.sweep` are
-the only ones that import it, and only when called. docs/RAY.md has the set-up and the
-measurements.
+Ray is optional (``pip install "quadsmc[ray]"``); this module and
+:mod:`quadsmc.distributed.sweep` are the only ones that import it, and only when called.
+docs/RAY.md has the set-up and the measurements.
 
 * :class:`RayExecutor`: hands each batch of the tuner (a PSO iteration's swarm, a CMA-ES
   generation) to Ray tasks, split into chunks. The Rust core drives the search and calls the
   executor once per batch with the positions; each task calls ``_core.evaluate_batch`` on its
   chunk (the GIL released, the task's CPUs as threads) and returns the evaluations, which come
   back in order. Each evaluation is a deterministic flight, so a run gives the local
-  executor's gains and history bit for bit. ``quadsmc.tuning.tune(executor="ray")`` and
+  executor's gains and history bit for bit. ``quadsmc.control.tuning.tune(executor="ray")`` and
   ``quadsmc tune --executor ray`` build one.
 * :func:`connect`: joins a running cluster (``address``) or starts a local one.
 * :func:`bench_ray`: flights per second, local and on Ray by chunk size, the overhead per
   task, and an estimate for a cluster (``quadsmc bench --ray``).
-* :func:`train_grid`: Ray Tune over :func:`quadsmc.train.train` (SB3 on the native vector env
+* :func:`train_grid`: Ray Tune over :func:`quadsmc.rl.train.train` (SB3 on the native vector env
   inside each trial), one trial per point of a grid of settings.
 """
 
@@ -154,8 +154,8 @@ def train_grid(
     verbose: int = 0,
 ) -> list[dict[str, Any]]:
     """Trains one policy per point of ``param_space`` with Ray Tune, each trial running
-    :func:`quadsmc.train.train` (SB3 over the native vector env, on ``cpus_per_trial`` CPUs)
-    into ``out/<trial>``. ``param_space`` holds :func:`~quadsmc.train.train`'s arguments
+    :func:`quadsmc.rl.train.train` (SB3 over the native vector env, on ``cpus_per_trial`` CPUs)
+    into ``out/<trial>``. ``param_space`` holds :func:`~quadsmc.rl.train.train`'s arguments
     (``algo``, ``task``, ``timesteps``, ``seed``, ``n_envs``, ``backend``, ``action_mode``,
     ``hyperparams``, ``max_minutes``, ``eval_every``); a list value is a grid axis
     (``{"seed": [0, 1, 2], "algo": ["ppo", "sac"]}`` is six trials), a scalar is the same for
@@ -166,7 +166,7 @@ def train_grid(
     """
     connect(address)
     tune = require("ray.tune", "ray", "train_grid")
-    train_mod = require("quadsmc.train", "rl", "train_grid")
+    train_mod = require("quadsmc.rl.train", "rl", "train_grid")
     allowed = set(inspect.signature(train_mod.train).parameters) - {"out", "command", "verbose"}
     unknown = sorted(set(param_space) - allowed)
     if unknown:
@@ -178,7 +178,7 @@ def train_grid(
     base.mkdir(parents=True, exist_ok=True)
 
     def trainable(config: dict[str, Any]) -> dict[str, Any]:
-        from quadsmc.train import train
+        from quadsmc.rl.train import train
 
         name = "-".join(f"{k}={config[k]}" for k in sorted(config)) or "trial"
         r = train(out=str(base / name), verbose=False, **config)
@@ -237,7 +237,7 @@ def bench_ray(
     The batch is ``batch`` copies of MSMC's Table 2 gains on the hover scenario (analytic
     plant, 20 s at 1 kHz): every flight runs its full length, the most a PSO flight costs, so
     the estimate is an upper bound (a real swarm's diverging candidates stop early)."""
-    from quadsmc.tuning import tune
+    from quadsmc.control.tuning import tune
 
     rec = _Recorder()
     tune("msmc", "hover", particles=1, iterations=1, warm_start=True, progress=False,

@@ -24,7 +24,7 @@ With ``frame="heading"`` the augmented observation is handed to the policy in th
 (:func:`to_heading_frame`: its vectors turned by the vehicle's measured yaw), so one position
 law serves every heading and turning the yaw no longer moves the policy off what it learnt.
 Training wraps the vector env with :func:`VecErrorIntegral` (rl-zoo3's ``vec_env_wrapper`` key
-in the hyperparameter file); :class:`quadsmc.benchmark.LearnedPolicy` keeps one
+in the hyperparameter file); :class:`quadsmc.rl.benchmark.LearnedPolicy` keeps one
 :class:`ErrorIntegral` for the single env it flies, reset with the episode.
 
 >>> import numpy as np

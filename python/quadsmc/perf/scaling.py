@@ -1,4 +1,4 @@
-"""The vector env's scaling plot: ``python -m quadsmc.scaling RUN.jsonl OUT.png``.
+"""The vector env's scaling plot: ``python -m quadsmc.perf.scaling RUN.jsonl OUT.png``.
 
 ``RUN.jsonl`` is what ``cargo run --release --example vec_scaling`` prints (one JSON object per
 line: workload, N, substeps, threads, physics steps/s, KiB per env); ``make bench-scaling``
@@ -88,12 +88,12 @@ def plot(rows: Sequence[dict[str, Any]], out: Path, title: Optional[str] = None)
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if len(args) != 2:
-        print("usage: python -m quadsmc.scaling RUN.jsonl OUT.png", file=sys.stderr)
+        print("usage: python -m quadsmc.perf.scaling RUN.jsonl OUT.png", file=sys.stderr)
         return 2
     try:
         print(f"wrote {plot(load(Path(args[0])), Path(args[1]))}")
     except (OSError, ValueError, KeyError) as e:
-        print(f"quadsmc.scaling: {e}", file=sys.stderr)
+        print(f"quadsmc.perf.scaling: {e}", file=sys.stderr)
         return 2
     return 0
 

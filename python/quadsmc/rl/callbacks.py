@@ -18,8 +18,8 @@ is the run without it.
 In ``quadsmc/hyperparams/ppo.yml``::
 
     callback:
-      - quadsmc.callbacks.ExplorationDecay: {start: 3.0e6, end: 4.0e6, final_std: 0.05}
-      - quadsmc.callbacks.LearningRateDecay: {start: 3.0e6, end: 4.0e6, final_lr: 3.0e-5}
+      - quadsmc.rl.callbacks.ExplorationDecay: {start: 3.0e6, end: 4.0e6, final_std: 0.05}
+      - quadsmc.rl.callbacks.LearningRateDecay: {start: 3.0e6, end: 4.0e6, final_lr: 3.0e-5}
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """stable-baselines3 adapter: the native vector env as an SB3 ``VecEnv`` (the ``sb3`` extra)::
 
     from stable_baselines3 import PPO
-    from quadsmc.sb3 import make_sb3_vec_env
+    from quadsmc.gym.sb3 import make_sb3_vec_env
 
     venv = make_sb3_vec_env(num_envs=16, scenario="hover")  # VecMonitor(QuadSMCSB3VecEnv)
     PPO("MlpPolicy", venv).learn(100_000)
@@ -21,13 +21,13 @@ import numpy as np
 
 from quadsmc._optional import require
 
-require("stable_baselines3", extra="sb3", purpose="quadsmc.sb3")
+require("stable_baselines3", extra="sb3", purpose="quadsmc.gym.sb3")
 
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor  # noqa: E402
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices  # noqa: E402
 
 from quadsmc import _core  # noqa: E402
-from quadsmc.envs import action_space, make_config, observation_space  # noqa: E402
+from quadsmc.gym.env import action_space, make_config, observation_space  # noqa: E402
 
 __all__ = ["QuadSMCSB3VecEnv", "make_sb3_vec_env"]
 

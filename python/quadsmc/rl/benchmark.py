@@ -28,8 +28,8 @@ import numpy as np
 
 from quadsmc import _core
 from quadsmc._optional import require
-from quadsmc.envs import make_config
-from quadsmc.memory import ErrorIntegral, memory_from_record
+from quadsmc.gym.env import make_config
+from quadsmc.rl.memory import ErrorIntegral, memory_from_record
 
 __all__ = [
     "SCENARIOS",
@@ -57,13 +57,13 @@ def shipped_policy_dir(name: str) -> Path:
     """The directory of a policy shipped with the package (``quadsmc/policies/<name>``)."""
     from importlib import resources
 
-    return Path(str(resources.files("quadsmc").joinpath(f"policies/{name}")))
+    return Path(str(resources.files("quadsmc.rl").joinpath(f"policies/{name}")))
 
 
 class LearnedPolicy:
     """A trained SB3 policy as a deterministic function ``obs (24,) → action (4,)``, with the
     observation normaliser it was trained with, its memory if it was trained with one
-    (:class:`quadsmc.memory.ErrorIntegral`: the integral of the position error, restarted by
+    (:class:`quadsmc.rl.memory.ErrorIntegral`: the integral of the position error, restarted by
     :meth:`reset`), and its env's action mode and rate."""
 
     def __init__(
@@ -121,7 +121,7 @@ class LearnedPolicy:
     def load(cls, directory: Union[str, Path], name: Optional[str] = None) -> LearnedPolicy:
         """From a ``quadsmc train`` output directory (``model.zip``, ``normalize.json``,
         ``training.json``)."""
-        from quadsmc.train import require_rl
+        from quadsmc.rl.train import require_rl
 
         require_rl()
         sb3 = require("stable_baselines3", "rl", "learned policies")
@@ -291,7 +291,7 @@ def fly_runner(
 def fly_runner_batch(jobs: Sequence[Mapping[str, Any]], metrics: str = "full") -> list[dict]:
     """Several runner flights in parallel (Rust, all cores); each job has :func:`fly_runner`'s
     arguments."""
-    from quadsmc.flight import fly_batch
+    from quadsmc.control.flight import fly_batch
 
     t0 = time.perf_counter()
     prepared = [{**j, "record_every": 1, "stop": _RUNNER_STOP} for j in jobs]
@@ -423,7 +423,7 @@ def _fly_env(c: Contender, task: Mapping[str, Any], ground: bool, metrics: str,
     if c.policy_dir is not None:
         policy: Any = learned[c.name]
     else:
-        from quadsmc.controllers import make
+        from quadsmc.control.controllers import make
 
         config = make_config(**_env_kwargs(env_kw, c.action_mode, c.control_hz, ground))
         policy = make(c.controller or "", config, gains=c.gains)
@@ -507,7 +507,7 @@ def run(
     docs/BENCHMARK.md), ``benchmark.md`` and plots into ``out``. ``policies`` are
     ``(name, directory)`` pairs (default: the shipped ones); ``rotor_gains`` the SMC gains preset
     flown on the rotors (default ``"rotors"`` when it exists, else ``"paper"``)."""
-    from quadsmc.train import require_rl
+    from quadsmc.rl.train import require_rl
 
     t0 = time.perf_counter()
     out = Path(out)
@@ -676,7 +676,7 @@ def train_shipped(
     """Retrains the shipped policies into ``out/policies/<name>`` with their recorded
     arguments (``timesteps``: that many agent steps each instead of the hyperparameter file's,
     with no wall-time cap); returns ``(name, directory)`` pairs for :func:`run`."""
-    from quadsmc.train import train
+    from quadsmc.rl.train import train
 
     done = []
     for name in SHIPPED:

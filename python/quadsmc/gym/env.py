@@ -246,7 +246,7 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     * ``render_mode``: ``None``, ``"rgb_array"`` (uint8 frames ``(480, 640, 3)``) or ``"human"``
       (a matplotlib window, redrawn at about 25 frames per simulated second). Both need the
       ``render`` extra (``pip install "quadsmc[render]"``); ``gymnasium.wrappers.RecordVideo``
-      (or :func:`quadsmc.render.record_video`) over ``rgb_array`` writes MP4s with the ``video``
+      (or :func:`quadsmc.gym.render.record_video`) over ``rgb_array`` writes MP4s with the ``video``
       extra.
     * Also: ``plant_params`` (overrides for the plant only: model mismatch), ``omega_max``,
       ``motor_time_constant`` (first-order motor lag, s), ``max_tilt_command``, ``ground``,
@@ -302,7 +302,7 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         self.render_mode = render_mode
         self._renderer: Any = None
         if render_mode is not None:
-            from quadsmc.render import Renderer
+            from quadsmc.gym.render import Renderer
 
             self._renderer = Renderer(self._env, human=render_mode == "human")
 

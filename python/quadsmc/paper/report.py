@@ -158,7 +158,7 @@ def reproduce(
         )
 
     if progress:
-        from quadsmc.tuning import _with_spinner
+        from quadsmc.control.tuning import _with_spinner
 
         results, series, summary = _with_spinner(fly, "flying the paper's scenarios")
     else:
@@ -177,7 +177,7 @@ def reproduce(
 
 # --- figures -------------------------------------------------------------------------------
 def _figure(w: float, h: float) -> Any:
-    from quadsmc.render import agg_figure
+    from quadsmc.gym.render import agg_figure
 
     return agg_figure(w, h, dpi=90, layout="constrained")
 

@@ -1,6 +1,6 @@
-"""Argument types of the ``quadsmc`` command (argparse ``type=`` functions) and its atomic
-writes: every bad argument is a one-line usage error before any work starts, and every output
-path is checked writable before the flights run (docs/LIMITS.md)."""
+"""Argument types of the ``quadsmc`` command (argparse ``type=`` functions): every bad argument
+is a one-line usage error before any work starts, and every output path is checked writable
+before the flights run (docs/LIMITS.md). The commands write through :mod:`quadsmc.files`."""
 
 from __future__ import annotations
 
@@ -8,7 +8,6 @@ import argparse
 import ast
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Any, Callable, Optional, Sequence, Union
 
@@ -133,20 +132,3 @@ def writable_dir(text: str) -> str:
     else:
         _writable_parent(p)
     return text
-
-
-def write_atomic(path: Union[str, Path], data: Union[str, bytes]) -> Path:
-    """Writes ``data`` to ``path`` through a temporary file in the same directory and a rename,
-    so a reader never sees half a file and a failed write leaves the old one."""
-    p = Path(path)
-    if p.parent != Path():
-        p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return p

@@ -9,7 +9,7 @@ from typing import Any, Iterable, Mapping, Optional, Union
 import numpy as np
 
 from quadsmc import _args, _core
-from quadsmc.controllers import ControllerPolicy, _kind_and_gains
+from quadsmc.control.controllers import ControllerPolicy, _kind_and_gains
 
 __all__ = ["CHANNELS", "Flight", "fly", "fly_batch"]
 
@@ -114,7 +114,7 @@ def fly(
     Args:
         scenario: a preset name, a ``.json``/``.toml`` file or a dict.
         controller: ``smc``, ``s-smc``, ``ssf-smc``, ``msmc``, ``pid``, ``se3`` (or an SMC gains
-            ``.json`` file, or a :class:`quadsmc.controllers.ControllerPolicy`).
+            ``.json`` file, or a :class:`quadsmc.control.controllers.ControllerPolicy`).
         gains: ``"paper"``/``"default"``, a ``.json`` file or a dict (see the controllers).
         backend: ``"rapier"`` (default) or ``"analytic"``.
         physics_hz: physics rate (1000); ``control_hz``: controller rate (default: every

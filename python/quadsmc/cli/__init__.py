@@ -1,0 +1,76 @@
+"""The ``quadsmc`` command: ``fly``, ``reproduce``, ``tune``, ``sweep``, ``bench``, ``train``,
+``train-grid`` and ``benchmark`` over the library.
+
+Each command is a module of this package holding its parser (``add_parser``) beside its handler
+(``run``); :func:`parser` assembles them and :func:`main` runs one. The argument types they
+share are :mod:`quadsmc.cli.argtypes`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Optional, Sequence
+
+from quadsmc.cli import (
+    bench,
+    benchmark,
+    fly,
+    reproduce,
+    sweep,
+    train,
+    train_grid,
+    tune,
+)
+
+__all__ = ["COMMANDS", "main", "parser"]
+
+COMMANDS = (fly, reproduce, tune, bench, sweep, train, train_grid, benchmark)
+"""The command modules, in the order ``quadsmc --help`` lists them."""
+
+EXAMPLES = """\
+examples:
+  quadsmc fly --scenario circle --controller msmc --plot circle.png
+  quadsmc reproduce --out out
+  quadsmc tune --controller ssf-smc --particles 40 --iterations 20 --out ssf.json
+"""
+
+
+def parser() -> argparse.ArgumentParser:
+    """The ``quadsmc`` argument parser, with every command's subparser."""
+    import quadsmc
+
+    p = argparse.ArgumentParser(
+        prog="quadsmc",
+        description="Quadcopter sliding-mode control simulator and benchmark.",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--version", action="version", version=f"quadsmc {quadsmc.__version__}",
+                   help="print the version and exit")
+    sub = p.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return p
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``quadsmc`` console script."""
+    args = parser().parse_args(argv)
+    # the command as given, for the records that keep it (train)
+    args.argv = ["quadsmc", *(sys.argv[1:] if argv is None else argv)]
+    try:
+        return int(args.func(args))
+    except (ValueError, TypeError, ImportError) as e:
+        print(f"quadsmc {args.command}: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        print(f"quadsmc {args.command}: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"quadsmc {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

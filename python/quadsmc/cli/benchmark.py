@@ -1,0 +1,66 @@
+"""``quadsmc benchmark``: learned policies against the controllers
+(:func:`quadsmc.rl.benchmark.run`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from quadsmc.cli.argtypes import (
+    non_negative_int,
+    positive_int,
+)
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Adds ``quadsmc benchmark`` to the subcommands ``sub``."""
+    bm = sub.add_parser("benchmark", help="policies against the SMCs, PID and SE(3) on the same "
+                        "tasks and metrics (docs/BENCHMARK.md)")
+    bm.add_argument("--out", default="out/benchmark", help="output directory")
+    bm.add_argument("--policy", action="append", default=[], metavar="[NAME=]DIR",
+                    help="a quadsmc train output directory (repeatable; default: the shipped)")
+    bm.add_argument("--train", action="store_true",
+                    help="retrain the shipped policies first (into OUT/policies)")
+    bm.add_argument("--train-timesteps", type=positive_int, default=None, metavar="N",
+                    help="with --train: agent steps per policy instead of the recorded budget "
+                    "(a quick check of the pipeline; the training records say so)")
+    bm.add_argument("--random", type=non_negative_int, default=10, help="random set-point tasks")
+    bm.add_argument("--seed", type=non_negative_int, default=0,
+                    help="seed of the random tasks and the noise (default: 0)")
+    bm.add_argument("--rotor-gains", default=None,
+                    help="SMC gains preset on the rotors (default: rotors if present, else paper)")
+    bm.add_argument("--no-ground", action="store_true", help="fly without the ground collider")
+    bm.add_argument("--quick", action="store_true",
+                    help="hover, circle_disturbed and 1 random task at 100 Hz (for tests)")
+    bm.add_argument("--quiet", action="store_true", help="no progress output")
+    bm.set_defaults(func=run)
+    return bm
+
+
+def run(args: argparse.Namespace) -> int:
+    from quadsmc.rl.benchmark import run, train_shipped
+
+    policies = None
+    if args.train:
+        policies = train_shipped(args.out, quiet=args.quiet, timesteps=args.train_timesteps)
+    elif args.train_timesteps is not None:
+        raise SystemExit("quadsmc benchmark: --train-timesteps needs --train")
+    if args.policy:
+        policies = [tuple(p.split("=", 1)) if "=" in p else (Path(p).name, p)
+                    for p in args.policy]
+    rates: tuple[float, ...]
+    if args.quick:
+        n_random, rates, scen = 1, (100.0,), ["hover", "circle_disturbed"]
+    else:
+        n_random, rates, scen = args.random, (1000.0, 100.0), None
+    doc = run(
+        args.out, policies=policies, n_random=n_random, seed=args.seed,
+        rotor_gains=args.rotor_gains, rates=rates, ground=not args.no_ground, scenarios=scen,
+        verbose=not args.quiet,
+    )
+    print(f"wrote {Path(args.out) / 'benchmark.json'}, benchmark.md, benchmark.png "
+          f"({doc['wall_seconds']:.0f} s)")
+    return 0

@@ -1,0 +1,93 @@
+"""``quadsmc reproduce``: the paper's comparison (:func:`quadsmc.paper.report.reproduce`),
+optionally with the sliding-mode controllers PSO-tuned first."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import quadsmc
+from quadsmc.cli.argtypes import (
+    non_negative_int,
+    positive_float,
+    positive_int,
+    writable_dir,
+)
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub: Any) -> argparse.ArgumentParser:
+    """Adds ``quadsmc reproduce`` to the subcommands ``sub``."""
+    r = sub.add_parser("reproduce", help="fly the paper's comparison; write results.json, "
+                       "figures and report.md")
+    r.add_argument("--out", type=writable_dir, default="out",
+                   help="output directory (default: out)")
+    r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
+    r.add_argument("--controllers", default="all",
+                   help="'all' or a comma-separated list of smc, s-smc, ssf-smc, msmc, pid, se3")
+    r.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS,
+                   help="plant of the main section (default: rapier)")
+    r.add_argument("--actuation", default="ideal", choices=["ideal", "rotors"],
+                   help="ideal: the wrench as commanded (the paper's); rotors: clamped speeds")
+    r.add_argument("--ground", action="store_true",
+                   help="fly with the ground collider (off: the paper's model has no ground)")
+    r.add_argument("--tilt-limit", type=positive_float, default=0.6,
+                   help="set-point clamp of the tilt-limited candidates, rad")
+    r.add_argument("--no-variants", action="store_true",
+                   help="only the main section (no simplified model, no boundary variant)")
+    r.add_argument("--no-convergence", action="store_true",
+                   help="skip the study of hover at 1-10 kHz physics on both backends")
+    r.add_argument("--tune", action="store_true",
+                   help="PSO-tune each sliding-mode controller on hover first (CF1)")
+    r.add_argument("--particles", type=positive_int, default=200,
+                   help="swarm size of --tune (default: 200)")
+    r.add_argument("--iterations", type=positive_int, default=50,
+                   help="PSO iterations of --tune (default: 50)")
+    r.add_argument("--seed", type=non_negative_int, default=0,
+                   help="noise and tuning seed (default: 0)")
+    r.add_argument("--quiet", action="store_true", help="no progress bars")
+    r.set_defaults(func=run)
+
+    return r
+
+
+PAPER_CONTROLLERS = ["smc", "s-smc", "ssf-smc", "msmc"]
+
+
+def run(args: argparse.Namespace) -> int:
+    from quadsmc.paper.report import reproduce
+
+    scenarios = None if args.scenarios == "all" else args.scenarios.split(",")
+    controllers = None if args.controllers == "all" else args.controllers.split(",")
+    gains = None
+    if args.tune:
+        from quadsmc.control.tuning import tune
+
+        gains = {}
+        for c in controllers or PAPER_CONTROLLERS:
+            if c not in PAPER_CONTROLLERS:
+                continue  # PID and SE(3) have no PSO problem
+            result = tune(c, "hover", backend=args.backend,
+                          actuator="rotor_speeds" if args.actuation == "rotors" else "wrench",
+                          particles=args.particles, iterations=args.iterations, seed=args.seed,
+                          progress=not args.quiet)
+            gains[c] = result["gains"]
+    rep = reproduce(
+        args.out,
+        scenarios=scenarios,
+        controllers=controllers,
+        backend=args.backend,
+        actuation=args.actuation,
+        ground=args.ground,
+        seed=args.seed,
+        gains=gains,
+        tilt_limit=args.tilt_limit,
+        convergence=not args.no_convergence,
+        variants=not args.no_variants,
+        progress=not args.quiet,
+    )
+    print(rep.summary, end="")
+    print(f"\nwrote {rep.results_path}, {rep.out / 'series.npz'}, {rep.report_path} and "
+          f"{len(rep.figures)} figures in {rep.out / 'fig'} ({rep.wall_time_s:.1f} s)")
+    return 0
