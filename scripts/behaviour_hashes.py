@@ -25,9 +25,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import quadsmc.tuning
 
 import quadsmc
+import quadsmc.tuning
 
 _VOLATILE = ("wall", "seconds_elapsed", "elapsed", "time_s", "duration_s", "threads", "host",
              "version", "command", "created", "started", "finished", "per_second")

@@ -33,9 +33,11 @@ def check(what: str) -> None:
 site = Path(sysconfig.get_paths()["purelib"]).resolve()
 pkg = Path(quadsmc.__file__).resolve().parent
 assert pkg.parent == site, f"quadsmc imported from {pkg}, not from {site}"
-for data in ("py.typed", "_core.pyi"):
+for data in ("py.typed", "_core.pyi", "rl/hyperparams/ppo.yml", "rl/policies/ppo/model.zip",
+             "perf/peer_drivers/_common.py"):
     assert (pkg / data).is_file(), f"{data} is missing from the wheel"
-check(f"quadsmc {quadsmc.__version__} installed in {site}, py.typed and _core.pyi shipped")
+check(f"quadsmc {quadsmc.__version__} installed in {site}, py.typed, _core.pyi and the "
+      "package data shipped")
 
 # The env, single and vector, every autoreset mode.
 env = gym.make("QuadSMC-v0", scenario="circle", action_mode="rotor_speeds")

@@ -17,9 +17,10 @@ from __future__ import annotations
 import importlib
 import importlib.abc
 import importlib.machinery
+import importlib.util
 import sys
 from types import ModuleType
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import gymnasium
 
@@ -116,9 +117,17 @@ class _MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         spec.loader_state = module.__spec__
         return module
 
+    def get_code(self, fullname: str) -> Any:
+        """The moved module's code, for ``python -m`` with an old name (``runpy``)."""
+        spec = importlib.util.find_spec(MOVED[fullname])
+        assert spec is not None and spec.loader is not None
+        return spec.loader.get_code(spec.name)  # type: ignore[attr-defined]
+
     def exec_module(self, module: ModuleType) -> None:
         # The import system has just set the alias's spec on the module: give it back its own.
-        module.__spec__ = module.__spec__.loader_state
+        alias = module.__spec__
+        if alias is not None and alias.loader_state is not None:
+            module.__spec__ = alias.loader_state
 
 
 def _install_finder() -> None:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-__all__ = ["EXTRAS", "require"]
+__all__ = ["EXTRAS", "require", "require_rl"]
 
 EXTRAS: dict[str, str] = {
     "matplotlib": "render",
@@ -62,3 +62,10 @@ def require(module: str, extra: str, purpose: str = "") -> ModuleType:
             f"{top} is needed{need} but is not installed ({e}); "
             f'install it with: pip install "quadsmc[{extra}]"'
         ) from e
+
+
+def require_rl() -> None:
+    """Raises ``ImportError`` naming the ``rl`` extra when stable-baselines3, torch or PyYAML is
+    missing (what training and the learned policies need)."""
+    for mod in ("stable_baselines3", "torch", "yaml"):
+        require(mod, "rl", "training and learned policies")

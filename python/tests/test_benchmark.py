@@ -100,7 +100,7 @@ def test_train_timesteps_without_train_is_refused(tmp_path):
 
 
 def test_hyperparameter_files_take_rl_zoo_schedules_and_refuse_other_strings():
-    from quadsmc.rl.train import _schedule
+    from quadsmc.rl.zoo import schedule as _schedule
 
     lr = _schedule("learning_rate", "lin_3e-4")
     assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == 0

@@ -5,6 +5,10 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import time
+from typing import Any
+
+import pytest
 
 from quadsmc.cli import main
 
@@ -76,3 +80,49 @@ def test_every_option_has_help_and_the_epilog_shows_examples():
     # The examples are real commands: they parse.
     for e in examples:
         parser.parse_args(e.split()[1:])
+
+
+# Bad arguments: one line, non-zero, before the work -------------------------------------------
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fly", "--seed", "-1"],
+        ["fly", "--duration", "nan"],
+        ["fly", "--physics-hz", "0"],
+        ["tune", "--particles", "-3"],
+        ["tune", "--iterations", "0"],
+        ["bench", "--substeps", "0"],
+        ["bench", "--seconds", "nan"],
+        ["bench", "--num-envs", "1,,2"],
+    ],
+)
+def test_cli_bad_arguments(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code != 0
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and argv[1] in err, err
+
+
+def test_cli_checks_outputs_before_flying(tmp_path: Any, capsys: Any) -> None:
+    a_file = tmp_path / "f"
+    a_file.write_text("x")
+    t = time.perf_counter()
+    for argv in (
+        ["fly", "--duration", "0.1", "--json", str(a_file / "out.json")],
+        ["fly", "--duration", "0.1", "--json", str(tmp_path)],
+        ["reproduce", "--out", str(a_file)],
+        ["tune", "--report", str(a_file / "r.json")],
+    ):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code != 0
+        err = capsys.readouterr().err
+        assert "cannot write" in err and "Traceback" not in err, err
+    assert time.perf_counter() - t < 2.0  # refused before any flight
+
+
+def test_cli_writes_atomically(tmp_path: Any) -> None:
+    out = tmp_path / "sub" / "flight.json"
+    assert main(["fly", "--duration", "0.05", "--json", str(out)]) == 0
+    assert out.exists() and not list(out.parent.glob(".*.tmp"))

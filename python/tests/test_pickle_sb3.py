@@ -125,10 +125,32 @@ def test_ppo_trains_on_the_vector_env():
     assert action.shape == (8, 4)
 
 
-def test_sac_runs_on_the_gym_env():
+def test_sac_learns_on_the_gym_env_and_predicts_actions_in_the_box():
     pytest.importorskip("torch")
+    import torch
     from stable_baselines3 import SAC
 
     env = gym.make("QuadSMC-v0", episode_seconds=1.0)
     model = SAC("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu")
+    before = [p.detach().clone() for p in model.actor.parameters()]
     model.learn(total_timesteps=300)
+    assert model.num_timesteps == 300
+    # The env was stepped: 300 transitions, the vehicle moved, every reward finite.
+    buf = model.replay_buffer
+    assert buf.size() == 300
+    obs = buf.observations[:300, 0]
+    assert np.isfinite(obs).all() and np.isfinite(buf.rewards[:300]).all()
+    assert np.ptp(obs[:, :3], axis=0).max() > 0  # the position error changed
+    # The actor was trained (gradient steps after learning_starts) ...
+    after = list(model.actor.parameters())
+    assert any(not torch.equal(a, b) for a, b in zip(before, after))
+    # ... and its actions are in the env's action box, deterministic ones reproducibly.
+    o, _ = env.reset(seed=1)
+    for deterministic in (True, False):
+        a, _ = model.predict(o, deterministic=deterministic)
+        assert a.shape == (4,) and env.action_space.contains(a.astype(np.float32)), a
+    a1, _ = model.predict(o, deterministic=True)
+    a2, _ = model.predict(o, deterministic=True)
+    assert np.array_equal(a1, a2)
+    step = env.step(a1)
+    assert not np.array_equal(step[0], o)

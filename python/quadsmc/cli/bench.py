@@ -65,7 +65,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     if args.ray:
-        from quadsmc.distributed.executor import bench_ray, print_bench
+        from quadsmc.distributed.bench import bench_ray, print_bench
 
         r = bench_ray(address=args.address, chunk_sizes=args.chunk_sizes,
                       cores_per_node=args.cores_per_node)

@@ -48,6 +48,7 @@ __all__ = [
     "SSMC",
     "ControllerPolicy",
     "config_of",
+    "kind_and_gains",
     "make",
 ]
 
@@ -203,7 +204,9 @@ def make(
     return _BY_NAME[key](env, gains, **config_kwargs)
 
 
-def _kind_and_gains(controller: Union[str, ControllerPolicy]) -> tuple[str, Optional[Any]]:
+def kind_and_gains(controller: Union[str, ControllerPolicy]) -> tuple[str, Optional[Any]]:
+    """The core's controller name and gains of ``controller`` (a name, or a policy of this
+    module: its kind and gains), as :func:`quadsmc.fly` hands them to the runner."""
     if isinstance(controller, ControllerPolicy):
         return controller.kind, controller.gains
     return controller, None

@@ -9,7 +9,7 @@ from typing import Any, Iterable, Mapping, Optional, Union
 import numpy as np
 
 from quadsmc import _args, _core
-from quadsmc.control.controllers import ControllerPolicy, _kind_and_gains
+from quadsmc.control.controllers import ControllerPolicy, kind_and_gains
 
 __all__ = ["CHANNELS", "Flight", "fly", "fly_batch"]
 
@@ -98,7 +98,7 @@ def _flight(d: Mapping[str, Any]) -> Flight:
 def _prepare(scenario: Any, controller: Union[str, ControllerPolicy], kw: dict[str, Any]) -> dict:
     if isinstance(scenario, os.PathLike):
         scenario = os.fspath(scenario)
-    name, gains = _kind_and_gains(controller)
+    name, gains = kind_and_gains(controller)
     if gains is not None and kw.get("gains") is None:
         kw["gains"] = gains
     return {"scenario": scenario, "controller": name, **kw}

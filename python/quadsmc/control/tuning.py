@@ -8,16 +8,11 @@ paper comparison is :mod:`quadsmc.paper.report`.)
 
 from __future__ import annotations
 
-import threading
-import time
-from typing import Any, Callable, Optional, Sequence, TypeVar
+from typing import Any, Callable, Optional, Sequence
 
 from quadsmc import _args, _core
 
 __all__ = ["tune"]
-
-T = TypeVar("T")
-
 
 def tune(
     controller: str = "msmc",
@@ -149,27 +144,3 @@ def tune(
     finally:
         if bar is not None:
             bar.close()
-
-
-def _with_spinner(fn: Callable[[], T], desc: str) -> T:
-    """Runs `fn` (which releases the GIL) in a thread while a tqdm bar shows the elapsed time."""
-    from tqdm import tqdm
-
-    out: dict[str, Any] = {}
-
-    def work() -> None:
-        try:
-            out["value"] = fn()
-        except BaseException as e:  # re-raised below, on the calling thread
-            out["error"] = e
-
-    t = threading.Thread(target=work, daemon=True)
-    with tqdm(desc=desc, bar_format="{desc}: {elapsed}") as bar:
-        t.start()
-        while t.is_alive():
-            t.join(0.2)
-            bar.refresh()
-            time.sleep(0)
-    if "error" in out:
-        raise out["error"]
-    return out["value"]

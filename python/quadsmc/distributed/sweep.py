@@ -42,8 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Optional, Sequence
 
-from quadsmc import _core
-from quadsmc.files import write_text
+from quadsmc import _core, files
 
 __all__ = ["Job", "Spec", "SweepResult", "gather", "load_spec", "run_job", "sweep"]
 
@@ -268,7 +267,7 @@ def gather(out: str | Path, jobs: Sequence[Job]) -> dict[str, Path]:
         results = _merge(records)
         d = out / group
         d.mkdir(parents=True, exist_ok=True)
-        write_text(d / "results.json", json.dumps(results, indent=1))
+        files.write_text(d / "results.json", json.dumps(results, indent=1))
         write_report(results, d / "report.md")
         dirs[group] = d
     return dirs
@@ -324,7 +323,7 @@ def sweep(
                 except Exception as e:  # the job's own error, or its retries spent
                     failed[job.id] = _reason(e)
                 else:
-                    write_text(out / "jobs" / f"{job.id}.json", json.dumps(record, indent=1))
+                    files.write_text(out / "jobs" / f"{job.id}.json", json.dumps(record, indent=1))
                     done.append(job.id)
                 if bar is not None:
                     bar.update(1)
@@ -360,7 +359,7 @@ def _write_summary(r: SweepResult) -> None:
                   else "done" if j.id in r.done else "missing")
         rows.append({"id": j.id, "status": status, "group": j.group, "job": j.config(),
                      **({"error": r.failed[j.id]} if j.id in r.failed else {})})
-    write_text(r.out / "sweep.json", json.dumps(
+    files.write_text(r.out / "sweep.json", json.dumps(
         {"jobs": rows, "wall_time_s": r.wall_time_s,
          "groups": {g: str(p.relative_to(r.out)) for g, p in r.groups.items()}}, indent=1))
     md = [f"# Sweep\n\n{len(r.jobs)} jobs: {len(r.done)} run, {len(r.skipped)} already done, "
@@ -369,4 +368,4 @@ def _write_summary(r: SweepResult) -> None:
     if r.failed:
         md.append("\n## Failed\n\n")
         md += [f"- `{i}`: {e}\n" for i, e in r.failed.items()]
-    write_text(r.out / "sweep.md", "".join(md))
+    files.write_text(r.out / "sweep.md", "".join(md))

@@ -42,15 +42,25 @@ from __future__ import annotations
 
 import json
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence
+from typing import Any, Callable, Mapping, Optional, Sequence, TypeVar
 
 import numpy as np
 
-from quadsmc import _core
+from quadsmc import _core, files, tables
 from quadsmc._optional import require
+from quadsmc.paper.figures import (
+    CHANNELS,
+    CONTROLLERS,
+    LABELS,
+    SMC,
+    SYMBOLS,
+    TITLES,
+    write_figures,
+)
 
 __all__ = [
     "CHANNELS",
@@ -64,37 +74,9 @@ __all__ = [
     "write_report",
 ]
 
-CHANNELS = ["phi", "theta", "psi", "x", "y", "z"]
-CONTROLLERS = ["smc", "s-smc", "ssf-smc", "msmc", "pid", "se3"]
-SMC = CONTROLLERS[:4]
-LABELS = {"smc": "SMC", "s-smc": "S-SMC", "ssf-smc": "SSF-SMC", "msmc": "MSMC", "pid": "PID",
-          "se3": "SE(3)"}
-COLORS = {"smc": "tab:blue", "s-smc": "tab:orange", "ssf-smc": "tab:green", "msmc": "tab:red",
-          "pid": "tab:purple", "se3": "tab:brown"}
-SYMBOLS = {"phi": "φ", "theta": "θ", "psi": "ψ", "x": "x", "y": "y", "z": "z"}
-UNITS = {"phi": "rad", "theta": "rad", "psi": "rad", "x": "m", "y": "m", "z": "m"}
-TITLES = {
-    "hover": "Scenario 1: hover (steps to ψ = 5 rad, x = 1, y = 2, z = 2 m)",
-    "circle": "Scenario 2: circle",
-    "circle_disturbed": "Scenario 2: circle with d(t) = sin 0.5t",
-    "input_variation": "Scenario 3: input variation (double amplitude), disturbed",
-    "half_input": "Scenario 4: half input, disturbed",
-    "noise": "Scenario 5: measurement noise, disturbed",
-    "param_plus": "Scenario 6: every parameter ×2, disturbed",
-    "param_minus": "Scenario 6: every parameter ×0.5, disturbed",
-}
-
-
-def fmt(x: Any) -> str:
-    """A number as the report prints it (4 significant digits; the tests parse it back)."""
-    if x is None:
-        return "–"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    v = float(x)
-    if not math.isfinite(v):
-        return str(v)
-    return f"{v:.4g}"
+fmt = tables.measured
+"""A number as the report prints it (4 significant digits; the tests parse it back):
+:func:`quadsmc.tables.measured`."""
 
 
 @dataclass
@@ -158,16 +140,14 @@ def reproduce(
         )
 
     if progress:
-        from quadsmc.control.tuning import _with_spinner
-
         results, series, summary = _with_spinner(fly, "flying the paper's scenarios")
     else:
         results, series, summary = fly()
-    (out / "results.json").write_text(json.dumps(results, indent=1))
+    files.write_json(out / "results.json", results, indent=1)
     arrays: dict[str, Any] = {
         f"{s['scenario']}/{s['controller']}/{k}": np.asarray(v)
         for s in series for k, v in s.items() if k not in ("scenario", "controller", "dt")}
-    np.savez_compressed(out / "series.npz", **arrays)
+    files.savez(out / "series.npz", compressed=True, **arrays)
     figures = write_figures(results, series, out / "fig", progress=progress)
     write_report(results, out / "report.md", figures)
     rep = Reproduction(out, results, series, summary, figures)
@@ -175,206 +155,34 @@ def reproduce(
     return rep
 
 
-# --- figures -------------------------------------------------------------------------------
-def _figure(w: float, h: float) -> Any:
-    from quadsmc.gym.render import agg_figure
-
-    return agg_figure(w, h, dpi=90, layout="constrained")
+T = TypeVar("T")
 
 
-def _by_scenario(series: Iterable[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
-    out: dict[str, list[dict[str, Any]]] = {}
-    for s in series:
-        out.setdefault(s["scenario"], []).append(s)
-    return out
+def _with_spinner(fn: Callable[[], T], desc: str) -> T:
+    """Runs `fn` (which releases the GIL) in a thread while a tqdm bar shows the elapsed time."""
+    from tqdm import tqdm
 
+    out: dict[str, Any] = {}
 
-def _tracking(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
-    fig = _figure(12, 7.5)
-    axes = fig.subplots(3, 2, sharex=True).T.ravel()
-    for i, (ax, ch) in enumerate(zip(axes, CHANNELS)):
-        for s in flights:
-            c = s["controller"]
-            ax.plot(s["t"], s["outputs"][:, i], color=COLORS.get(c), lw=1.1, label=LABELS.get(c, c))
-        ref = flights[0]["targets"][:, i]
-        if i >= 2:  # ψ and the position: one reference for all
-            ax.plot(flights[0]["t"], ref, "k--", lw=1.0, label="reference")
-        ax.set_ylabel(f"{SYMBOLS[ch]} [{UNITS[ch]}]")
-        ax.grid(alpha=0.3)
-    axes[2].set_xlabel("t [s]")
-    axes[5].set_xlabel("t [s]")
-    axes[3].legend(fontsize=8, ncol=2)
-    fig.suptitle(f"{TITLES.get(scenario, scenario)}: tracking (φ, θ: attitude flown)")
+    def work() -> None:
+        try:
+            out["value"] = fn()
+        except BaseException as e:  # re-raised below, on the calling thread
+            out["error"] = e
 
-    fig.savefig(path)
-
-
-def _controls(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
-    fig = _figure(12, 8)
-    axes = fig.subplots(4, 2, gridspec_kw={"width_ratios": [3, 1.3]})
-    names = ["U1 [N]", "U2 [N]", "U3 [N]", "U4 [N·m]"]
-    for j in range(4):
-        full, zoom = axes[j]
-        for s in flights:
-            c = s["controller"]
-            full.plot(s["t"], s["wrench"][:, j], color=COLORS.get(c), lw=0.9,
-                      label=LABELS.get(c, c))
-            if len(s["zoom_t"]):
-                zoom.plot(s["zoom_t"], s["zoom_wrench"][:, j], color=COLORS.get(c), lw=0.8)
-        # The first instants' commands are hundreds of times the steady ones: clip to the
-        # steady range so the flight is visible (the zoom shows the raw physics-rate signal).
-        steady = np.concatenate([s["wrench"][s["t"] >= 1.0, j] for s in flights]) \
-            if flights else np.zeros(1)
-        if steady.size:
-            lo, hi = np.percentile(steady, [0.5, 99.5])
-            pad = 0.2 * (hi - lo) + 1e-6
-            full.set_ylim(lo - pad, hi + pad)
-        full.set_ylabel(names[j])
-        full.grid(alpha=0.3)
-        zoom.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=8, ncol=3)
-    axes[0][1].set_title("zoom, 1 kHz", fontsize=9)
-    axes[3][0].set_xlabel("t [s] (means over 10 ms)")
-    axes[3][1].set_xlabel("t [s]")
-    fig.suptitle(f"{TITLES.get(scenario, scenario)}: control signals")
-
-    fig.savefig(path)
-
-
-def _path3d(scenario: str, flights: list[dict[str, Any]], path: Path) -> None:
-    fig = _figure(7.5, 6.5)
-    ax = fig.add_subplot(1, 1, 1, projection="3d")
-    ref = flights[0]["targets"]
-    ax.plot(ref[:, 3], ref[:, 4], ref[:, 5], "k--", lw=1.2, label="reference")
-    for s in flights:
-        c = s["controller"]
-        o = s["outputs"]
-        ax.plot(o[:, 3], o[:, 4], o[:, 5], color=COLORS.get(c), lw=1.0, label=LABELS.get(c, c))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
-    ax.legend(fontsize=8)
-    ax.set_title(f"{TITLES.get(scenario, scenario)}: 3D path", fontsize=10)
-
-    fig.savefig(path)
-
-
-def _cf_bars(results: dict[str, Any], path: Path) -> bool:
-    main = results["scenarios"]
-    paper = results.get("paper", {})
-    panels = [("hover", "cf1", "CF1, hover"), ("circle_disturbed", "cf2", "CF2, disturbed circle")]
-    panels = [p for p in panels if p[0] in main]
-    if not panels:
-        return False
-    fig = _figure(11, 4.2)
-    axes = fig.subplots(1, len(panels), squeeze=False)[0]
-    for ax, (scen, cf, title) in zip(axes, panels):
-        keys = list(main[scen])
-        xs = np.arange(len(keys))
-        ours = [main[scen][k][cf] for k in keys]
-        theirs = [paper.get(k, {}).get(cf, np.nan) for k in keys]
-        ax.bar(xs - 0.2, ours, 0.4, label="ours", color=[COLORS.get(k) for k in keys])
-        ax.bar(xs + 0.2, theirs, 0.4, label="paper (Table 3)", color="lightgray",
-               edgecolor="k", hatch="//")
-        ax.set_xticks(xs, [LABELS.get(k, k) for k in keys])
-        ax.set_yscale("log")
-        ax.set_title(title)
-        ax.grid(alpha=0.3, axis="y")
-        ax.legend(fontsize=8)
-
-    fig.savefig(path)
-    return True
-
-
-def _cf2_all(results: dict[str, Any], path: Path) -> bool:
-    main = results["scenarios"]
-    scen = [s for s in main if s != "hover"]
-    if not scen:
-        return False
-    keys = list(next(iter(main.values())))
-    fig = _figure(12, 4.2)
-    ax = fig.subplots()
-    w = 0.8 / max(len(keys), 1)
-    for i, k in enumerate(keys):
-        ax.bar(np.arange(len(scen)) + (i - (len(keys) - 1) / 2) * w,
-               [main[s][k]["cf2"] if k in main[s] else np.nan for s in scen], w,
-               label=LABELS.get(k, k), color=COLORS.get(k))
-    ax.set_xticks(np.arange(len(scen)), scen)
-    ax.set_yscale("log")
-    ax.set_ylabel("CF2 = Σ MSE")
-    ax.set_title(f"CF2 in every trajectory scenario (main section: {results['meta']['main']})")
-    ax.grid(alpha=0.3, axis="y")
-    ax.legend(fontsize=8, ncol=6)
-
-    fig.savefig(path)
-    return True
-
-
-_DRAW: dict[str, Callable[[str, list[dict[str, Any]], Path], None]] = {
-    "tracking": _tracking, "controls": _controls, "path3d": _path3d}
-
-
-def _draw(task: tuple[str, str, list[dict[str, Any]], Path]) -> Path:
-    kind, scen, flights, path = task
-    _DRAW[kind](scen, flights, path)
-    return path
-
-
-def write_figures(
-    results: dict[str, Any],
-    series: list[dict[str, Any]],
-    directory: Path,
-    *,
-    progress: bool = False,
-) -> list[Path]:
-    """Draws the figures into ``directory``: per scenario ``tracking_S.png``, ``controls_S.png``,
-    ``path3d_S.png``; ``cf_table3.png`` and ``cf2_scenarios.png``. Returns their paths.
-
-    The per-scenario figures are drawn by a pool of processes (one per core, at most 4): they
-    are independent and matplotlib is single-threaded."""
-    import os
-    from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
-
-    directory.mkdir(parents=True, exist_ok=True)
-    tasks = [(kind, scen, flights, directory / f"{kind}_{scen}.png")
-             for scen, flights in _by_scenario(series).items()
-             for kind in ("tracking", "controls", "path3d")]
-    done = []
-    for name, draw in (("cf_table3.png", _cf_bars), ("cf2_scenarios.png", _cf2_all)):
-        if draw(results, directory / name):
-            done.append(directory / name)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(tasks), desc="figures", unit="png")
-    workers = min(4, os.cpu_count() or 1, len(tasks))
-    if workers > 1:
-        # `spawn`: the parent holds the Rust core's thread pool, which a fork would copy half-way.
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            for p in pool.map(_draw, tasks):
-                done.append(p)
-                if bar is not None:
-                    bar.update()
-    else:
-        for t in tasks:
-            done.append(_draw(t))
-            if bar is not None:
-                bar.update()
-    if bar is not None:
-        bar.close()
-    return done
+    t = threading.Thread(target=work, daemon=True)
+    with tqdm(desc=desc, bar_format="{desc}: {elapsed}") as bar:
+        t.start()
+        while t.is_alive():
+            t.join(0.2)
+            bar.refresh()
+            time.sleep(0)
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
 
 
 # --- report --------------------------------------------------------------------------------
-def _md_table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(c if isinstance(c, str) else fmt(c) for c in r) + " |"
-              for r in rows]
-    return "\n".join(lines) + "\n"
-
-
 def _ratio(a: Optional[float], b: Optional[float]) -> Optional[float]:
     if a is None or b is None or b == 0:
         return None
@@ -436,7 +244,7 @@ def _table3(results: dict[str, Any]) -> str:
                 ours = main[scen][k]
                 rows.append([LABELS[k], "ours", *[ours[metric][c] for c in CHANNELS], ours[cf]])
         if rows:
-            out.append(f"**{title}**\n\n" + _md_table(
+            out.append(f"**{title}**\n\n" + tables.markdown_table(
                 ["controller", "", *[SYMBOLS[c] for c in CHANNELS], cf.upper()], rows))
     return "\n".join(out)
 
@@ -477,7 +285,8 @@ def _rankings(results: dict[str, Any]) -> str:
                              main[scen][k][cf]),
                              _pi(paper["msmc"][cf], paper[k][cf]) if k in paper else None])
             out.append(f"\nPI = (1 − {cf.upper()}_MSMC / {cf.upper()}_other)·100 % (eq 58), "
-                       f"{scen}:\n\n" + _md_table(["", "PI ours [%]", "PI paper [%]"], rows))
+                       f"{scen}:\n\n"
+                       + tables.markdown_table(["", "PI ours [%]", "PI paper [%]"], rows))
     return "\n".join(out) + "\n"
 
 
@@ -486,7 +295,7 @@ def _chattering(results: dict[str, Any]) -> str:
     keys = list(next(iter(main.values())))
     rows = [[s, *[main[s][k]["chattering"] if k in main[s] else None for k in keys]]
             for s in main]
-    return _md_table(["scenario", *[LABELS.get(k, k) for k in keys]], rows)
+    return tables.markdown_table(["scenario", *[LABELS.get(k, k) for k in keys]], rows)
 
 
 def _scenario_table(table: Mapping[str, Mapping[str, Any]]) -> str:
@@ -495,7 +304,7 @@ def _scenario_table(table: Mapping[str, Mapping[str, Any]]) -> str:
         for k, r in flights.items():
             rows.append([s, LABELS.get(k, k), r["cf1"], r["cf2"], r["chattering"],
                          math.degrees(r["max_tilt"]), _stop_text(r)])
-    return _md_table(["scenario", "controller", "CF1", "CF2", "chattering [rad/s]",
+    return tables.markdown_table(["scenario", "controller", "CF1", "CF2", "chattering [rad/s]",
                       "max tilt [°]", "flown"], rows)
 
 
@@ -513,7 +322,7 @@ def render_convergence(conv: Mapping[str, Any]) -> str:
     text = (f"## Convergence in the time step\n\n{conv.get('scenario', '?')} with the controller "
             f"at {fmt(conv.get('control_hz'))} Hz, the plant at several physics rates: a number "
             "that moves with the rate is not a property of the controller.\n\n")
-    return text + _md_table(["controller", "backend", "physics [Hz]", "CF1",
+    return text + tables.markdown_table(["controller", "backend", "physics [Hz]", "CF1",
                              *[f"ISE {SYMBOLS[c]}" for c in CHANNELS], "completed"], rows)
 
 
@@ -615,7 +424,7 @@ def _why_literal(results: dict[str, Any]) -> str:
            f"φd, θd) completes **{done} of {n}** flights on the rigid body."]
     stopped = [(s, k, r) for s, c in lit.items() for k, r in c.items() if not r["completed"]]
     if stopped:
-        out.append(" The stopped ones:\n\n" + _md_table(
+        out.append(" The stopped ones:\n\n" + tables.markdown_table(
             ["scenario", "controller", "flown", "max tilt [°]"],
             [[s, LABELS.get(k, k), _stop_text(r), math.degrees(r["max_tilt"])]
              for s, k, r in stopped]))
@@ -625,7 +434,7 @@ def _why_literal(results: dict[str, Any]) -> str:
                     for s, c in ns.items() for k, r in c.items()]
             nd, nn, _ = _completion(ns)
             out.append(f"\nFlown again without the tilt and error stops (`literal_no_stop`), "
-                       f"{nd} of {nn} reach 20 s:\n\n" + _md_table(
+                       f"{nd} of {nn} reach 20 s:\n\n" + tables.markdown_table(
                            ["scenario", "controller", "flown", "max tilt [°]", "CF2"], rows))
     simp = var.get("simplified", {}).get("scenarios")
     if simp:
@@ -641,7 +450,7 @@ def _why_literal(results: dict[str, Any]) -> str:
         out.append(
             f"\nThe same cascade on the paper's simplified model (`simplified`) completes "
             f"**{sd} of {sn}** flights, the largest tilt reached {math.degrees(stilt):.0f}°. "
-            "Both plants side by side:\n\n" + _md_table(
+            "Both plants side by side:\n\n" + tables.markdown_table(
                 ["scenario", "controller", "simplified", "max tilt [°]", "rigid body",
                  "max tilt [°]"], rows))
         sim_stopped = [simp[s][k] for s, k, _ in stopped if k in simp.get(s, {})]
@@ -737,12 +546,12 @@ def write_report(results: dict[str, Any], path: Path, figures: Sequence[Path] = 
                 rows.append([LABELS.get(k, k), f"{name} tuned", *g[name]])
                 if t2:
                     rows.append(["", f"{name} Table 2", *t2[name]])
-        o.append("\n## Tuned gains beside Table 2\n\n" + _md_table(
+        o.append("\n## Tuned gains beside Table 2\n\n" + tables.markdown_table(
             ["controller", "", *[SYMBOLS[c] for c in CHANNELS]], rows))
     if results.get("convergence"):
         o.append("\n" + render_convergence(results["convergence"]))
     o.append(_benchmark_link(base))
-    path.write_text("".join(o))
+    files.write_text(path, "".join(o))
 
 
 def _benchmark_link(base: Path) -> str:
@@ -764,5 +573,5 @@ def _benchmark_link(base: Path) -> str:
             "([benchmark.md](benchmark/benchmark.md), schema in docs/BENCHMARK.md): the same "
             "vehicle and rotors, the same seeded tasks and metrics (φ, θ against level there, so "
             "its CF1 is not Table 3's).\n\n"
-            + _md_table(["contender", "action mode", "rate", "paper: crash rate",
+            + tables.markdown_table(["contender", "action mode", "rate", "paper: crash rate",
                          "hover final e_p (m)", "random: success"], rows))

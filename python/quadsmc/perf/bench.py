@@ -11,7 +11,7 @@ from typing import Any, Callable, Iterable, Optional
 import gymnasium as gym
 import numpy as np
 
-from quadsmc import _core
+from quadsmc import _core, tables
 from quadsmc.gym.env import make_config
 
 __all__ = ["BenchRow", "format_table", "run_bench"]
@@ -162,6 +162,6 @@ def format_table(rows: Iterable[BenchRow]) -> str:
             threads = "1"
         lines.append(
             f"| {r.layer} | {r.backend} | {r.substeps} | {r.num_envs} | {threads} | "
-            f"{r.env_steps_per_s:,.0f} | {r.physics_steps_per_s:,.0f} |"
+            f"{tables.count(r.env_steps_per_s)} | {tables.count(r.physics_steps_per_s)} |"
         )
     return "\n".join(lines)

@@ -2,7 +2,7 @@
 
 The peers are RotorPy 3.0.0 and PyFlyt 0.29.0 from PyPI, each in its own virtual environment
 under one cache directory (``.venv-peers/rotorpy``, ``.venv-peers/pyflyt`` by default), made on
-first use. Each peer is measured by a small driver (``quadsmc/peer_drivers``) running as a
+first use. Each peer is measured by a small driver (``quadsmc/perf/peer_drivers``) running as a
 subprocess in its venv and answering in JSON; quadsmc is measured in this process with the same
 timing loops and the same pre-drawn random actions. Every repeat visits every measurement and,
 within it, every contender (in a rotating order), so machine drift hits all alike; the figure
@@ -34,6 +34,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Optional, Sequence
 
 import numpy as np
+
+from quadsmc import files
+from quadsmc.tables import rate
 
 __all__ = [
     "PEERS",
@@ -135,8 +138,8 @@ class PeerStatus:
 
 def _du_mib(path: Path) -> float:
     total = 0
-    for root, _, files in os.walk(path):
-        for f in files:
+    for root, _, names in os.walk(path):
+        for f in names:
             p = os.path.join(root, f)
             if not os.path.islink(p):
                 total += os.lstat(p).st_size
@@ -489,18 +492,6 @@ def _ratio(ours: Optional[float], theirs: Optional[float], higher: bool) -> Opti
     return ours / theirs if higher else theirs / ours
 
 
-def _fmt(v: Optional[float]) -> str:
-    if v is None:
-        return "–"
-    if v >= 1e6:
-        return f"{v / 1e6:.2f} M"
-    if v >= 1e4:
-        return f"{v / 1e3:.1f} k"
-    if v >= 100:
-        return f"{v:,.0f}"
-    return f"{v:.3g}"
-
-
 _LABELS = {
     "single": "single env, random actions",
     "closed_loop": "closed loop, circle, no RL",
@@ -540,8 +531,8 @@ def format_table(report: dict[str, Any]) -> str:
                     t = theirs.get(p)
                     tv = None if t is None else t["metrics"].get(key)
                     r = _ratio(ov, tv, higher)
-                    cells.append(f"{_fmt(tv)} | {'–' if r is None else f'{r:.1f}×'}")
-                lines.append(f"| {label} ({name}) | {unit} | {_fmt(ov)} | " + " | ".join(cells)
+                    cells.append(f"{rate(tv)} | {'–' if r is None else f'{r:.1f}×'}")
+                lines.append(f"| {label} ({name}) | {unit} | {rate(ov)} | " + " | ".join(cells)
                              + " |")
     return "\n".join(lines)
 
@@ -583,6 +574,6 @@ def write_outputs(report: dict[str, Any], out: Path) -> list[Path]:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     j, m = out / "peers.json", out / "peers.md"
-    j.write_text(json.dumps(report, indent=2))
-    m.write_text(format_markdown(report))
+    files.write_json(j, report, indent=2)
+    files.write_text(m, format_markdown(report))
     return [j, m]

@@ -12,6 +12,8 @@ import sys
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
+from quadsmc import files
+
 
 def load(path: Path) -> list[dict[str, Any]]:
     """The rows of a ``vec_scaling`` run (lines that are not JSON objects are skipped)."""
@@ -78,9 +80,7 @@ def plot(rows: Sequence[dict[str, Any]], out: Path, title: Optional[str] = None)
     mem.grid(True, which="both", alpha=0.3)
     mem.set_title("memory")
     fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
+    out = files.save_figure(fig, out, dpi=120)
     plt.close(fig)
     return out
 

@@ -22,14 +22,21 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from quadsmc import _core
-from quadsmc._optional import require
+from quadsmc import _core, files
+from quadsmc._optional import require, require_rl
 from quadsmc.gym.env import make_config
-from quadsmc.rl.memory import ErrorIntegral, memory_from_record
+from quadsmc.rl.policy import (
+    SUCCESS_RADIUS,
+    LearnedPolicy,
+    env_kwargs,
+    measure,
+    rollout,
+)
+from quadsmc.tables import metric
 
 __all__ = [
     "SCENARIOS",
@@ -42,9 +49,6 @@ __all__ = [
 ]
 
 SCENARIOS: list[str] = list(_core.SCENARIOS)
-SUCCESS_RADIUS = 0.05
-"""A task succeeds when flown to the end without a crash and the final position error is below
-this, m."""
 CHANNELS: list[str] = list(_core.CHANNELS)
 
 # Episode termination, the same for both paths (the env's defaults): tilt past 90°, ground
@@ -54,196 +58,10 @@ _MAX_IMPACT = 3.0
 
 
 def shipped_policy_dir(name: str) -> Path:
-    """The directory of a policy shipped with the package (``quadsmc/policies/<name>``)."""
+    """The directory of a policy shipped with the package (``quadsmc/rl/policies/<name>``)."""
     from importlib import resources
 
     return Path(str(resources.files("quadsmc.rl").joinpath(f"policies/{name}")))
-
-
-class LearnedPolicy:
-    """A trained SB3 policy as a deterministic function ``obs (24,) → action (4,)``, with the
-    observation normaliser it was trained with, its memory if it was trained with one
-    (:class:`quadsmc.rl.memory.ErrorIntegral`: the integral of the position error, restarted by
-    :meth:`reset`), and its env's action mode and rate."""
-
-    def __init__(
-        self,
-        model: Any,
-        mean: Optional[np.ndarray] = None,
-        var: Optional[np.ndarray] = None,
-        clip_obs: float = 10.0,
-        epsilon: float = 1e-8,
-        action_mode: str = "rotor_speeds",
-        control_hz: float = 100.0,
-        name: str = "policy",
-        memory: Optional[ErrorIntegral] = None,
-    ) -> None:
-        torch = require("torch", "rl", "learned policies")
-
-        self.model = model
-        self.torch = torch
-        self.mean = None if mean is None else np.asarray(mean, dtype=np.float64)
-        self.std = None if var is None else np.sqrt(np.asarray(var, dtype=np.float64) + epsilon)
-        self.clip_obs = clip_obs
-        self.action_mode = action_mode
-        self.control_hz = control_hz
-        self.name = name
-        self.memory = memory
-        self._fresh = True
-
-    @classmethod
-    def from_model(
-        cls,
-        model: Any,
-        norm: Any = None,
-        action_mode: str = "rotor_speeds",
-        name: str = "policy",
-        memory: Optional[ErrorIntegral] = None,
-    ) -> LearnedPolicy:
-        """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training.
-        A ``VecNormalize`` that scales only the reward (``norm_obs=False``) leaves the
-        observation as it is. ``memory``: a single-env copy of the training memory."""
-        if norm is None or not norm.norm_obs:
-            return cls(model, action_mode=action_mode, name=name, memory=memory)
-        rms: Any = norm.obs_rms
-        return cls(
-            model,
-            rms.mean.copy(),
-            rms.var.copy(),
-            norm.clip_obs,
-            norm.epsilon,
-            action_mode=action_mode,
-            name=name,
-            memory=memory,
-        )
-
-    @classmethod
-    def load(cls, directory: Union[str, Path], name: Optional[str] = None) -> LearnedPolicy:
-        """From a ``quadsmc train`` output directory (``model.zip``, ``normalize.json``,
-        ``training.json``)."""
-        from quadsmc.rl.train import require_rl
-
-        require_rl()
-        sb3 = require("stable_baselines3", "rl", "learned policies")
-        PPO, SAC = sb3.PPO, sb3.SAC
-
-        d = Path(directory)
-        record = json.loads((d / "training.json").read_text())
-        algo: Any = {"ppo": PPO, "sac": SAC}[record["algo"]]
-        model = algo.load(d / "model.zip", device="cpu")
-        norm_path = d / "normalize.json"
-        kw: dict[str, Any] = {}
-        if norm_path.exists():
-            n = json.loads(norm_path.read_text())
-            kw = {"mean": n["mean"], "var": n["var"], "clip_obs": n["clip_obs"],
-                  "epsilon": n["epsilon"]}
-        return cls(
-            model,
-            action_mode=record.get("action_mode", "rotor_speeds"),
-            control_hz=record.get("control_hz", 100.0),
-            name=name or d.name,
-            memory=memory_from_record(record),
-            **kw,
-        )
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        o = np.asarray(obs, dtype=np.float64)
-        if self.memory is not None:
-            row = o.reshape(1, -1)
-            fresh, self._fresh = self._fresh, False
-            o = (self.memory.start(row) if fresh else self.memory.step(row, np.zeros(1)))[0]
-        if self.mean is not None and self.std is not None:
-            o = np.clip((o - self.mean) / self.std, -self.clip_obs, self.clip_obs)
-        with self.torch.no_grad():
-            t = self.torch.as_tensor(o, dtype=self.torch.float32).reshape(1, -1)
-            a = self.model.policy._predict(t, deterministic=True).numpy().reshape(-1)
-        return np.clip(a, -1.0, 1.0).astype(np.float32)
-
-    def reset(self) -> None:
-        """A new episode: the memory (if any) restarts at the next observation."""
-        self._fresh = True
-
-
-def _env_kwargs(task: Mapping[str, Any], mode: str, control_hz: float, ground: bool) -> dict:
-    kw = dict(task)
-    kw.update(action_mode=mode, control_hz=control_hz, ground=ground)
-    return kw
-
-
-def rollout(
-    policy: Callable[[np.ndarray], np.ndarray],
-    task: Mapping[str, Any],
-    *,
-    seed: int = 0,
-    action_mode: Optional[str] = None,
-    control_hz: Optional[float] = None,
-    ground: bool = True,
-    metrics: str = "full",
-) -> dict[str, Any]:
-    """Flies ``policy`` (a callable ``obs → action``; ``reset()`` called if it has one) through
-    one episode of the env built from ``task`` (env arguments: ``scenario``, ``task``, ...) and
-    returns its row: metrics from the physics-rate record, crash, end reason, final error."""
-    mode = str(action_mode or getattr(policy, "action_mode", "rotor_speeds"))
-    hz = float(control_hz if control_hz is not None else getattr(policy, "control_hz", 100.0))
-    config = make_config(**_env_kwargs(task, mode, hz, ground))
-    env = _core.Env(config)
-    env.set_recording(True)
-    obs, _ = env.reset(seed)
-    reset = getattr(policy, "reset", None)
-    if callable(reset):
-        reset()
-    terminated = truncated = False
-    info: dict[str, Any] = {}
-    t0 = time.perf_counter()
-    while not (terminated or truncated):
-        action = np.asarray(policy(obs), dtype=np.float32)
-        if not np.all(np.isfinite(action)):
-            info = {"end_reason": "non_finite_action", "time": info.get("time", 0.0)}
-            terminated = True
-            break
-        obs, _, terminated, truncated, info = env.step(action)
-    rec = env.recording()
-    assert rec is not None
-    return _row(
-        rec["errors"], rec["wrench"], rec["rotor_speeds"], rec["dt"],
-        duration=config.episode_seconds,
-        crashed=bool(terminated),
-        end_reason=str(info.get("end_reason", "time_limit")),
-        metrics=metrics,
-        seconds=time.perf_counter() - t0,
-    )
-
-
-def _row(
-    errors: np.ndarray,
-    wrench: np.ndarray,
-    rotor_speeds: np.ndarray,
-    dt: float,
-    *,
-    duration: float,
-    crashed: bool,
-    end_reason: str,
-    metrics: str,
-    seconds: float,
-) -> dict[str, Any]:
-    n = errors.shape[0]
-    row: dict[str, Any] = {
-        "crashed": crashed,
-        "end_reason": end_reason,
-        "time_flown": n * dt,
-        "duration": duration,
-        "wall_seconds": seconds,
-    }
-    finite = n > 0 and bool(np.all(np.isfinite(errors)))
-    if n == 0 or not finite:
-        row.update(final_position_error=None, metrics=None, success=False)
-        return row
-    m = _core.metrics_of(errors, wrench, rotor_speeds, dt, metrics=metrics)
-    final = float(np.linalg.norm(errors[-1, 3:6]))
-    row["final_position_error"] = final
-    row["success"] = (not crashed) and final < SUCCESS_RADIUS
-    row["metrics"] = m
-    return row
 
 
 _RUNNER_STOP = {
@@ -262,7 +80,7 @@ def _runner_row(f: Any, metrics: str, seconds: float) -> dict[str, Any]:
     errors = errors[:n]
     errors[:, 0:2] = f.samples["euler"][:n, 0:2]
     stop = f.stop or {}
-    return _row(
+    return measure(
         errors, np.ascontiguousarray(f.wrench[:n]), np.ascontiguousarray(f.rotor_speeds[:n]),
         f.dt, duration=f.duration, crashed=not f.completed,
         end_reason="time_limit" if f.completed else str(stop.get("reason", stop)),
@@ -425,7 +243,7 @@ def _fly_env(c: Contender, task: Mapping[str, Any], ground: bool, metrics: str,
     else:
         from quadsmc.control.controllers import make
 
-        config = make_config(**_env_kwargs(env_kw, c.action_mode, c.control_hz, ground))
+        config = make_config(**env_kwargs(env_kw, c.action_mode, c.control_hz, ground))
         policy = make(c.controller or "", config, gains=c.gains)
     return rollout(policy, env_kw, seed=seed, action_mode=c.action_mode,
                    control_hz=c.control_hz, ground=ground, metrics=metrics)
@@ -486,7 +304,7 @@ def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 SHIPPED = ("ppo", "ppo_rotors", "ppo_attitude")
-"""Policies shipped under ``quadsmc/policies/`` (those present are benchmarked by default)."""
+"""Policies shipped under ``quadsmc/rl/policies/`` (those present are benchmarked by default)."""
 
 
 def run(
@@ -507,8 +325,6 @@ def run(
     docs/BENCHMARK.md), ``benchmark.md`` and plots into ``out``. ``policies`` are
     ``(name, directory)`` pairs (default: the shipped ones); ``rotor_gains`` the SMC gains preset
     flown on the rotors (default ``"rotors"`` when it exists, else ``"paper"``)."""
-    from quadsmc.rl.train import require_rl
-
     t0 = time.perf_counter()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -536,8 +352,8 @@ def run(
         if verbose:
             s = entry["summary"]
             print(f"  {c.name:<24} paper: crash {s['paper']['crash_rate']:.2f}, hover final "
-                  f"{_f(s['hover_final_position_error'], 3)} m; random: success "
-                  f"{_f(s['random']['success_rate'], 2)}  ({entry['wall_seconds']:.1f} s)",
+                  f"{metric(s['hover_final_position_error'], 3)} m; random: success "
+                  f"{metric(s['random']['success_rate'], 2)}  ({entry['wall_seconds']:.1f} s)",
                   flush=True)
     doc = {
         "schema": "quadsmc-benchmark/1",
@@ -551,29 +367,11 @@ def run(
         "contenders": results,
         "wall_seconds": time.perf_counter() - t0,
     }
-    (out / "benchmark.json").write_text(json.dumps(doc, indent=1, default=_json_safe))
-    (out / "benchmark.md").write_text(markdown(doc))
+    files.write_json(out / "benchmark.json", doc, indent=1)
+    files.write_text(out / "benchmark.md", markdown(doc))
     if plots:
         write_plots(doc, out)
     return doc
-
-
-def _json_safe(o: Any) -> Any:
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
-    raise TypeError(f"not JSON-serialisable: {type(o).__name__}")
-
-
-def _f(x: Any, digits: int = 4) -> str:
-    if x is None:
-        return "–"
-    if isinstance(x, float):
-        if math.isinf(x):
-            return "∞"
-        return f"{x:.{digits}g}"
-    return str(x)
 
 
 def markdown(doc: Mapping[str, Any]) -> str:
@@ -602,12 +400,14 @@ def markdown(doc: Mapping[str, Any]) -> str:
         p, r = m["paper"], m["random"]
         lines.append(
             f"| {c['name']} | {c['kind']} | {c['path']} | {c['action_mode']} | "
-            f"{c['control_hz']:g} Hz | {_f(p['crash_rate'], 2)} | {_f(p['success_rate'], 2)} | "
-            f"{_f(m['hover_final_position_error'], 3)} | {_f(m['hover_cf1'])} | "
-            f"{_f(m['mean_tracking_cf2'])} ({m['tracking_completed']}) | "
-            f"{_f(r['success_rate'], 2)} | {_f(r['crash_rate'], 2)} | "
-            f"{_f(r['mean_final_position_error'], 3)} | {_f(m['mean_chattering_index'], 3)} | "
-            f"{_f(m['mean_control_energy'])} |"
+            f"{c['control_hz']:g} Hz | {metric(p['crash_rate'], 2)} | "
+            f"{metric(p['success_rate'], 2)} | "
+            f"{metric(m['hover_final_position_error'], 3)} | {metric(m['hover_cf1'])} | "
+            f"{metric(m['mean_tracking_cf2'])} ({m['tracking_completed']}) | "
+            f"{metric(r['success_rate'], 2)} | {metric(r['crash_rate'], 2)} | "
+            f"{metric(r['mean_final_position_error'], 3)} | "
+            f"{metric(m['mean_chattering_index'], 3)} | "
+            f"{metric(m['mean_control_energy'])} |"
         )
     for scen, key, cost in (("hover", "ise", "cf1"), ("circle_disturbed", "mse", "cf2")):
         lines += ["", f"## {scen}: {key.upper()} per channel and {cost.upper()}", "",
@@ -619,10 +419,10 @@ def markdown(doc: Mapping[str, Any]) -> str:
             if r is None:
                 continue
             m = r.get("metrics")
-            vals = ([_f(ch[key]) for ch in m["channels"]] + [_f(m[cost])]) if m else \
+            vals = ([metric(ch[key]) for ch in m["channels"]] + [metric(m[cost])]) if m else \
                 ["–"] * (len(CHANNELS) + 1)
             end = r["end_reason"] + (f" at {r['time_flown']:.2f} s" if r["crashed"] else "")
-            lines.append(f"| {c['name']} | {end} | {_f(r['final_position_error'], 3)} | "
+            lines.append(f"| {c['name']} | {end} | {metric(r['final_position_error'], 3)} | "
                          + " | ".join(vals) + " |")
     lines += ["", f"Wall time: {doc['wall_seconds']:.0f} s.", ""]
     return "\n".join(lines)
@@ -654,7 +454,7 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
     ax[1].invert_yaxis()
     fig.tight_layout()
     p = out / "benchmark.png"
-    fig.savefig(p, dpi=110)
+    files.save_figure(fig, p, dpi=110)
     plt.close(fig)
     return [p]
 

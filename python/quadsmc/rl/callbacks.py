@@ -15,7 +15,7 @@ lowers it geometrically: unlike rl-zoo3's ``lin_<x>``, which falls over the whol
 (and so slows the early learning a wall-time-capped run depends on), the run before ``start``
 is the run without it.
 
-In ``quadsmc/hyperparams/ppo.yml``::
+In ``quadsmc/rl/hyperparams/ppo.yml``::
 
     callback:
       - quadsmc.rl.callbacks.ExplorationDecay: {start: 3.0e6, end: 4.0e6, final_std: 0.05}

@@ -3,7 +3,7 @@ env, with a training record (seed, command, wall time, learning curve) beside th
 
 Needs the ``rl`` extra (``pip install quadsmc[rl]``: stable-baselines3, torch, PyYAML); the core
 package never imports them. Hyperparameters are rl-zoo3 YAML files keyed by env id
-(``quadsmc/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
+(``quadsmc/rl/hyperparams/ppo.yml``, ``sac.yml``); the tasks' env arguments are :data:`TASKS`.
 Of rl-zoo3's keys beyond the algorithm's own it reads ``n_envs``, ``n_timesteps``, ``policy``,
 ``normalize``, ``vec_env_wrapper`` (e.g. :func:`quadsmc.rl.memory.VecErrorIntegral`, the
 policy's integral of the position error) and ``callback`` (e.g.
@@ -31,10 +31,9 @@ A run writes into ``out``:
 
 from __future__ import annotations
 
-import ast
 import copy
 import csv
-import importlib
+import io
 import json
 import math
 import platform
@@ -42,14 +41,15 @@ import shlex
 import sys
 import time
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from quadsmc._optional import require
+from quadsmc import files
+from quadsmc._optional import require, require_rl
 from quadsmc.gym.env import make_config
+from quadsmc.rl.zoo import class_specs, import_object, literal, load_hyperparams, schedule
 
 __all__ = [
     "ALGOS", "TASKS", "TrainResult", "load_hyperparams", "require_rl", "task_parts", "train",
@@ -106,104 +106,6 @@ paper's length, domain randomisation ±5 %); (b) ``track``, the paper's disturbe
 from a randomised start with ±10 % parameters; ``all``, both in one vector env. Each entry is a
 share of the ``n_envs`` envs and the env arguments (:class:`quadsmc.QuadSMCEnv`'s) of that
 share. Every task's reward has the distance term and a crash penalty of 200."""
-
-
-def require_rl() -> None:
-    """Raises ``ImportError`` naming the extra when stable-baselines3, torch or PyYAML is
-    missing."""
-    for mod in ("stable_baselines3", "torch", "yaml"):
-        require(mod, "rl", "training and learned policies")
-
-
-def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
-    """The hyperparameters of ``algo`` for ``QuadSMC-v0`` from an rl-zoo3 YAML file: ``path``,
-    or the package's ``hyperparams/<path>.yml`` when ``path`` is a bare name that is not a
-    file here (``"ppo_static"``), or the package's ``hyperparams/<algo>.yml`` by default."""
-    require_rl()
-    yaml = require("yaml", "rl")
-
-    package = resources.files("quadsmc.rl").joinpath("hyperparams")
-    name = f"{algo}.yml" if path is None else path
-    packaged = package.joinpath(name if name.endswith(".yml") else f"{name}.yml")
-    if path is not None and Path(path).is_file():
-        text = Path(path).read_text()
-    elif "/" not in name and packaged.is_file():
-        text = packaged.read_text()
-    else:
-        shipped = sorted(p.name for p in package.iterdir() if p.name.endswith(".yml"))
-        raise ValueError(
-            f"hyperparameter file {path!r} not found (the package ships: {', '.join(shipped)})"
-        )
-    data = yaml.safe_load(text)
-    if not isinstance(data, dict) or ENV_ID not in data:
-        raise ValueError(f"hyperparameter file {path or algo + '.yml'} has no {ENV_ID} entry")
-    return dict(data[ENV_ID])
-
-
-def _literal(v: Any) -> Any:
-    """rl-zoo3 writes dicts as Python expressions in strings (``"dict(net_arch=[64])"``)."""
-    if not isinstance(v, str):
-        return v
-    return _eval_node(ast.parse(v, mode="eval").body)
-
-
-def _schedule(key: str, v: Any) -> Any:
-    """rl-zoo3's ``lin_<x>``: a value falling linearly from ``x`` to 0 over the run (SB3 calls
-    it with the remaining progress, 1 → 0); a number stays a number."""
-    if isinstance(v, str):
-        if not v.startswith("lin_"):
-            raise ValueError(f"hyperparameter {key}: {v!r} is neither a number nor lin_<number>")
-        try:
-            x = float(v[len("lin_"):])
-        except ValueError:
-            raise ValueError(f"hyperparameter {key}: cannot read the number in {v!r}") from None
-
-        def linear(progress_remaining: float) -> float:
-            return progress_remaining * x
-
-        return linear
-    return v
-
-
-def _class_specs(key: str, spec: Any) -> list[tuple[str, dict[str, Any]]]:
-    """rl-zoo3's ``vec_env_wrapper`` and ``callback`` entries: a class path, a
-    ``{path: kwargs}`` dict, or a list of those (wrappers applied in order, below
-    ``VecNormalize``)."""
-    if spec is None:
-        return []
-    items = spec if isinstance(spec, list) else [spec]
-    out: list[tuple[str, dict[str, Any]]] = []
-    for item in items:
-        if isinstance(item, str):
-            out.append((item, {}))
-        elif isinstance(item, dict) and len(item) == 1:
-            ((path, kw),) = item.items()
-            out.append((str(path), dict(kw or {})))
-        else:
-            raise ValueError(
-                f"{key} entries are 'module.Class' or {{'module.Class': {{kwargs}}}}, "
-                f"got {item!r}"
-            )
-    return out
-
-
-def _import_object(key: str, path: str) -> Any:
-    module, _, name = path.rpartition(".")
-    try:
-        return getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError, ValueError) as e:
-        raise ValueError(f"{key} {path!r} cannot be imported: {e}") from None
-
-
-def _eval_node(node: ast.expr) -> Any:
-    """A literal, or ``dict(key=literal, ...)`` nested: no other code is evaluated."""
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict":
-        if node.args:
-            raise ValueError("dict(...) in a hyperparameter takes keyword arguments only")
-        return {k.arg: _eval_node(k.value) for k in node.keywords}
-    if isinstance(node, ast.List):
-        return [_eval_node(e) for e in node.elts]
-    return ast.literal_eval(node)
 
 
 class MultiTaskVecEnv:
@@ -328,15 +230,15 @@ class TrainResult:
 
 def _policy(model: Any, norm: Any, action_mode: str, memory: Optional[Any]) -> Any:
     """The live model as the benchmark flies it, with a single-env copy of the memory."""
-    from quadsmc.rl.benchmark import LearnedPolicy
     from quadsmc.rl.memory import ErrorIntegral
+    from quadsmc.rl.policy import LearnedPolicy
 
     single = None if memory is None else ErrorIntegral(1, **memory.config())
     return LearnedPolicy.from_model(model, norm, action_mode=action_mode, memory=single)
 
 
 def _hover_eval(policy: Any, seed: int) -> dict[str, Any]:
-    from quadsmc.rl.benchmark import rollout
+    from quadsmc.rl.policy import rollout
 
     r = rollout(policy, {"scenario": "hover"}, seed=seed, metrics="cheap")
     return {"hover_final_error": r["final_position_error"], "hover_crashed": r["crashed"]}
@@ -352,7 +254,7 @@ _EVAL_KEYS = ("hover_final_error", "hover_crashed", "validation_error")
 
 def _validation_eval(policy: Any) -> float:
     """Mean final position error over the validation tasks, m; a crash counts 10 m."""
-    from quadsmc.rl.benchmark import rollout
+    from quadsmc.rl.policy import rollout
 
     task = {k: v for k, v in _HOVER.items() if k != "randomize"}
     errors = []
@@ -409,17 +311,17 @@ def train(
     n = int(n_envs if n_envs is not None else hp.pop("n_envs", 16))
     hp.pop("n_envs", None)
     policy_name = hp.pop("policy", "MlpPolicy")
-    normalize = _literal(hp.pop("normalize", False))
-    wrappers = _class_specs("vec_env_wrapper", hp.pop("vec_env_wrapper", None))
+    normalize = literal(hp.pop("normalize", False))
+    wrappers = class_specs("vec_env_wrapper", hp.pop("vec_env_wrapper", None))
     callbacks = [
-        _import_object("callback", path)(**kw)
-        for path, kw in _class_specs("callback", hp.pop("callback", None))
+        import_object("callback", path)(**kw)
+        for path, kw in class_specs("callback", hp.pop("callback", None))
     ]
     if "policy_kwargs" in hp:
-        hp["policy_kwargs"] = _literal(hp["policy_kwargs"])
+        hp["policy_kwargs"] = literal(hp["policy_kwargs"])
     for key in ("learning_rate", "clip_range"):
         if key in hp:
-            hp[key] = _schedule(key, hp[key])
+            hp[key] = schedule(key, hp[key])
     parts = task_parts(task, env_kwargs)
     for _, kw in parts:  # a bad env argument is named before the output directory is made
         make_config(**kw, action_mode=action_mode, backend=backend)
@@ -431,7 +333,7 @@ def train(
     venv = make_task_env(task, n, action_mode, backend, env_kwargs)
     memory = None
     for path, kw in wrappers:
-        venv = _import_object("vec_env_wrapper", path)(venv, **kw)
+        venv = import_object("vec_env_wrapper", path)(venv, **kw)
         memory = getattr(venv, "memory", memory)
     norm = None
     if normalize:
@@ -519,14 +421,14 @@ def train(
     if keep == "best" and best is not None and best["point"] is not curve[-1]:
         model.save(out_dir / "last_model.zip")
         if stats is not None:
-            (out_dir / "normalize_last.json").write_text(json.dumps(stats, indent=1))
+            files.write_json(out_dir / "normalize_last.json", stats, indent=1)
         model.set_parameters(best["params"])
         stats = best["normalize"]
         p = best["point"]
         kept = {"which": "best", "steps": p["steps"], **{k: p[k] for k in _EVAL_KEYS}}
     model.save(out_dir / "model.zip")
     if stats is not None:
-        (out_dir / "normalize.json").write_text(json.dumps(stats, indent=1))
+        files.write_json(out_dir / "normalize.json", stats, indent=1)
     record = {
         "algo": algo,
         "task": task,
@@ -562,7 +464,7 @@ def train(
         },
         "machine": {"cpus": _cpus(), "platform": platform.platform()},
     }
-    (out_dir / "training.json").write_text(json.dumps(record, indent=2))
+    files.write_json(out_dir / "training.json", record, indent=2)
     _write_curve(curve, out_dir)
     return TrainResult(out_dir, record, curve)
 
@@ -590,11 +492,12 @@ def _cpus() -> int:
 def _write_curve(curve: list[dict[str, Any]], out_dir: Path) -> None:
     keys = ["steps", "seconds", "episode_return", "hover_final_error", "hover_crashed",
             "validation_error"]
-    with open(out_dir / "learning_curve.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys)
-        w.writeheader()
-        for p in curve:
-            w.writerow({k: p[k] for k in keys})
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=keys)
+    w.writeheader()
+    for p in curve:
+        w.writerow({k: p[k] for k in keys})
+    files.write_text(out_dir / "learning_curve.csv", text.getvalue(), newline="")
     try:
         matplotlib = require("matplotlib", "render")
         matplotlib.use("Agg")
@@ -612,7 +515,7 @@ def _write_curve(curve: list[dict[str, Any]], out_dir: Path) -> None:
     ax[1].axhline(0.02, color="k", lw=0.8, ls="--")
     ax[1].set(xlabel="agent steps (M)", ylabel="final |e_p| (m)")
     fig.tight_layout()
-    fig.savefig(out_dir / "learning_curve.png", dpi=110)
+    files.save_figure(fig, out_dir / "learning_curve.png", dpi=110)
     plt.close(fig)
 
 
