@@ -8,14 +8,15 @@ extra        distribution         what needs it
 ===========  ===================  ==========================================================
 ``render``   matplotlib           ``render_mode="rgb_array"``/``"human"``, ``quadsmc reproduce``
                                   figures, ``quadsmc fly --plot``
-``video``    moviepy              :func:`quadsmc.render.record_video` (gymnasium's
+``video``    moviepy              :func:`quadsmc.gym.render.record_video` (gymnasium's
                                   ``RecordVideo``)
-``sb3``      stable-baselines3    :mod:`quadsmc.sb3`
+``sb3``      stable-baselines3    :mod:`quadsmc.gym.sb3`
 ``rl``       stable-baselines3,   ``quadsmc train``, the learned policies of
-             torch, PyYAML        ``quadsmc benchmark`` (:mod:`quadsmc.train`,
-                                  :mod:`quadsmc.benchmark`)
+             torch, PyYAML        ``quadsmc benchmark`` (:mod:`quadsmc.rl.train`,
+                                  :mod:`quadsmc.rl.benchmark`)
 ``ray``      ray[tune]            the Ray executor, ``quadsmc sweep`` and ``train_grid``
-                                  (:mod:`quadsmc.distributed`, :mod:`quadsmc.sweep`)
+                                  (:mod:`quadsmc.distributed.executor`,
+                                  :mod:`quadsmc.distributed.sweep`)
 ===========  ===================  ==========================================================
 """
 
@@ -24,7 +25,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-__all__ = ["EXTRAS", "require"]
+__all__ = ["EXTRAS", "require", "require_rl"]
 
 EXTRAS: dict[str, str] = {
     "matplotlib": "render",
@@ -61,3 +62,10 @@ def require(module: str, extra: str, purpose: str = "") -> ModuleType:
             f"{top} is needed{need} but is not installed ({e}); "
             f'install it with: pip install "quadsmc[{extra}]"'
         ) from e
+
+
+def require_rl() -> None:
+    """Raises ``ImportError`` naming the ``rl`` extra when stable-baselines3, torch or PyYAML is
+    missing (what training and the learned policies need)."""
+    for mod in ("stable_baselines3", "torch", "yaml"):
+        require(mod, "rl", "training and learned policies")
