@@ -30,7 +30,8 @@ import quadsmc
 import quadsmc.tuning
 
 _VOLATILE = ("wall", "seconds_elapsed", "elapsed", "time_s", "duration_s", "threads", "host",
-             "version", "command", "created", "started", "finished", "per_second", "per_s", "policy_dir")
+             "version", "command", "created", "started", "finished", "per_second", "per_s",
+             "policy_dir")
 
 
 def _scrub(value: Any) -> Any:
