@@ -25,7 +25,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-
 import quadsmc
 import quadsmc.tuning
 

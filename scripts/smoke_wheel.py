@@ -18,7 +18,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-
 import quadsmc
 from quadsmc import controllers
 
