@@ -137,17 +137,17 @@ impl Args {
             o.controller = c.parse()?;
         }
         if let Some(b) = &self.backend {
-            o.backend = b.parse()?;
+            o.sim.backend = b.parse()?;
         }
         if let Some(a) = &self.actuator {
-            o.actuator = a.parse()?;
+            o.sim.actuator = a.parse()?;
         }
-        o.ground = self.ground;
-        o.omega_max = self.omega_max;
-        o.motor_time_constant = self.motor_lag;
+        o.sim.ground = self.ground;
+        o.sim.omega_max = self.omega_max;
+        o.sim.motor_time_constant = self.motor_lag;
         for p in &self.param {
             let (name, value) = name_value(p, "--param")?;
-            o.params.insert(name, value);
+            o.sim.params.insert(name, value);
         }
         o.extra_scenarios = self.extra_scenario.clone();
         o.cascade = self
@@ -241,8 +241,8 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
             .map(|s| s.name.as_str())
             .collect::<Vec<_>>()
             .join(" + "),
-        opts.backend.name(),
-        opts.actuator.name(),
+        opts.sim.backend.name(),
+        opts.sim.actuator.name(),
         problem.cost,
         opts.method.name(),
         problem.dims(),
@@ -264,7 +264,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
             "tuned/{}_{}_{}_s{}.json",
             law.controller_name().to_ascii_lowercase(),
             problem.scenario.name,
-            opts.backend.name(),
+            opts.sim.backend.name(),
             opts.seed
         ))
     });

@@ -29,6 +29,7 @@ pub mod cascade;
 pub mod controller;
 pub mod convergence;
 pub mod error;
+pub mod fly_options;
 pub mod metrics;
 pub mod model;
 pub mod paper_model;
@@ -51,6 +52,7 @@ pub use attitude_loop::{
 pub use cascade::{attitude_setpoints, CascadeOptions, Eq27Yaw, SetpointRates, ThrustMode};
 pub use controller::{ControlOutput, Controller};
 pub use error::ControlError;
+pub use fly_options::{FlyOptions, GainsChoice, MetricsChoice, StopChoice};
 pub use metrics::{ChannelMetrics, ControlMetrics, FlightMetrics, MetricOptions, StepMetrics};
 pub use model::{ControlModel, CHANNELS};
 pub use pid::{PidController, PidGains};

@@ -47,7 +47,10 @@ fn tune_options_apply_fix_and_bounds_in_order() {
         lower: 0.5,
         upper: 50.0,
         boundary: BoundaryHandling::Reflect,
-        ground: true,
+        sim: SimOptions {
+            ground: true,
+            ..TuneOptions::default().sim
+        },
         cost: Some(Cost::Cf2),
         ..TuneOptions::default()
     };

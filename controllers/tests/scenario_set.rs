@@ -6,7 +6,7 @@ use quadsmc_controllers::tuning::{
     ActuatorDemand, Outcome, TuneMethod, TuneOptions, TuningProblem,
 };
 use quadsmc_controllers::{LawKind, SmcGains};
-use quadsmc_env::{ActuatorMode, BackendKind, Scenario};
+use quadsmc_env::{ActuatorMode, BackendKind, Scenario, SimOptions};
 
 fn short(name: &str) -> TuningProblem {
     let mut p = TuningProblem::paper(
@@ -107,10 +107,13 @@ fn a_failure_in_any_scenario_fails_the_set_and_later_failures_rank_better() {
 fn options_take_the_actuator_vehicle_and_scenario_set() {
     let opts = TuneOptions {
         controller: LawKind::SmoothSign,
-        actuator: ActuatorMode::RotorSpeeds,
-        omega_max: Some(650.0),
-        motor_time_constant: Some(0.02),
-        params: [("m".to_string(), 0.8)].into_iter().collect(),
+        sim: SimOptions {
+            actuator: ActuatorMode::RotorSpeeds,
+            omega_max: Some(650.0),
+            motor_time_constant: Some(0.02),
+            params: [("m".to_string(), 0.8)].into_iter().collect(),
+            ..TuneOptions::default().sim
+        },
         extra_scenarios: vec!["paper".into(), "circle".into()],
         particles: 4,
         iterations: 2,
@@ -159,12 +162,18 @@ fn options_take_the_actuator_vehicle_and_scenario_set() {
         "{e}"
     );
     let e = bad(TuneOptions {
-        omega_max: Some(-1.0),
+        sim: SimOptions {
+            omega_max: Some(-1.0),
+            ..TuneOptions::default().sim
+        },
         ..TuneOptions::default()
     });
     assert!(e.contains("omega_max"), "{e}");
     let e = bad(TuneOptions {
-        params: [("nope".to_string(), 1.0)].into_iter().collect(),
+        sim: SimOptions {
+            params: [("nope".to_string(), 1.0)].into_iter().collect(),
+            ..TuneOptions::default().sim
+        },
         ..TuneOptions::default()
     });
     assert!(e.contains("nope"), "{e}");

@@ -25,7 +25,7 @@ pub mod error;
 pub mod limits;
 pub mod math;
 pub mod mixer;
-mod named;
+pub mod named;
 pub mod params;
 pub mod plant;
 pub mod state;
@@ -55,8 +55,9 @@ pub mod env;
 // re-export the `env::observation` module under the function's name.
 pub use env::observation::{measurement_from_observation, observation, OBS_DIM};
 pub use env::{
-    ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig, EpisodeStats,
-    QuadEnv, RandomTask, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
+    apply_overrides, ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig,
+    EnvOptions, EpisodeStats, NoiseOverride, QuadEnv, RandomTask, RewardWeights, StepInfo,
+    StepResult, Termination, ACT_DIM,
 };
 pub mod autoreset;
 pub mod vec_env;

@@ -15,10 +15,14 @@ __all__ = [
     "CONTROLLERS",
     "ENV_CHANNELS",
     "ENV_KEYWORDS",
+    "FLY_KEYWORDS",
     "LIMITS",
     "OBS_DIM",
+    "OPTIONS",
     "PARAM_NAMES",
+    "REPRODUCE_KEYWORDS",
     "SCENARIOS",
+    "TUNE_KEYWORDS",
     "Controller",
     "Env",
     "EnvConfig",
@@ -33,6 +37,7 @@ __all__ = [
     "metrics_of",
     "reproduce",
     "scenario_json",
+    "seed",
     "tune",
 ]
 
@@ -48,6 +53,16 @@ ENV_CHANNELS: list[str]
 LIMITS: dict[str, float]
 """The bounded sizes and rates and their maxima (docs/LIMITS.md)."""
 ENV_KEYWORDS: list[str]
+"""``EnvConfig``'s keywords (the core's ``EnvOptions``), in signature order."""
+FLY_KEYWORDS: list[str]
+"""``flight_job``'s keywords (the core's ``FlyOptions``)."""
+TUNE_KEYWORDS: list[str]
+"""``tune``'s option keywords (the core's ``TuneOptions``)."""
+REPRODUCE_KEYWORDS: list[str]
+"""``reproduce``'s keywords (the core's ``ReproduceOptions``)."""
+OPTIONS: dict[str, dict[str, Any]]
+"""``{"env", "flight", "tune", "reproduce"}``: each front end's keywords and their defaults,
+serialised from the option struct's ``Default`` (the one definition)."""
 CONTROLLERS: list[str]
 
 _ScenarioLike: TypeAlias = Union[str, PathLike[str], Mapping[str, Any]]
@@ -73,7 +88,7 @@ class EnvConfig:
         randomize: float = 0.0,
         omega_max: Optional[float] = None,
         motor_time_constant: Optional[float] = None,
-        max_tilt_command: Optional[float] = None,
+        max_tilt_command: float = 0.6,
         ground: bool = True,
         reward: Optional[Mapping[str, float]] = None,
         termination: Optional[Mapping[str, Any]] = None,
@@ -194,11 +209,11 @@ class Controller:
     ) -> npt.NDArray[np.float32]: ...
     def reconstruct(self, obs: npt.ArrayLike) -> dict[str, npt.NDArray[np.float64]]: ...
 
-def fly_job(job: Mapping[str, Any], *, metrics: str = "full") -> dict[str, Any]: ...
+def fly_job(job: Mapping[str, Any], *, metrics: Optional[str] = None) -> dict[str, Any]: ...
 def flight_job(
     scenario: Optional[_ScenarioLike] = None,
-    controller: str = "msmc",
     *,
+    controller: str = "msmc",
     gains: Union[str, Mapping[str, Any], None] = None,
     backend: str = "rapier",
     physics_hz: float = 1000.0,
@@ -217,7 +232,7 @@ def flight_job(
     metrics: str = "full",
 ) -> dict[str, Any]: ...
 def fly_batch(
-    jobs: list[dict[str, Any]], *, metrics: str = "full", signals: bool = False
+    jobs: list[dict[str, Any]], *, metrics: Optional[str] = None, signals: bool = False
 ) -> list[dict[str, Any]]: ...
 def metrics_of(
     errors: npt.NDArray[np.float64],
@@ -225,12 +240,14 @@ def metrics_of(
     rotor_speeds: npt.NDArray[np.float64],
     dt: float,
     *,
-    metrics: str = "full",
+    metrics: Optional[str] = None,
 ) -> dict[str, Any]: ...
 def tune(
-    controller: str = "msmc",
+    controller: str | None = None,
     scenario: _ScenarioLike | None = None,
     *,
+    callback: Callable[[str, dict[str, float]], object] | None = None,
+    executor: Callable[[str, npt.NDArray[np.float64]], list[str]] | None = None,
     backend: str = "analytic",
     actuator: str = "wrench",
     omega_max: float | None = None,
@@ -256,8 +273,6 @@ def tune(
     warm_start: bool = False,
     method: str = "paper",
     threads: int | None = None,
-    callback: Callable[[str, dict[str, float]], object] | None = None,
-    executor: Callable[[str, npt.NDArray[np.float64]], list[str]] | None = None,
 ) -> dict[str, Any]: ...
 def evaluate_batch(
     problem: str, positions: npt.NDArray[np.float64], *, threads: int | None = None
@@ -265,17 +280,20 @@ def evaluate_batch(
 def reproduce(
     *,
     backend: str = "rapier",
-    actuation: str = "ideal",
     ground: bool = False,
     scenarios: list[str] | None = None,
     controllers: list[str] | None = None,
+    actuation: str = "ideal",
     seed: int = 0,
-    gains: Mapping[str, str] | None = None,
+    gains: Mapping[str, Mapping[str, Any]] | None = None,
     tilt_limit: float = 0.6,
     variants: bool = True,
     series: bool = True,
     convergence: bool = True,
+    metrics: Mapping[str, Any] | None = None,
 ) -> tuple[dict[str, Any], list[dict[str, Any]], str]: ...
 def bench_native(config: EnvConfig, steps: int) -> float: ...
 def scenario_json(scenario: _ScenarioLike) -> str: ...
 def default_params() -> dict[str, float]: ...
+def seed(seed: object) -> Optional[int]:
+    """``None`` or the seed as an int in ``[0, 2**64)``: the one seed check."""

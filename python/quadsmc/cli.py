@@ -449,9 +449,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
     r.add_argument("--particles", type=positive_int, default=200,
-                   help="swarm size of --tune (default: 200)")
+                   help="swarm size of --tune (default: %(default)s)")
     r.add_argument("--iterations", type=positive_int, default=50,
-                   help="PSO iterations of --tune (default: 50)")
+                   help="PSO iterations of --tune (default: %(default)s)")
     r.add_argument("--seed", type=non_negative_int, default=0,
                    help="noise and tuning seed (default: 0)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -482,10 +482,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
     t.add_argument("--particles", type=positive_int, default=200,
-                   help="swarm size (default: 200); every method flies at most "
+                   help="swarm size (default: %(default)s); every method flies at most "
                         "particles x iterations candidates")
     t.add_argument("--iterations", type=positive_int, default=50,
-                   help="swarm iterations (default: 50)")
+                   help="swarm iterations (default: %(default)s)")
     t.add_argument("--seed", type=non_negative_int, default=0,
                    help="search and noise seed (default: 0)")
     t.add_argument("--duration", type=positive_float, default=None, help="flight length, s")

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from quadsmc import _args, _core
+from quadsmc import _core
 
 __all__ = ["ENV_KEYWORDS", "QuadSMCEnv", "action_space", "make_config", "observation_space"]
 
@@ -43,23 +43,15 @@ exactly these, and the stub is tested against it."""
 
 def make_config(scenario: ScenarioLike = "hover", **kwargs: Any) -> _core.EnvConfig:
     """A validated :class:`quadsmc._core.EnvConfig` from the arguments of :class:`QuadSMCEnv`
-    (``scenario`` and the keywords :data:`ENV_KEYWORDS`).
+    (``scenario`` and the keywords :data:`ENV_KEYWORDS`, whose defaults are
+    ``_core.OPTIONS["env"]``: the core's ``EnvOptions``, which checks them once).
 
-    Raises ``ValueError`` naming the offending argument (unknown names, out-of-range values) and
-    ``TypeError`` for arguments of the wrong type.
+    Raises ``ValueError`` naming the offending argument (out-of-range values) and ``TypeError``
+    for unknown arguments and arguments of the wrong type.
     """
     if isinstance(scenario, os.PathLike):
         scenario = os.fspath(scenario)
-    unknown = set(kwargs) - set(ENV_KEYWORDS)
-    if unknown:
-        raise TypeError(
-            f"unexpected keyword argument(s) {sorted(unknown)}; "
-            f"known: {sorted({'scenario', *ENV_KEYWORDS})}"
-        )
-    for key in ("params", "plant_params"):
-        if kwargs.get(key) is not None:
-            kwargs[key] = dict(kwargs[key])
-    config = _args.call(_core.EnvConfig, _args.plain(scenario), **kwargs)
+    config = _core.EnvConfig(scenario, **kwargs)
     rounding = config.episode_rounding
     if rounding is not None:
         warnings.warn(
@@ -71,17 +63,9 @@ def make_config(scenario: ScenarioLike = "hover", **kwargs: Any) -> _core.EnvCon
 
 
 def check_seed(seed: Any) -> Optional[int]:
-    """``None`` or the seed as a Python int in ``[0, 2**64)``; ``TypeError``/``ValueError``
-    otherwise (before gymnasium's seeding, whose error is not a ``ValueError``)."""
-    if seed is None:
-        return None
-    if isinstance(seed, np.integer):
-        seed = int(seed)
-    if not isinstance(seed, int) or isinstance(seed, bool):
-        raise TypeError(f"seed must be None or an int, got {type(seed).__name__}")
-    if not 0 <= seed < 2**64:
-        raise ValueError(f"seed must be in [0, 2**64), got {seed}")
-    return seed
+    """``None`` or the seed as a Python int in ``[0, 2**64)`` (the core's one seed check,
+    ``_core.seed``), before gymnasium's seeding, whose error is not a ``ValueError``."""
+    return _core.seed(seed)
 
 
 def check_options(options: Optional[dict[str, Any]]) -> None:

@@ -8,7 +8,7 @@ from typing import Any, Iterable, Mapping, Optional, Union
 
 import numpy as np
 
-from quadsmc import _args, _core
+from quadsmc import _core
 from quadsmc.controllers import ControllerPolicy, _kind_and_gains
 
 __all__ = ["CHANNELS", "Flight", "fly", "fly_batch"]
@@ -132,8 +132,8 @@ def fly(
     Raises ``ValueError`` / ``TypeError`` naming a bad argument.
     """
     prepared = _prepare(scenario, controller, dict(kwargs))
-    job = _args.call(_core.flight_job, **prepared)
-    return _flight(_core.fly_job(job, metrics=prepared.get("metrics", "full")))
+    job = _core.flight_job(**prepared)
+    return _flight(_core.fly_job(job, metrics=prepared.get("metrics")))
 
 
 def fly_batch(
@@ -148,5 +148,5 @@ def fly_batch(
         scenario = kw.pop("scenario", "hover")
         controller = kw.pop("controller", "msmc")
         kw.pop("metrics", None)
-        prepared.append(_args.call(_core.flight_job, **_prepare(scenario, controller, kw)))
+        prepared.append(_core.flight_job(**_prepare(scenario, controller, kw)))
     return [_flight(d) for d in _core.fly_batch(prepared, metrics=metrics, signals=signals)]

@@ -151,7 +151,7 @@ def reproduce(
             scenarios=None if scenarios is None else list(scenarios),
             controllers=None if controllers is None else list(controllers),
             seed=seed,
-            gains=None if gains is None else {k: json.dumps(v) for k, v in gains.items()},
+            gains=None if gains is None else dict(gains),
             tilt_limit=tilt_limit,
             variants=variants,
             convergence=convergence,

@@ -194,7 +194,7 @@ def run_job(job: Job, threads: int = 1) -> dict[str, Any]:
         r = tune(job.controller, job.scenario, backend=job.backend,
                  actuator=ACTUATORS[job.actuator], seed=job.seed, threads=threads,
                  progress=False, **job.tune)
-        gains = {job.controller: json.dumps(r["gains"])}
+        gains = {job.controller: r["gains"]}
         tuning = {k: r[k] for k in ("best_cost", "evaluations", "wall_time_s",
                                     "evaluations_per_s", "method", "gains")}
     results, _series, _summary = _core.reproduce(

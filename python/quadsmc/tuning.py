@@ -1,18 +1,19 @@
 """PSO gain tuning, run by the Rust core.
 
-``tune`` wraps ``quadsmc_controllers::tuning::tune`` (the paper's Section 5 PSO: 200 particles,
-50 iterations, ``[0, 500]`` per gain by default; each evaluation is one closed-loop flight,
-the swarm evaluated in parallel). It releases the GIL; ``progress=True`` shows a tqdm bar. (The
-paper comparison is :mod:`quadsmc.report`.)
+``tune`` wraps ``quadsmc_controllers::tuning::tune`` (the paper's Section 5 PSO by default:
+``TuneOptions``' defaults, ``_core.OPTIONS["tune"]``; each evaluation is one closed-loop
+flight, the swarm evaluated in parallel). It releases the GIL; ``progress=True`` shows a tqdm
+bar. (The paper comparison is :mod:`quadsmc.report`.)
 """
 
 from __future__ import annotations
 
+import numbers
 import threading
 import time
-from typing import Any, Callable, Optional, Sequence, TypeVar
+from typing import Any, Callable, Optional, TypeVar
 
-from quadsmc import _args, _core
+from quadsmc import _core
 
 __all__ = ["tune"]
 
@@ -20,35 +21,25 @@ T = TypeVar("T")
 
 
 def tune(
-    controller: str = "msmc",
+    controller: Optional[str] = None,
     scenario: Any = "hover",
     *,
-    backend: str = "analytic",
-    actuator: str = "wrench",
-    omega_max: Optional[float] = None,
-    motor_time_constant: Optional[float] = None,
-    params: Optional[dict[str, float]] = None,
-    extra_scenarios: Optional[Sequence[str]] = None,
-    cascade: Optional[str] = None,
-    ground: bool = False,
-    cost: Optional[str] = None,
-    particles: Optional[int] = None,
-    iterations: Optional[int] = None,
-    seed: int = 0,
-    duration: Optional[float] = None,
-    fix: Optional[dict[str, float]] = None,
-    bound: Optional[dict[str, tuple[float, float]]] = None,
-    warm_start: bool = False,
-    method: str = "paper",
-    threads: Optional[int] = None,
     progress: bool = True,
     callback: Optional[Callable[[str, dict[str, float]], None]] = None,
     executor: Any = "local",
     address: Optional[str] = None,
     chunk_size: Optional[int] = None,
-    **pso: Any,
+    **options: Any,
 ) -> dict[str, Any]:
-    """Tunes ``controller``'s gains (``smc``, ``s-smc``, ``ssf-smc``, ``msmc``) on ``scenario``.
+    """Tunes ``controller``'s gains (``smc``, ``s-smc``, ``ssf-smc``, ``msmc``; default
+    ``msmc``) on ``scenario``.
+
+    ``options`` are the keywords of the core's ``TuneOptions`` (``_core.OPTIONS["tune"]`` lists
+    them with their defaults, the paper's: ``backend``, ``actuator``, ``omega_max``,
+    ``motor_time_constant``, ``params``, ``extra_scenarios``, ``cascade``, ``ground``, ``cost``,
+    ``particles``, ``iterations``, ``seed``, ``duration``, ``lower``, ``upper``, ``bound``,
+    ``inertia``, ``cognitive``, ``social``, ``velocity_clamp``, ``boundary``, ``fix``,
+    ``warm_start``, ``method``, ``threads``), checked once by the core (errors name them).
 
     Returns the tuner's report: ``gains`` (a preset: pass it as ``gains=`` or save it as
     ``.json``), ``best_cost``, ``best_metrics``, ``history``, ``evaluations``,
@@ -98,13 +89,17 @@ def tune(
     else:
         raise ValueError(f"invalid value for `executor`: expected 'local', 'ray' or an "
                          f"executor object, got {executor!r}")
-    particles = 200 if particles is None else _args.count("particles", particles)
-    iterations = 50 if iterations is None else _args.count("iterations", iterations)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=particles * iterations, desc=f"tune {controller}", unit="flight")
+        defaults = _core.OPTIONS["tune"]
+        n, m = (options.get(k, defaults[k]) for k in ("particles", "iterations"))
+        # The core checks the counts; the bar only needs a total when they are whole numbers.
+        counts = all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in (n, m))
+        name = defaults["controller"] if controller is None else controller
+        bar = tqdm(total=int(n) * int(m) if counts else None, desc=f"tune {name}",
+                   unit="flight")
 
     def on_event(event: str, info: dict[str, float]) -> None:
         if bar is not None:
@@ -116,31 +111,15 @@ def tune(
             callback(event, info)
 
     try:
-        report: dict[str, Any] = _args.call(
-            _core.tune,
+        extra = options.get("extra_scenarios")
+        if extra is not None and not isinstance(extra, (str, list, tuple)):
+            options["extra_scenarios"] = list(extra)
+        report: dict[str, Any] = _core.tune(
             controller,
             scenario,
-            backend=backend,
-            actuator=actuator,
-            omega_max=omega_max,
-            motor_time_constant=motor_time_constant,
-            params=params,
-            extra_scenarios=None if extra_scenarios is None else list(extra_scenarios),
-            cascade=cascade,
-            ground=ground,
-            cost=cost,
-            particles=particles,
-            iterations=iterations,
-            seed=seed,
-            duration=duration,
-            fix=fix,
-            bound=bound,
-            warm_start=warm_start,
-            method=method,
-            threads=threads,
             callback=on_event if (bar is not None or callback is not None) else None,
             executor=runner,
-            **pso,
+            **options,
         )
         report["executor"] = "local" if runner is None else (
             "ray" if executor == "ray" else type(runner).__name__)

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from quadsmc import _args, _core
+from quadsmc import _core
 from quadsmc.envs import (
     action_space,
     check_options,
@@ -125,17 +125,14 @@ class QuadSMCVectorEnv(VectorEnv):
                 f"the vector env renders only render_mode='rgb_array', got {render_mode!r}; "
                 "render a single QuadSMC-v0 env for a window"
             )
-        num_envs = _args.count("num_envs", num_envs)
-        if num_threads is not None:
-            num_threads = _args.count("num_threads", num_threads)
         mode = to_autoreset_mode(autoreset_mode)
         self.config = make_config(**kwargs)
         self._kwargs = dict(kwargs)
         self._venv = _core.VecEnv(
-            self.config, int(num_envs), num_threads, autoreset_mode=AUTORESET_NAMES[mode]
+            self.config, num_envs, num_threads, autoreset_mode=AUTORESET_NAMES[mode]
         )
-        self.num_envs = int(num_envs)
-        self.num_threads = num_threads
+        self.num_envs = self._venv.num_envs
+        self.num_threads = self._venv.num_threads
         self.autoreset_mode = mode
         # Per instance: gymnasium's vector wrappers read the mode from here.
         self.metadata = {**type(self).metadata, "autoreset_mode": mode}

@@ -14,48 +14,35 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsmc_controllers::{ControlOutput, Controller, ControllerSpec, OutputMode, SmcGains};
+use quadsmc_controllers::{ControlOutput, Controller, ControllerSpec, OutputMode};
 use quadsmc_env::{
     measurement_from_observation, ActionScale, EnvConfig, Measurement, RefPoint, RotorMixer,
     ACT_DIM, OBS_DIM,
 };
 
-use crate::convert::{from_dict, read_action, to_json};
+use crate::convert::{read_action, to_json};
 use crate::envs::PyEnvConfig;
 use crate::error::{guard, Error, Result};
+use crate::options::from_py;
+use quadsmc_controllers::GainsChoice;
 
 /// The controller spec for `name` (`smc`, `s-smc`, `ssf-smc`, `msmc`, `pid`, `se3`, or an SMC
-/// gains `.json` file) with `gains`: `None`/`"paper"`/`"default"`/`"rotors"`, a `.json` path (SMC) or a dict
-/// of the gains' JSON form (missing PID/SE(3) fields keep their defaults; an SMC dict may omit
-/// `name` and `law`).
+/// gains `.json` file) with `gains` (`None`, or a `GainsChoice`: `"paper"`/`"default"`/`"rotors"`,
+/// a `.json` path (SMC) or a dict of some fields of the gains' JSON form).
 pub fn controller_spec(
     name: &str,
     gains: Option<&Bound<'_, PyAny>>,
     nominal: &quadsmc_env::QuadParams,
 ) -> Result<ControllerSpec> {
     let base = ControllerSpec::by_name(name)?;
-    let Some(g) = gains.filter(|g| !g.is_none()) else {
-        return Ok(base);
+    let gains: Option<GainsChoice> = match gains {
+        Some(g) => from_py(g, "gains")?,
+        None => None,
     };
-    if let Ok(s) = g.extract::<String>() {
-        return match s.as_str() {
-            "paper" | "default" | "rotors" => Ok(base.with_gain_set(&s)?),
-            path if path.ends_with(".json") => match base {
-                ControllerSpec::Smc { cascade, .. } => Ok(ControllerSpec::Smc {
-                    gains: SmcGains::load(path)?,
-                    cascade,
-                }),
-                _ => Err(Error::value(format!(
-                    "a gains file is for the sliding-mode controllers, not `{name}`"
-                ))),
-            },
-            other => Err(Error::value(format!(
-                "unknown gains `{other}` (expected \"paper\", \"default\", \"rotors\", a .json file or a dict)"
-            ))),
-        };
-    }
-    let patch: serde_json::Map<String, serde_json::Value> = from_dict(g, "gains")?;
-    Ok(base.with_gains_patch(patch, nominal)?)
+    Ok(match gains {
+        Some(g) => g.apply(base, nominal)?,
+        None => base,
+    })
 }
 
 /// The measurement and reference behind an observation (see the module documentation and

@@ -1,17 +1,18 @@
-//! Python ↔ Rust conversions shared by the modules: JSON-shaped values (dicts in, dicts out),
-//! scenarios, seeds, and float arrays in (actions, observations).
+//! Python ↔ Rust conversions shared by the modules: serde values out (dicts), scenarios, seeds,
+//! float arrays in (actions, observations) and out (columns). Option structs come in through
+//! the serde bridge of [`crate::options`].
 
 use std::collections::BTreeMap;
 
 use numpy::{
-    IxDyn, PyArray, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+    IxDyn, PyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyString};
-use quadsmc_env::{NoiseSpec, QuadParams, Scenario};
-use serde::de::DeserializeOwned;
+use pyo3::types::{PyDict, PyString};
+use quadsmc_env::{QuadParams, Scenario};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
@@ -40,52 +41,38 @@ pub fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> Result<String> {
         })
 }
 
-/// A serde value from a Python dict; the error names `what` and the offending field.
-pub fn from_dict<T: DeserializeOwned>(obj: &Bound<'_, PyAny>, what: &str) -> Result<T> {
-    if !obj.is_instance_of::<PyDict>() {
-        return Err(type_error(format!(
-            "`{what}` must be a dict, got {}",
-            obj.get_type().name()?
-        )));
-    }
-    let text = to_json(obj, what)?;
-    serde_json::from_str(&text).map_err(|e| {
-        // serde_json names the position, not the field (a 3-element pair says "trailing
-        // characters"): name the key the error is in.
-        let field = match key_before(&text, e.column()) {
-            // A missing field is reported at the object's end, after some other key.
-            Some(k)
-                if e.line() == 1
-                    && !e.to_string().starts_with("missing field")
-                    && !e.to_string().contains(&format!("`{k}`")) =>
-            {
-                format!("{what}.{k}")
-            }
-            _ => what.to_string(),
-        };
-        Error::invalid(&field, e)
-    })
-}
-
-/// The last object key that starts before `column` (1-based) of one-line JSON `text`.
-fn key_before(text: &str, column: usize) -> Option<String> {
-    let head = text.get(..column.min(text.len()))?;
-    let end = head.rfind("\":")?;
-    let start = head[..end].rfind('"')?;
-    Some(head[start + 1..end].to_string())
-}
-
 /// A serde value as a Python object (through JSON).
 pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> Result<Bound<'py, PyAny>> {
     let text = serde_json::to_string(value).map_err(|e| Error::invalid("result", e))?;
     Ok(py.import("json")?.call_method1("loads", (text,))?)
 }
 
+/// K columns of equal length as an `(n, K)` float64 array.
+pub fn columns<'py, const K: usize>(
+    py: Python<'py>,
+    cols: &[Vec<f64>; K],
+) -> Result<Bound<'py, PyArray2<f64>>> {
+    let n = cols[0].len();
+    let flat: Vec<f64> = (0..n)
+        .flat_map(|k| cols.iter().map(move |c| c[k]))
+        .collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([n, K])?)
+}
+
+/// The scenario `obj` names (`None`: the hover preset).
+pub fn scenario_or_hover(obj: Option<&Bound<'_, PyAny>>) -> Result<Scenario> {
+    match obj.filter(|s| !s.is_none()) {
+        Some(s) => scenario_from_py(s),
+        None => Ok(Scenario::preset("hover")?),
+    }
+}
+
 /// A scenario from a preset name, a `.json`/`.toml` path, or a dict in the file format.
 pub fn scenario_from_py(obj: &Bound<'_, PyAny>) -> Result<Scenario> {
     if obj.is_instance_of::<PyDict>() {
-        let text = to_json(obj, "scenario")?;
-        return Ok(Scenario::from_str_format(&text, false)?);
+        let s: Scenario = crate::options::from_py(obj, "scenario")?;
+        s.validate()?;
+        return Ok(s);
     }
     let os = obj.py().import("os")?;
     let path: String = if obj.is_instance_of::<PyString>() {
@@ -106,52 +93,6 @@ pub fn scenario_from_py(obj: &Bound<'_, PyAny>) -> Result<Scenario> {
     Ok(Scenario::load(&path)?)
 }
 
-/// The measurement-noise override: `None` keeps the scenario's, `False` removes it, `True` or
-/// `"paper"` is the paper's scenario-5 noise, a dict is `{"power", "sample_time", "seed"}`.
-fn noise_from_py(obj: &Bound<'_, PyAny>) -> Result<Option<NoiseSpec>> {
-    if obj.is_instance_of::<PyBool>() {
-        return Ok(obj.extract::<bool>()?.then(NoiseSpec::paper));
-    }
-    if obj.is_instance_of::<PyString>() {
-        let s: String = obj.extract()?;
-        return match s.as_str() {
-            "paper" => Ok(Some(NoiseSpec::paper())),
-            "off" | "none" => Ok(None),
-            _ => Err(Error::value(format!(
-                "unknown noise `{s}` (expected \"paper\", \"off\", a bool or a dict with power, sample_time, seed)"
-            ))),
-        };
-    }
-    let spec: NoiseSpec = from_dict(obj, "noise")?;
-    spec.validate()?;
-    Ok(Some(spec))
-}
-
-/// The scenario (`None`: hover) with the `noise` and `plant_params` overrides applied.
-pub fn scenario_with(
-    scenario: Option<&Bound<'_, PyAny>>,
-    noise: Option<&Bound<'_, PyAny>>,
-    plant_params: Option<BTreeMap<String, f64>>,
-) -> Result<Scenario> {
-    let mut scenario = match scenario {
-        Some(s) => scenario_from_py(s)?,
-        None => Scenario::preset("hover")?,
-    };
-    if let Some(n) = noise {
-        scenario.noise = noise_from_py(n)?;
-    }
-    if let Some(overrides) = plant_params {
-        for (name, value) in overrides {
-            QuadParams::default()
-                .get(&name)
-                .map_err(|e| Error::value(format!("in `plant_params`: {e}")))?;
-            scenario.params.overrides.insert(name, value);
-        }
-    }
-    scenario.validate()?;
-    Ok(scenario)
-}
-
 /// Table 1's parameters of `p` by name.
 pub fn params_dict(p: &QuadParams) -> BTreeMap<&'static str, f64> {
     QuadParams::NAMES
@@ -160,17 +101,12 @@ pub fn params_dict(p: &QuadParams) -> BTreeMap<&'static str, f64> {
         .collect()
 }
 
-/// A seed from Python: `None` or an integer in `[0, 2**64)`.
+/// A seed from Python: `None` or an integer in `[0, 2**64)` (a numpy integer too; not a bool):
+/// the one seed conversion (`_core.seed` serves the Python side).
 pub fn seed_from_py(seed: Option<&Bound<'_, PyAny>>) -> Result<Option<u64>> {
     match seed {
         None => Ok(None),
-        Some(s) if s.is_none() => Ok(None),
-        Some(s) => s.extract::<u64>().map(Some).map_err(|_| {
-            Error::value(format!(
-                "seed must be None or an integer in [0, 2**64), got {}",
-                s.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        }),
+        Some(s) => crate::options::from_py(s, "seed"),
     }
 }
 

@@ -1,5 +1,5 @@
 //! `quadsmc.envs`: the environment's configuration (`EnvConfig`, built from the keyword
-//! arguments [`ENV_KEYWORDS`]) and one quadcopter environment (`Env`, over
+//! arguments [`ENV_KEYWORDS`] through the core's `EnvOptions`) and one quadcopter environment (`Env`, over
 //! `quadsmc_env::QuadEnv`), with its info dicts.
 
 use std::collections::BTreeMap;
@@ -11,35 +11,19 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::attitude_env;
 use quadsmc_env::math::{quat_from_euler_zyx, DMat3};
-use quadsmc_env::{
-    control_substeps, ActionMode, EndReason, EnvConfig, EpisodeStats, QuadEnv, RandomTask,
-    RewardWeights, SimOptions, StepInfo, Termination, ACT_DIM,
-};
+use quadsmc_env::{EndReason, EnvConfig, EnvOptions, EpisodeStats, QuadEnv, StepInfo, ACT_DIM};
 
-use crate::convert::{from_dict, params_dict, read_action, scenario_with, seed_from_py};
+use crate::convert::{columns, params_dict, read_action, scenario_or_hover, seed_from_py};
 use crate::error::{detached, guard, Error, Result};
+use crate::options::{options, Keywords};
 
-/// The keyword arguments of `EnvConfig` (after the positional `scenario`), in signature order:
-/// the one list the Python signatures (`quadsmc.envs`, `quadsmc.vector`) and the stub are
-/// checked against.
-pub const ENV_KEYWORDS: [&str; 16] = [
-    "action_mode",
-    "control_hz",
-    "physics_hz",
-    "episode_seconds",
-    "backend",
-    "params",
-    "plant_params",
-    "noise",
-    "randomize",
-    "omega_max",
-    "motor_time_constant",
-    "max_tilt_command",
-    "ground",
-    "reward",
-    "termination",
-    "task",
-];
+/// The keywords of `EnvConfig(scenario, **kwargs)`: [`EnvOptions`]' fields, the simulator's
+/// at the top level.
+pub const ENV_KEYWORDS: Keywords<'static> = Keywords {
+    what: "EnvConfig()",
+    known: &EnvOptions::KEYWORDS,
+    sections: &[("sim", &EnvOptions::SIM_KEYWORDS)],
+};
 
 /// Everything that defines an environment (scenario, rates, action mode, backend, vehicle,
 /// noise, domain randomisation, reward and termination). Immutable; picklable.
@@ -65,79 +49,20 @@ impl PyEnvConfig {
 
 #[pymethods]
 impl PyEnvConfig {
+    /// `EnvConfig(scenario=None, **kwargs)`: the keywords are [`EnvOptions`]' (defaults,
+    /// units and ranges there), validated once by [`EnvOptions::build`].
     #[new]
-    #[pyo3(signature = (
-        scenario = None,
-        *,
-        action_mode = "rotor_speeds",
-        control_hz = 100.0,
-        physics_hz = 1000.0,
-        episode_seconds = None,
-        backend = "rapier",
-        params = None,
-        plant_params = None,
-        noise = None,
-        randomize = 0.0,
-        omega_max = None,
-        motor_time_constant = None,
-        max_tilt_command = None,
-        ground = true,
-        reward = None,
-        termination = None,
-        task = None,
-    ))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (scenario = None, **kwargs))]
     fn new(
         scenario: Option<&Bound<'_, PyAny>>,
-        action_mode: &str,
-        control_hz: f64,
-        physics_hz: f64,
-        episode_seconds: Option<f64>,
-        backend: &str,
-        params: Option<BTreeMap<String, f64>>,
-        plant_params: Option<BTreeMap<String, f64>>,
-        noise: Option<&Bound<'_, PyAny>>,
-        randomize: f64,
-        omega_max: Option<f64>,
-        motor_time_constant: Option<f64>,
-        max_tilt_command: Option<f64>,
-        ground: bool,
-        reward: Option<&Bound<'_, PyAny>>,
-        termination: Option<&Bound<'_, PyAny>>,
-        task: Option<&Bound<'_, PyAny>>,
+        kwargs: Option<&Bound<'_, PyDict>>,
     ) -> Result<Self> {
         guard("EnvConfig()", || {
-            let scenario = scenario_with(scenario, noise, plant_params)?;
-            let sim = SimOptions {
-                backend: backend.parse()?,
-                physics_hz,
-                omega_max,
-                motor_time_constant,
-                params: params.unwrap_or_default(),
-                ground,
-                ..SimOptions::default()
-            }
-            .build()?;
-            let mut config = EnvConfig::new(scenario);
-            config.substeps = control_substeps(physics_hz, control_hz)?;
-            config.sim = sim;
-            config.action_mode = action_mode.parse::<ActionMode>()?;
-            config.episode_seconds = episode_seconds;
-            config.randomize = randomize;
-            if let Some(t) = max_tilt_command {
-                config.max_tilt_command = t;
-            }
-            if let Some(r) = reward {
-                config.reward = from_dict::<RewardWeights>(r, "reward")?;
-            }
-            if let Some(t) = termination {
-                config.termination = from_dict::<Termination>(t, "termination")?;
-            }
-            if let Some(t) = task {
-                config.task = from_dict::<RandomTask>(t, "task")?;
-            }
-            config.validate()?;
-            Ok(Self { inner: config })
+            let opts: EnvOptions = options(kwargs, &ENV_KEYWORDS)?;
+            let scenario = scenario_or_hover(scenario)?;
+            Ok(Self {
+                inner: opts.build(scenario)?,
+            })
         })
     }
 
@@ -358,12 +283,9 @@ impl PyEnv {
         };
         let d = PyDict::new(py);
         d.set_item("dt", rec.dt)?;
-        d.set_item("errors", crate::flight::columns(py, &rec.errors)?)?;
-        d.set_item("wrench", crate::flight::columns(py, &rec.wrench)?)?;
-        d.set_item(
-            "rotor_speeds",
-            crate::flight::columns(py, &rec.rotor_speeds)?,
-        )?;
+        d.set_item("errors", columns(py, &rec.errors)?)?;
+        d.set_item("wrench", columns(py, &rec.wrench)?)?;
+        d.set_item("rotor_speeds", columns(py, &rec.rotor_speeds)?)?;
         Ok(Some(d))
     }
 

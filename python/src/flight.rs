@@ -1,31 +1,17 @@
 //! `quadsmc.flight`: the full closed loop (scenario, controller, simulator) in Rust, numpy
 //! arrays out.
 
-use std::collections::BTreeMap;
-
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quadsmc_controllers::{
-    check_flight_size, Flight, FlightJob, FlightMetrics, FlightOptions, MetricOptions, Record,
-    StopConditions,
+    Flight, FlightJob, FlightMetrics, FlyOptions, MetricOptions, MetricsChoice,
 };
-use quadsmc_env::{control_substeps, ActuatorMode, SimOptions};
+use quadsmc_env::ActuatorMode;
 
-use crate::controllers::controller_spec;
-use crate::convert::{from_dict, scenario_with, to_py};
+use crate::convert::{columns, scenario_or_hover, to_py};
 use crate::error::{detached, guard, interruptible, Error, Result};
-
-pub(crate) fn columns<'py, const K: usize>(
-    py: Python<'py>,
-    cols: &[Vec<f64>; K],
-) -> Result<Bound<'py, PyArray2<f64>>> {
-    let n = cols[0].len();
-    let flat: Vec<f64> = (0..n)
-        .flat_map(|k| cols.iter().map(move |c| c[k]))
-        .collect();
-    Ok(PyArray1::from_vec(py, flat).reshape([n, K])?)
-}
+use crate::options::{from_py, options, Keywords};
 
 fn rows<'py, const K: usize>(
     py: Python<'py>,
@@ -139,37 +125,23 @@ pub fn flight_dict<'py>(
     Ok(d)
 }
 
-fn stop_conditions(stop: Option<&Bound<'_, PyAny>>) -> Result<StopConditions> {
-    let Some(s) = stop.filter(|s| !s.is_none()) else {
-        return Ok(StopConditions::none());
-    };
-    if let Ok(name) = s.extract::<String>() {
-        return match name.as_str() {
-            "none" => Ok(StopConditions::none()),
-            "divergence" => Ok(StopConditions::divergence()),
-            "runaway" => Ok(StopConditions::runaway()),
-            _ => Err(Error::value(format!(
-                "unknown stop `{name}` (expected \"none\", \"divergence\", \"runaway\" or a dict with max_abs_error, max_tilt, max_impact_speed, max_body_rate)"
-            ))),
-        };
-    }
-    from_dict(s, "stop")
-}
-
 /// Flies one job (a dict in `FlightJob`'s JSON form, as `flight_job` builds it) in Rust with the
 /// GIL released and returns the flight: signals at the physics rate (`time`, `errors` `(n, 6)`
 /// in `[φ, θ, ψ, x, y, z]`, `wrench`, `rotor_speeds`), `metrics` (`"full"`, `"cheap"` or
 /// `"none"`), the stop reason, and with `record_every` full `samples`.
 #[pyfunction]
-#[pyo3(signature = (job, *, metrics = "full"))]
+#[pyo3(signature = (job, *, metrics = None))]
 pub fn fly_job<'py>(
     py: Python<'py>,
     job: &Bound<'py, PyAny>,
-    metrics: &str,
+    metrics: Option<&Bound<'py, PyAny>>,
 ) -> Result<Bound<'py, PyDict>> {
-    let job: FlightJob = from_dict(job, "job")?;
+    let job: FlightJob = from_py(job, "job")?;
     job.check_size()?;
-    let metric_opts = metric_options(metrics, true)?;
+    let metric_opts = match metrics {
+        Some(m) => metric_options(m, true)?,
+        None => MetricsChoice::Full.options(),
+    };
     let flight = interruptible(py, "fly()", |cancel| {
         let mut job = job;
         job.options.cancel = cancel;
@@ -178,100 +150,38 @@ pub fn fly_job<'py>(
     flight_dict(py, &flight, metric_opts.as_ref())
 }
 
-/// `"full"`, `"cheap"` (no chattering figures) or, where allowed, `"none"`.
-fn metric_options(metrics: &str, allow_none: bool) -> Result<Option<MetricOptions>> {
-    match metrics {
-        "full" => Ok(Some(MetricOptions::default())),
-        "cheap" => Ok(Some(MetricOptions::cheap())),
-        "none" if allow_none => Ok(None),
-        _ => Err(Error::value(format!(
-            "unknown metrics `{metrics}` (expected \"full\", \"cheap\"{})",
-            if allow_none { " or \"none\"" } else { "" }
-        ))),
+/// `"full"`, `"cheap"` (no chattering figures) or, where allowed, `"none"` ([`MetricsChoice`]).
+fn metric_options(metrics: &Bound<'_, PyAny>, allow_none: bool) -> Result<Option<MetricOptions>> {
+    let choice: MetricsChoice = from_py(metrics, "metrics")?;
+    if choice == MetricsChoice::None && !allow_none {
+        return Err(Error::invalid(
+            "metrics",
+            "\"none\" is not allowed here (expected \"full\" or \"cheap\")",
+        ));
     }
+    Ok(choice.options())
 }
 
-/// The job `fly` would fly with these arguments, as a dict (its JSON form), for `fly_batch`.
+/// The keywords of `flight_job(scenario, **kwargs)`: [`FlyOptions`]' fields, the simulator's
+/// at the top level.
+pub const FLY_KEYWORDS: Keywords<'static> = Keywords {
+    what: "flight_job()",
+    known: &FlyOptions::KEYWORDS,
+    sections: &[("sim", &FlyOptions::SIM_KEYWORDS)],
+};
+
+/// The job `fly` would fly with these arguments ([`FlyOptions`]: defaults, units and ranges
+/// there), as a dict (its JSON form), for `fly_job` and `fly_batch`.
 #[pyfunction]
-#[pyo3(signature = (
-    scenario = None,
-    controller = "msmc",
-    *,
-    gains = None,
-    backend = "rapier",
-    physics_hz = 1000.0,
-    control_hz = None,
-    actuator = "wrench",
-    omega_max = None,
-    motor_time_constant = None,
-    duration = None,
-    seed = 0,
-    record_every = None,
-    stop = None,
-    params = None,
-    plant_params = None,
-    noise = None,
-    ground = true,
-    metrics = "full",
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scenario = None, **kwargs))]
 pub fn flight_job<'py>(
     py: Python<'py>,
     scenario: Option<&Bound<'py, PyAny>>,
-    controller: &str,
-    gains: Option<&Bound<'py, PyAny>>,
-    backend: &str,
-    physics_hz: f64,
-    control_hz: Option<f64>,
-    actuator: &str,
-    omega_max: Option<f64>,
-    motor_time_constant: Option<f64>,
-    duration: Option<f64>,
-    seed: u64,
-    record_every: Option<usize>,
-    stop: Option<&Bound<'py, PyAny>>,
-    params: Option<BTreeMap<String, f64>>,
-    plant_params: Option<BTreeMap<String, f64>>,
-    noise: Option<&Bound<'py, PyAny>>,
-    ground: bool,
-    metrics: &str,
+    kwargs: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>> {
     guard("flight_job()", || {
-        let scenario = scenario_with(scenario, noise, plant_params)?;
-        let sim = SimOptions {
-            backend: backend.parse()?,
-            physics_hz,
-            actuator: actuator.parse::<ActuatorMode>()?,
-            omega_max,
-            motor_time_constant,
-            params: params.unwrap_or_default(),
-            ground,
-        }
-        .build()?;
-        let control_every = match control_hz {
-            None => 1,
-            Some(hz) => control_substeps(physics_hz, hz)?,
-        };
-        // Validated here so a bad name fails when the job is built, not when it flies.
-        metric_options(metrics, true)?;
-        let seconds = duration.unwrap_or(scenario.duration);
-        check_flight_size(seconds, sim.physics_dt, record_every)?;
-        let spec = controller_spec(controller, gains, &sim.nominal)?;
-        let job = FlightJob {
-            sim,
-            scenario,
-            controller: spec,
-            options: FlightOptions {
-                control_every,
-                record: record_every.map_or(Record::Off, Record::Every),
-                stop: stop_conditions(stop)?,
-                seed,
-                duration,
-                output: None,
-                cancel: Default::default(),
-            },
-        };
-        job.options.validate()?;
+        let opts: FlyOptions = options(kwargs, &FLY_KEYWORDS)?;
+        let job = opts.build(scenario_or_hover(scenario)?)?;
         to_py(py, &job)
     })
 }
@@ -280,20 +190,23 @@ pub fn flight_job<'py>(
 /// results keep the jobs' order. `metrics` as in `fly`; the signals are dropped unless
 /// `signals=True`.
 #[pyfunction]
-#[pyo3(signature = (jobs, *, metrics = "full", signals = false))]
+#[pyo3(signature = (jobs, *, metrics = None, signals = false))]
 pub fn fly_batch<'py>(
     py: Python<'py>,
     jobs: &Bound<'py, PyList>,
-    metrics: &str,
+    metrics: Option<&Bound<'py, PyAny>>,
     signals: bool,
 ) -> Result<Bound<'py, PyList>> {
     let jobs: Vec<FlightJob> = jobs
         .iter()
         .enumerate()
-        .map(|(i, j)| from_dict(&j, &format!("jobs[{i}]")))
+        .map(|(i, j)| from_py(&j, &format!("jobs[{i}]")))
         .collect::<Result<_>>()?;
     quadsmc_controllers::check_batch_size(&jobs)?;
-    let opts = metric_options(metrics, false)?.expect("\"none\" refused");
+    let opts = match metrics {
+        Some(m) => metric_options(m, false)?.expect("\"none\" refused"),
+        None => MetricOptions::default(),
+    };
     let results = interruptible(py, "fly_batch()", |cancel| {
         let mut jobs = jobs;
         for job in &mut jobs {
@@ -338,14 +251,14 @@ fn read_columns<const K: usize>(a: &Bound<'_, PyAny>, name: &str) -> Result<[Vec
 /// physics-rate `recording()`): `errors` `(n, 6)` in `[φ, θ, ψ, x, y, z]`, `wrench` and
 /// `rotor_speeds` `(n, 4)`, sampled every `dt` seconds.
 #[pyfunction]
-#[pyo3(signature = (errors, wrench, rotor_speeds, dt, *, metrics = "full"))]
+#[pyo3(signature = (errors, wrench, rotor_speeds, dt, *, metrics = None))]
 pub fn metrics_of<'py>(
     py: Python<'py>,
     errors: &Bound<'py, PyAny>,
     wrench: &Bound<'py, PyAny>,
     rotor_speeds: &Bound<'py, PyAny>,
     dt: f64,
-    metrics: &str,
+    metrics: Option<&Bound<'py, PyAny>>,
 ) -> Result<Bound<'py, PyAny>> {
     let e = read_columns::<6>(errors, "errors")?;
     let w = read_columns::<4>(wrench, "wrench")?;
@@ -361,7 +274,10 @@ pub fn metrics_of<'py>(
     if !(dt.is_finite() && dt > 0.0) {
         return Err(Error::value(format!("dt must be finite and > 0, got {dt}")));
     }
-    let opts = metric_options(metrics, false)?.expect("none refused");
+    let opts = match metrics {
+        Some(m) => metric_options(m, false)?.expect("\"none\" refused"),
+        None => MetricOptions::default(),
+    };
     let m = detached(py, "metrics_of()", || {
         Ok(quadsmc_controllers::FlightMetrics::compute(
             &e, &w, &r, dt, &opts,

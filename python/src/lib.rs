@@ -6,11 +6,17 @@
 //! * [`envs`]: `EnvConfig` and `Env` (`quadsmc.envs`);
 //! * [`vector`]: `VecEnv` (`quadsmc.vector`);
 //! * [`controllers`]: `Controller` (`quadsmc.controllers`);
-//! * [`flight`]: `fly_job`, `flight_job`, `fly_batch` (`quadsmc.flight`);
-//! * [`tuning`]: `tune`, `reproduce` (`quadsmc.tuning`);
-//! * [`convert`]: the conversions they share; [`error`]: the one error type (core errors as
-//!   `ValueError`, panics as `RuntimeError`) and the helpers that release the GIL and catch
-//!   panics.
+//! * [`flight`]: `fly_job`, `flight_job`, `fly_batch`, `metrics_of` (`quadsmc.flight`);
+//! * [`tuning`]: `tune`, `evaluate_batch` (`quadsmc.tuning`);
+//! * [`reproduce`]: `reproduce` (`quadsmc.report`);
+//! * [`options`]: the serde bridge that turns keyword arguments into the core's option structs
+//!   (`EnvOptions`, `FlyOptions`, `TuneOptions`, `ReproduceOptions`: every default, unit, range
+//!   and check is there); [`convert`]: the other conversions they share; [`error`]: the one
+//!   error type (core errors as `ValueError`, panics as `RuntimeError`) and the helpers that
+//!   release the GIL and catch panics.
+//!
+//! Dependencies point one way: the module files use [`options`], [`convert`] and [`error`]
+//! (and `controllers` uses `envs`' `EnvConfig`), never each other in a ring.
 //!
 //! The Gymnasium classes, rendering and the CLI are Python (`python/quadsmc/`).
 
@@ -21,6 +27,7 @@ mod convert;
 mod envs;
 mod error;
 mod flight;
+mod options;
 mod reproduce;
 mod tuning;
 mod vector;
@@ -41,6 +48,13 @@ fn scenario_json(scenario: &Bound<'_, PyAny>) -> error::Result<String> {
     serde_json::to_string_pretty(&s).map_err(|e| error::Error::invalid("scenario", e))
 }
 
+/// A seed as the core takes it: `None` or an integer in `[0, 2**64)` (numpy integers too, not
+/// bools); the error names `seed`. The one seed check, for the Python front ends.
+#[pyfunction]
+fn seed(seed: &Bound<'_, PyAny>) -> error::Result<Option<u64>> {
+    convert::seed_from_py(Some(seed))
+}
+
 /// Table 1: the nominal parameters by name.
 #[pyfunction]
 fn default_params() -> std::collections::BTreeMap<&'static str, f64> {
@@ -58,7 +72,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("PARAM_NAMES", QuadParams::NAMES.to_vec())?;
     m.add("CHANNELS", quadsmc_controllers::CHANNELS.to_vec())?;
     m.add("ENV_CHANNELS", ENV_CHANNELS.to_vec())?;
-    m.add("ENV_KEYWORDS", envs::ENV_KEYWORDS.to_vec())?;
+    m.add("ENV_KEYWORDS", envs::ENV_KEYWORDS.known.to_vec())?;
+    m.add("FLY_KEYWORDS", flight::FLY_KEYWORDS.known.to_vec())?;
+    m.add("TUNE_KEYWORDS", tuning::TUNE_KEYWORDS.known.to_vec())?;
+    m.add(
+        "REPRODUCE_KEYWORDS",
+        reproduce::REPRODUCE_KEYWORDS.known.to_vec(),
+    )?;
+    m.add("OPTIONS", option_defaults(m.py())?)?;
     m.add("LIMITS", limits(m.py())?)?;
     m.add(
         "CONTROLLERS",
@@ -78,7 +99,44 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(reproduce::reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
+    m.add_function(wrap_pyfunction!(seed, m)?)?;
     Ok(())
+}
+
+/// `{"env": {...}, "flight": {...}, ...}`: each front end's keywords with their defaults, in
+/// signature order, serialised from the option struct's `Default` (for `--help`, docs and the
+/// tests that check the stubs and the CLI against the structs).
+fn option_defaults(py: Python<'_>) -> error::Result<Bound<'_, pyo3::types::PyDict>> {
+    let d = pyo3::types::PyDict::new(py);
+    d.set_item(
+        "env",
+        options::defaults(py, &quadsmc_env::EnvOptions::default(), &envs::ENV_KEYWORDS)?,
+    )?;
+    d.set_item(
+        "flight",
+        options::defaults(
+            py,
+            &quadsmc_controllers::FlyOptions::default(),
+            &flight::FLY_KEYWORDS,
+        )?,
+    )?;
+    d.set_item(
+        "tune",
+        options::defaults(
+            py,
+            &quadsmc_controllers::tuning::TuneOptions::default(),
+            &tuning::TUNE_KEYWORDS,
+        )?,
+    )?;
+    d.set_item(
+        "reproduce",
+        options::defaults(
+            py,
+            &quadsmc_controllers::reproduce::ReproduceOptions::default(),
+            &reproduce::REPRODUCE_KEYWORDS,
+        )?,
+    )?;
+    Ok(d)
 }
 
 /// The bounded quantities and their maxima (`quadsmc_env::limits`), for docs and tests.

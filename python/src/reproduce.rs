@@ -1,17 +1,14 @@
 //! `reproduce`: the controllers crate's paper comparison (`quadsmc_controllers::reproduce`),
 //! served to the `quadsmc.report` Python module.
 
-use std::collections::BTreeMap;
-
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsmc_controllers::reproduce::{run, OrderedMap, ReproduceOptions, Series};
-use quadsmc_controllers::SmcGains;
+use quadsmc_controllers::reproduce::{run, ReproduceOptions, Series};
 
-use crate::convert::to_py;
+use crate::convert::{columns, to_py};
 use crate::error::{interruptible, Result};
-use crate::flight::columns;
+use crate::options::{options, Keywords};
 
 /// A series as a dict of numpy arrays: `t` `(n,)`, `outputs`/`targets` `(n, 6)`,
 /// `wrench`/`rotor_speeds` `(n, 4)`, `zoom_t` `(m,)`, `zoom_wrench` `(m, 4)`.
@@ -30,63 +27,24 @@ fn series_dict<'py>(py: Python<'py>, s: Series) -> Result<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// The keywords of `reproduce(**kwargs)`: [`ReproduceOptions`]' fields.
+pub const REPRODUCE_KEYWORDS: Keywords<'static> = Keywords {
+    what: "reproduce()",
+    known: &ReproduceOptions::KEYWORDS,
+    sections: &[],
+};
+
 /// Flies the comparison with the GIL released; returns `(results, series, summary)`: the
 /// `results.json` dict, one dict of numpy arrays per flight of the main section, and the
-/// terminal summary. `gains` maps controller keys to SMC gains JSON text (e.g. PSO-tuned).
+/// terminal summary. The keywords are [`ReproduceOptions`]' (defaults, units and checks
+/// there); `gains` maps controller keys to SMC gains dicts (e.g. PSO-tuned).
 #[pyfunction]
-#[pyo3(signature = (
-    *,
-    backend = "rapier",
-    actuation = "ideal",
-    ground = false,
-    scenarios = None,
-    controllers = None,
-    seed = 0,
-    gains = None,
-    tilt_limit = 0.6,
-    variants = true,
-    series = true,
-    convergence = true,
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (**kwargs))]
 pub fn reproduce<'py>(
     py: Python<'py>,
-    backend: &str,
-    actuation: &str,
-    ground: bool,
-    scenarios: Option<Vec<String>>,
-    controllers: Option<Vec<String>>,
-    seed: u64,
-    gains: Option<BTreeMap<String, String>>,
-    tilt_limit: f64,
-    variants: bool,
-    series: bool,
-    convergence: bool,
+    kwargs: Option<&Bound<'py, PyDict>>,
 ) -> Result<(Bound<'py, PyAny>, Vec<Bound<'py, PyDict>>, String)> {
-    let mut opts = ReproduceOptions {
-        backend: backend.parse()?,
-        actuation: actuation.parse()?,
-        ground,
-        seed,
-        tilt_limit,
-        variants,
-        series,
-        convergence,
-        ..Default::default()
-    };
-    if let Some(s) = scenarios {
-        opts.scenarios = s;
-    }
-    if let Some(c) = controllers {
-        opts.controllers = c;
-    }
-    if let Some(g) = gains {
-        let mut m = OrderedMap::default();
-        for (k, text) in g {
-            m.0.push((k, SmcGains::from_json(&text)?));
-        }
-        opts.gains = m;
-    }
+    let opts: ReproduceOptions = options(kwargs, &REPRODUCE_KEYWORDS)?;
     let rep = interruptible(py, "reproduce()", |cancel| {
         let mut opts = opts;
         opts.cancel = cancel;

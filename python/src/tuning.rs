@@ -1,6 +1,7 @@
 //! `quadsmc.tuning`: the controllers crate's PSO tuner (`tune`, over
 //! `quadsmc_controllers::tuning::TuneOptions`), locally or with every batch of evaluations
-//! handed to a Python executor (`quadsmc.ray`), whose workers call `evaluate_batch`.
+//! handed to a Python executor (`quadsmc.distributed.RayExecutor`), whose workers call
+//! `evaluate_batch`.
 
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -11,13 +12,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::check_flight_size;
 use quadsmc_controllers::tuning::{
-    tune_with_on, ActuatorDemand, Cost, Evaluation, Executor, Observer, Progress, TuneOptions,
+    tune_with_on, ActuatorDemand, Evaluation, Executor, Observer, Progress, TuneOptions,
     TuningError, TuningProblem,
 };
-use quadsmc_controllers::CascadeOptions;
 
-use crate::convert::{scenario_from_py, to_py, type_error};
+use crate::convert::{scenario_or_hover, to_py, type_error};
 use crate::error::{detached, interruptible, Error, Result};
+use crate::options::{options, Keywords};
 
 /// Reports to a Python callback `callback(event, info)`: `"evaluation"` (throttled) with the
 /// evaluations done, `"iteration"` with the iteration's record. An exception in the callback
@@ -154,7 +155,7 @@ impl Executor for PyExecutor {
 /// The evaluations (JSON, a list of `{"cost", "outcome"}`) of `positions` (float64 `(n,
 /// dims)`) for `problem` (a `TuningProblem` as JSON, what `tune` hands its executor), flown in
 /// parallel on `threads` threads (default: one per core) with the GIL released; Ctrl-C stops
-/// it. What a Ray task of `quadsmc.ray` runs for one chunk: the same flights as the local
+/// it. What a Ray task of `quadsmc.distributed` runs for one chunk: the same flights as the local
 /// tuner, so the same costs, bit for bit.
 #[pyfunction]
 #[pyo3(signature = (problem, positions, *, threads = None))]
@@ -209,162 +210,61 @@ pub fn evaluate_batch(
     serde_json::to_string(&evals).map_err(|e| Error::value(e.to_string()))
 }
 
-/// `(name, value)` pairs of a dict of floats (`fix`) or `(lo, hi)` pairs (`bound`), in the
-/// dict's order (later entries refine earlier ones).
-fn named<'py>(
-    d: Option<&Bound<'py, PyAny>>,
-    what: &str,
-) -> Result<Vec<(String, Bound<'py, PyAny>)>> {
-    let Some(d) = d.filter(|d| !d.is_none()) else {
-        return Ok(Vec::new());
-    };
-    let d = d
-        .cast::<PyDict>()
-        .map_err(|_| type_error(format!("`{what}` must be a dict")))?;
-    d.iter()
-        .map(|(k, v)| {
-            let name: String = k
-                .extract()
-                .map_err(|_| type_error(format!("`{what}`: names must be strings")))?;
-            Ok((name, v))
-        })
-        .collect()
-}
-
-/// A dict of numbers by name (`fix`, `params`), in the dict's order; the error names the entry.
-fn named_numbers(obj: Option<&Bound<'_, PyAny>>, what: &str) -> Result<Vec<(String, f64)>> {
-    named(obj, what)?
-        .into_iter()
-        .map(|(n, v)| match v.extract::<f64>() {
-            Ok(x) => Ok((n, x)),
-            Err(_) => Err(type_error(format!("`{what}[{n:?}]` must be a number"))),
-        })
-        .collect()
-}
+/// The keywords of `tune(controller, scenario, **kwargs)`: [`TuneOptions`]' fields, the
+/// simulator's at the top level.
+pub const TUNE_KEYWORDS: Keywords<'static> = Keywords {
+    what: "tune()",
+    known: &TuneOptions::KEYWORDS,
+    sections: &[("sim", &TuneOptions::SIM_KEYWORDS)],
+};
 
 /// PSO-tunes a sliding-mode controller's gains (the paper's Section 5 settings by default:
 /// `quadsmc_controllers::tuning::TuneOptions`) and returns the tuner's report as a dict (`gains`,
 /// `best_cost`, `history`, `evaluations`, `wall_time_s`, `best_metrics`, ...). Runs in Rust with
 /// the GIL released; `callback(event, info)` sees the progress; `fix` pins gains
 /// (`{"lambda": 10.0}`, `{"k_psi": 0.5}`, ...), `bound` narrows their ranges
-/// (`{"lambda": (0.0, 50.0)}`), both applied in the dict's order.
+/// (`{"lambda": (0.0, 50.0)}`), both applied in the dict's order. The keywords are
+/// [`TuneOptions`]' (the defaults, units and ranges are there, validated once by
+/// [`TuneOptions::build`]).
 #[pyfunction]
-#[pyo3(signature = (
-    controller = "msmc",
-    scenario = None,
-    *,
-    backend = "analytic",
-    actuator = "wrench",
-    omega_max = None,
-    motor_time_constant = None,
-    params = None,
-    extra_scenarios = None,
-    cascade = None,
-    ground = false,
-    cost = None,
-    particles = 200,
-    iterations = 50,
-    seed = 0,
-    duration = None,
-    lower = 0.0,
-    upper = 500.0,
-    bound = None,
-    inertia = 0.8,
-    cognitive = 0.8,
-    social = 1.2,
-    velocity_clamp = None,
-    boundary = "absorb",
-    fix = None,
-    warm_start = false,
-    method = "paper",
-    threads = None,
-    callback = None,
-    executor = None,
-))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (controller = None, scenario = None, *, callback = None, executor = None, **kwargs))]
 pub fn tune<'py>(
     py: Python<'py>,
-    controller: &str,
+    controller: Option<&Bound<'py, PyAny>>,
     scenario: Option<&Bound<'py, PyAny>>,
-    backend: &str,
-    actuator: &str,
-    omega_max: Option<f64>,
-    motor_time_constant: Option<f64>,
-    params: Option<&Bound<'py, PyAny>>,
-    extra_scenarios: Option<Vec<String>>,
-    cascade: Option<&str>,
-    ground: bool,
-    cost: Option<&str>,
-    particles: usize,
-    iterations: usize,
-    seed: u64,
-    duration: Option<f64>,
-    lower: f64,
-    upper: f64,
-    bound: Option<&Bound<'py, PyAny>>,
-    inertia: f64,
-    cognitive: f64,
-    social: f64,
-    velocity_clamp: Option<f64>,
-    boundary: &str,
-    fix: Option<&Bound<'py, PyAny>>,
-    warm_start: bool,
-    method: &str,
-    threads: Option<usize>,
     callback: Option<Py<PyAny>>,
     executor: Option<Bound<'py, PyAny>>,
+    kwargs: Option<&Bound<'py, PyDict>>,
 ) -> Result<Bound<'py, PyAny>> {
-    let opts = TuneOptions {
-        controller: controller.parse()?,
-        backend: backend.parse()?,
-        actuator: actuator.parse()?,
-        omega_max,
-        motor_time_constant,
-        params: named_numbers(params, "params")?.into_iter().collect(),
-        extra_scenarios: extra_scenarios.unwrap_or_default(),
-        cascade: cascade.map(CascadeOptions::by_name).transpose()?,
-        ground,
-        cost: cost.map(str::parse::<Cost>).transpose()?,
-        particles,
-        iterations,
-        seed,
-        duration,
-        lower,
-        upper,
-        bounds: named(bound, "bound")?
-            .into_iter()
-            .map(|(n, v)| match v.extract::<(f64, f64)>() {
-                Ok((lo, hi)) => Ok((n, [lo, hi])),
-                Err(_) => Err(type_error(format!(
-                    "`bound[{n:?}]` must be a pair (lo, hi) of numbers"
-                ))),
-            })
-            .collect::<Result<_>>()?,
-        inertia,
-        cognitive,
-        social,
-        velocity_clamp,
-        boundary: boundary.parse()?,
-        fix: named_numbers(fix, "fix")?,
-        warm_start,
-        method: method.parse()?,
-        threads,
+    let kwargs = match controller.filter(|c| !c.is_none()) {
+        None => kwargs.cloned(),
+        Some(c) => {
+            if kwargs.is_some_and(|k| k.contains("controller").unwrap_or(false)) {
+                return Err(type_error(
+                    "tune() got multiple values for argument 'controller'",
+                ));
+            }
+            let k = match kwargs {
+                Some(k) => k.copy()?,
+                None => PyDict::new(py),
+            };
+            k.set_item("controller", c)?;
+            Some(k)
+        }
     };
-    let scenario = match scenario {
-        Some(s) => scenario_from_py(s)?,
-        None => quadsmc_env::Scenario::preset("hover")?,
-    };
+    let opts: TuneOptions = options(kwargs.as_ref(), &TUNE_KEYWORDS)?;
+    let scenario = scenario_or_hover(scenario)?;
     let (problem, pso) = opts.build(scenario)?;
     // The fitness flies without recording, but refuse what a front end could not fly back.
     check_flight_size(
-        duration.unwrap_or(problem.scenario.duration),
+        opts.duration.unwrap_or(problem.scenario.duration),
         problem.sim.physics_dt,
         None,
     )?;
     let mut observer = PyObserver {
         callback,
         done: AtomicUsize::new(0),
-        every: (particles / 10).max(1),
+        every: (opts.particles / 10).max(1),
         error: Mutex::new(None),
     };
     let result = match executor.filter(|e| !e.is_none()) {

@@ -20,6 +20,7 @@ use quadsmc_env::{AutoresetMode, Cancel, StepInfo, VecEnv, ACT_DIM, OBS_DIM};
 use crate::convert::{read_action, seed_from_py};
 use crate::envs::{reference_path, state_dict, PyEnvConfig};
 use crate::error::{detached, guard, interruptible, Error, Result};
+use crate::options::from_py;
 
 /// Physics steps (envs × substeps) from which a vector step watches for Ctrl-C (below it a step
 /// takes milliseconds at most and a watcher thread would cost more than the step).
@@ -218,10 +219,17 @@ impl PyVecEnv {
     #[pyo3(signature = (config, num_envs, num_threads = None, autoreset_mode = "same_step"))]
     fn new(
         config: PyEnvConfig,
-        num_envs: usize,
-        num_threads: Option<usize>,
+        num_envs: &Bound<'_, PyAny>,
+        num_threads: Option<&Bound<'_, PyAny>>,
         autoreset_mode: &str,
     ) -> Result<Self> {
+        // Counts through the strict bridge: `True` or a float is a `TypeError`, a negative
+        // count a `ValueError`, each naming the argument.
+        let num_envs: usize = from_py(num_envs, "num_envs")?;
+        let num_threads: Option<usize> = match num_threads {
+            Some(t) => from_py(t, "num_threads")?,
+            None => None,
+        };
         let mode: AutoresetMode = autoreset_mode.parse()?;
         if num_envs == 0 {
             return Err(Error::value("num_envs must be >= 1, got 0"));

@@ -131,8 +131,8 @@ def test_gymnasium_order_enforcing():
         ({"reward": {"positon": 1.0}}, r"invalid value for `reward`.*unknown field `positon`"),
         ({"reward": {"crash": -1.0}}, r"reward\.crash"),
         ({"reward": {"precision_scale": 0.0}}, r"reward\.precision_scale.*> 0"),
-        ({"reward": {"crash": float("nan")}}, r"`reward`: contains a NaN"),
-        ({"noise": {"power": float("inf"), "sample_time": 1.0}}, r"`noise`: contains a NaN"),
+        ({"reward": {"crash": float("nan")}}, r"`reward\.crash`: must be finite, got NaN"),
+        ({"noise": {"power": float("inf"), "sample_time": 1.0}}, r"`noise\.power`"),
         ({"termination": {"altitude": [5.0, 1.0]}}, r"termination\.altitude"),
         ({"omega_max": 0.0}, r"omega_max"),
         ({"motor_time_constant": -0.1}, r"motor_time_constant"),
@@ -193,7 +193,9 @@ def test_bad_seed(seed):
     e = QuadSMCEnv()
     with pytest.raises((ValueError, TypeError)):
         e.reset(seed=seed)
-    with pytest.raises(ValueError, match="seed"):
+    # A negative or too large seed is a ValueError, a float or a string a TypeError; both name
+    # `seed` (the one seed check, the binding's bridge).
+    with pytest.raises(ValueError if isinstance(seed, int) else TypeError, match="`seed`"):
         e.native.reset(seed)
 
 

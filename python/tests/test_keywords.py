@@ -47,13 +47,25 @@ def test_every_keyword_is_accepted_with_its_stub_default():
         assert make_config("hover", **{key: value}) == reference, key
 
 
+def test_the_stub_defaults_are_the_structs():
+    """The stub's defaults are ``_core.OPTIONS`` (the option structs' ``Default``); ``None``
+    in the stub stands for a default that is ``None`` or a dict/list (its empty form)."""
+    assert list(_core.OPTIONS["env"]) == list(_core.ENV_KEYWORDS)
+    for key, value in _stub_defaults().items():
+        core = _core.OPTIONS["env"][key]
+        if value is None:
+            assert core is None or isinstance(core, (dict, list)), key
+        else:
+            assert value == core, key
+
+
 def test_the_front_ends_take_exactly_these_keywords():
     kwargs = {"episode_seconds": 0.05, "ground": False}
     assert QuadSMCEnv(**kwargs).config == make_config(**kwargs)
     assert QuadSMCVectorEnv(num_envs=2, **kwargs).config == make_config(**kwargs)
-    with pytest.raises(TypeError, match="unexpected keyword"):
+    with pytest.raises(TypeError, match=r"unexpected keyword argument\(s\) \['controlhz'\]"):
         make_config(controlhz=100.0)
-    with pytest.raises(TypeError):
+    with pytest.raises(TypeError, match=r"known: .*'control_hz'"):
         _core.EnvConfig("hover", controlhz=100.0)
 
 

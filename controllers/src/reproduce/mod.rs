@@ -150,6 +150,25 @@ pub struct ReproduceOptions {
     pub cancel: quadsmc_env::Cancel,
 }
 
+impl ReproduceOptions {
+    /// The keywords of Python's `_core.reproduce` (every field), in declaration order; a test
+    /// checks them against the struct's fields.
+    pub const KEYWORDS: [&'static str; 12] = [
+        "backend",
+        "ground",
+        "scenarios",
+        "controllers",
+        "actuation",
+        "seed",
+        "gains",
+        "tilt_limit",
+        "variants",
+        "series",
+        "convergence",
+        "metrics",
+    ];
+}
+
 impl Default for ReproduceOptions {
     fn default() -> Self {
         Self {

@@ -3,8 +3,6 @@
 //! [`TuningProblem`] and a [`PsoConfig`] in one place so that every front end has the same
 //! defaults (the paper's, docs/PAPER.md §4) and the same errors.
 
-use std::collections::BTreeMap;
-
 use serde::{Deserialize, Serialize};
 
 use quadsmc_env::{ActuatorMode, BackendKind, Scenario, SimOptions};
@@ -36,31 +34,20 @@ use crate::reaching::LawKind;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TuneOptions {
-    /// The sliding-mode controller whose gains are searched (its reaching law).
+    /// The sliding-mode controller whose gains are searched (its reaching law; also the
+    /// paper's names `smc`, `s-smc`, `ssf-smc`, `msmc`).
+    #[serde(deserialize_with = "law_by_name")]
     pub controller: LawKind,
-    /// The plant's integrator.
-    pub backend: BackendKind,
-    /// Ideal wrench `[U1..U4]` (the paper's) or clamped rotor speeds.
-    pub actuator: ActuatorMode,
-    /// Upper rotor speed of the rotor actuator, rad/s (`None`: the default rotors' 400).
-    pub omega_max: Option<f64>,
-    /// First-order motor lag of the rotor actuator, s (`None`: instantaneous rotors).
-    pub motor_time_constant: Option<f64>,
-    /// The vehicle: Table 1 parameters overridden by name (`m`, `l`, `ix`, `b`, `d`, ...;
-    /// `QuadParams::NAMES`), for tuning gains for another quadcopter. The controller's model
-    /// and the plant are both this vehicle.
-    pub params: BTreeMap<String, f64>,
     /// The cascade the gains fly in (`None`: the actuator's, [`TuneOptions::cascade_or_default`]:
     /// the paper's for the ideal wrench, [`CascadeOptions::rotor`] for rotor speeds).
+    #[serde(deserialize_with = "cascade_by_name")]
     pub cascade: Option<CascadeOptions>,
     /// Further scenarios (preset names or scenario files) every evaluation flies after the
     /// main one; the cost is the mean over the set ([`TuningProblem::extra_scenarios`]).
     /// `"paper"` stands for the eight paper scenarios (those not already in the set).
     pub extra_scenarios: Vec<String>,
-    /// Fly with the ground collider (off, as in the reproduction: the paper's model has no
-    /// ground).
-    pub ground: bool,
     /// The cost; `None` is the paper's for the scenario ([`Cost::for_scenario`]).
+    #[serde(deserialize_with = "cost_by_name")]
     pub cost: Option<Cost>,
     /// Swarm size.
     pub particles: usize,
@@ -76,6 +63,7 @@ pub struct TuneOptions {
     pub upper: f64,
     /// Bounds `(name, [lo, hi])` of single gains or groups (`lambda`, `k`, `r`), applied in
     /// order after `lower`/`upper`.
+    #[serde(rename = "bound", alias = "bounds")]
     pub bounds: Vec<(String, [f64; 2])>,
     /// Inertia weight `w`.
     pub inertia: f64,
@@ -97,6 +85,16 @@ pub struct TuneOptions {
     /// Worker threads of the swarm evaluation (`None`: the current rayon pool, one thread per
     /// core unless the caller installed another). The result does not depend on it.
     pub threads: Option<usize>,
+    /// The vehicle and its simulation: `backend` (default the analytic integrator),
+    /// `actuator` (ideal wrench `[U1..U4]`, the paper's, or clamped rotor speeds), `omega_max`
+    /// (rad/s, `None`: the default rotors' 400), `motor_time_constant` (s, `None`:
+    /// instantaneous rotors), `params` (Table 1 overrides by name: the controller's model and
+    /// the plant alike), `ground` (off, as in the reproduction: the paper's model has no
+    /// ground). The physics rate is the paper's 1 kHz (not a tuning option:
+    /// [`TuneOptions::SIM_KEYWORDS`]). Front ends take these at the top level and keep these
+    /// defaults for the ones not given; in the serde form `sim` is a whole [`SimOptions`] (a
+    /// field it omits takes `SimOptions`' default).
+    pub sim: SimOptions,
 }
 
 impl Default for TuneOptions {
@@ -104,14 +102,8 @@ impl Default for TuneOptions {
         let pso = PsoConfig::paper(1);
         Self {
             controller: LawKind::ModifiedExponential,
-            backend: BackendKind::Analytic,
-            actuator: ActuatorMode::Wrench,
-            omega_max: None,
-            motor_time_constant: None,
-            params: BTreeMap::new(),
             extra_scenarios: Vec::new(),
             cascade: None,
-            ground: false,
             cost: None,
             particles: pso.particles,
             iterations: pso.iterations,
@@ -129,11 +121,60 @@ impl Default for TuneOptions {
             warm_start: false,
             method: TuneMethod::Paper,
             threads: None,
+            sim: SimOptions {
+                backend: BackendKind::Analytic,
+                actuator: ActuatorMode::Wrench,
+                ground: false,
+                ..SimOptions::default()
+            },
         }
     }
 }
 
 impl TuneOptions {
+    /// The keywords of `quadsmc.tuning.tune` / `_core.tune` after `controller` and `scenario`
+    /// (the option fields, the simulator's at the top level), in signature order. `bound` is
+    /// [`TuneOptions::bounds`] as the front ends spell it (a dict in order).
+    pub const KEYWORDS: [&'static str; 26] = [
+        "controller",
+        "backend",
+        "actuator",
+        "omega_max",
+        "motor_time_constant",
+        "params",
+        "extra_scenarios",
+        "cascade",
+        "ground",
+        "cost",
+        "particles",
+        "iterations",
+        "seed",
+        "duration",
+        "lower",
+        "upper",
+        "bound",
+        "inertia",
+        "cognitive",
+        "social",
+        "velocity_clamp",
+        "boundary",
+        "fix",
+        "warm_start",
+        "method",
+        "threads",
+    ];
+
+    /// The fields of [`SimOptions`] a tuning run takes at the top level: all but
+    /// `physics_hz` (the paper's 1 kHz).
+    pub const SIM_KEYWORDS: [&'static str; 6] = [
+        "backend",
+        "actuator",
+        "omega_max",
+        "motor_time_constant",
+        "params",
+        "ground",
+    ];
+
     /// The validated problem and PSO settings for `scenario`; the error names the offending
     /// option.
     pub fn build(&self, scenario: Scenario) -> Result<(TuningProblem, PsoConfig), TuningError> {
@@ -141,15 +182,10 @@ impl TuneOptions {
             quadsmc_env::limits::count("threads", t, quadsmc_env::limits::MAX_THREADS)?;
         }
         let law = self.controller;
-        let mut problem = TuningProblem::paper(law, scenario, self.backend);
+        let mut problem = TuningProblem::paper(law, scenario, self.sim.backend);
         problem.sim = SimOptions {
-            backend: self.backend,
             physics_hz: 1.0 / problem.sim.physics_dt,
-            actuator: self.actuator,
-            omega_max: self.omega_max,
-            motor_time_constant: self.motor_time_constant,
-            params: self.params.clone(),
-            ground: self.ground,
+            ..self.sim.clone()
         }
         .build()?;
         problem.extra_scenarios = self.load_extra_scenarios(&problem.scenario.name)?;
@@ -187,7 +223,7 @@ impl TuneOptions {
     /// and [`CascadeOptions::rotor`] (tilt-compensated thrust, tilt set-points clamped) for
     /// rotor speeds, the cascade the rotor presets fly with.
     pub fn cascade_or_default(&self) -> CascadeOptions {
-        self.cascade.unwrap_or(match self.actuator {
+        self.cascade.unwrap_or(match self.sim.actuator {
             ActuatorMode::Wrench => CascadeOptions::paper(),
             ActuatorMode::RotorSpeeds => CascadeOptions::rotor(),
         })
@@ -259,4 +295,67 @@ impl TuneOptions {
             None => tune_with_on(problem, pso, self.method, observer, executor),
         }
     }
+}
+
+/// A value given by name (parsed by `parse`, as the command line and Python spell it) or in its
+/// serde form (a map), optionally `None`.
+fn by_name_or_form<'de, D, T, E>(
+    d: D,
+    parse: fn(&str) -> Result<T, E>,
+    optional: bool,
+) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+    E: std::fmt::Display,
+{
+    use serde::de::{Error, MapAccess, Visitor};
+    struct V<T, E> {
+        parse: fn(&str) -> Result<T, E>,
+        optional: bool,
+    }
+    impl<'de, T: Deserialize<'de>, E: std::fmt::Display> Visitor<'de> for V<T, E> {
+        type Value = Option<T>;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str(if self.optional {
+                "a name, a map or None"
+            } else {
+                "a name or a map"
+            })
+        }
+        fn visit_str<X: Error>(self, v: &str) -> Result<Option<T>, X> {
+            (self.parse)(v).map(Some).map_err(X::custom)
+        }
+        fn visit_none<X: Error>(self) -> Result<Option<T>, X> {
+            if self.optional {
+                Ok(None)
+            } else {
+                Err(X::invalid_type(serde::de::Unexpected::Option, &self))
+            }
+        }
+        fn visit_unit<X: Error>(self) -> Result<Option<T>, X> {
+            self.visit_none()
+        }
+        fn visit_some<D2: serde::Deserializer<'de>>(self, d: D2) -> Result<Option<T>, D2::Error> {
+            d.deserialize_any(self)
+        }
+        fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Option<T>, A::Error> {
+            T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(Some)
+        }
+    }
+    d.deserialize_any(V { parse, optional })
+}
+
+fn law_by_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<LawKind, D::Error> {
+    by_name_or_form(d, str::parse::<LawKind>, false).map(|v| v.expect("not optional"))
+}
+
+fn cascade_by_name<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<CascadeOptions>, D::Error> {
+    by_name_or_form(d, CascadeOptions::by_name, true)
+}
+
+fn cost_by_name<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Cost>, D::Error> {
+    by_name_or_form(d, str::parse::<Cost>, true)
 }

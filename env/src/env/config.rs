@@ -275,8 +275,11 @@ fn default_substeps() -> usize {
     10
 }
 
+/// The attitude mode's default roll/pitch set-point range, rad.
+pub(crate) const DEFAULT_MAX_TILT_COMMAND: f64 = 0.6;
+
 fn default_max_tilt_command() -> f64 {
-    0.6
+    DEFAULT_MAX_TILT_COMMAND
 }
 
 impl EnvConfig {

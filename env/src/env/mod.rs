@@ -16,12 +16,14 @@ pub mod action;
 pub mod config;
 pub mod episode;
 pub mod observation;
+pub mod options;
 pub mod recording;
 
 pub use action::{ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, ACT_DIM};
 pub use config::{EnvConfig, RandomTask, RewardWeights, Termination};
 pub use episode::{EndReason, EpisodeStats, StepInfo, StepResult};
 pub use observation::{measurement_from_observation, observation, OBS_DIM};
+pub use options::{apply_overrides, EnvOptions, NoiseOverride};
 pub use recording::Recording;
 
 use rand::{Rng, RngExt, SeedableRng};
