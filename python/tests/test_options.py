@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 import quadsmc
+import quadsmc.control.tuning
 from quadsmc import _core, cli
-from quadsmc.envs import make_config
+from quadsmc.gym.env import make_config
 
 
 @pytest.mark.parametrize(
@@ -80,7 +81,7 @@ def test_counts_refuse_bools_floats_and_negatives(n, kind):
     with pytest.raises(kind, match="`record_every`"):
         quadsmc.fly("hover", "pid", duration=0.01, record_every=n)
     with pytest.raises(kind, match="`particles`"):
-        quadsmc.tuning.tune("msmc", "hover", particles=n, iterations=1, progress=False)
+        quadsmc.control.tuning.tune("msmc", "hover", particles=n, iterations=1, progress=False)
 
 
 def test_unknown_keywords_are_named_with_the_known_ones():
@@ -89,7 +90,7 @@ def test_unknown_keywords_are_named_with_the_known_ones():
     with pytest.raises(TypeError, match=r"flight_job\(\) got unexpected .*\['dt'\]"):
         quadsmc.fly("hover", dt=0.1)
     with pytest.raises(TypeError, match=r"tune\(\) got unexpected .*\['particle'\]"):
-        quadsmc.tuning.tune(particle=3, progress=False)
+        quadsmc.control.tuning.tune(particle=3, progress=False)
     with pytest.raises(TypeError, match=r"reproduce\(\) got unexpected .*\['seeds'\]"):
         _core.reproduce(seeds=[1])
 
@@ -111,11 +112,11 @@ def test_flight_options_are_named():
 
 def test_tune_options_are_named():
     with pytest.raises(TypeError, match=r"`bound\.k`: invalid type: string"):
-        quadsmc.tuning.tune(bound={"k": (0.0, "x")}, progress=False)
+        quadsmc.control.tuning.tune(bound={"k": (0.0, "x")}, progress=False)
     with pytest.raises(TypeError, match=r"`inertia`: invalid type: boolean"):
-        quadsmc.tuning.tune(inertia=True, progress=False)
+        quadsmc.control.tuning.tune(inertia=True, progress=False)
     with pytest.raises(ValueError, match=r"`method`: unknown method `fast`"):
-        quadsmc.tuning.tune(method="fast", progress=False)
+        quadsmc.control.tuning.tune(method="fast", progress=False)
 
 
 def _stub_function(name: str) -> ast.FunctionDef:
@@ -151,7 +152,7 @@ def test_the_stub_is_the_structs(fn, kind, keywords, skip):
 
 
 def _subparser(name: str) -> argparse.ArgumentParser:
-    parser = cli._parser()
+    parser = cli.parser()
     action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     return action.choices[name]
 
