@@ -28,6 +28,9 @@
 //! (the simulator's [`quadsmc_env::SimOptions`]) as one nested field: [`options`] routes the
 //! section's keywords into it (`{"omega_max": 500}` → `{"sim": {"omega_max": 500}}`) and leaves
 //! the section out of error paths, so that each field is defined once and named as typed.
+//!
+//! (One file of about 680 lines: the deserializer, its sequence, map and enum accesses and its
+//! error type are one unit, which only [`options`], [`from_py`] and [`defaults`] leave.)
 
 use std::fmt;
 
@@ -167,10 +170,13 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
+/// Keywords and their values, in order.
+type Entries<'py> = Vec<(String, Bound<'py, PyAny>)>;
+
 /// A Python value, or a section: keywords routed into one nested struct field.
 enum Value<'py> {
     Py(Bound<'py, PyAny>),
-    Section(Vec<(String, Bound<'py, PyAny>)>),
+    Section(Entries<'py>),
 }
 
 /// A Python object as a serde deserializer (see the module).
@@ -548,7 +554,7 @@ impl<'de, 'py> de::MapAccess<'de> for Map<'py> {
 }
 
 /// The keywords routed into a section, as a map.
-struct SectionDe<'py>(Vec<(String, Bound<'py, PyAny>)>);
+struct SectionDe<'py>(Entries<'py>);
 
 impl<'de, 'py> de::Deserializer<'de> for SectionDe<'py> {
     type Error = DeError;
@@ -587,7 +593,7 @@ pub fn options<T: DeserializeOwned + serde::Serialize + Default>(
     kw: &Keywords<'_>,
 ) -> crate::error::Result<T> {
     let mut entries: Vec<(String, Value<'_>)> = Vec::new();
-    let mut sections: Vec<(&str, Vec<(String, Bound<'_, PyAny>)>)> =
+    let mut sections: Vec<(&str, Entries<'_>)> =
         kw.sections.iter().map(|(f, _)| (*f, Vec::new())).collect();
     let mut unknown = Vec::new();
     if let Some(d) = kwargs {

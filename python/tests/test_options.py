@@ -102,7 +102,7 @@ def test_flight_options_are_named():
         quadsmc.fly("hover", "pid", duration=0.01, metrics="some")
     with pytest.raises(ValueError, match=r"unknown stop `never`"):
         quadsmc.fly("hover", "pid", duration=0.01, stop="never")
-    with pytest.raises(ValueError, match=r"`gains\.lambda`.*finite"):
+    with pytest.raises(ValueError, match=r"`gains\.lambda\[0\]`: must be finite"):
         quadsmc.fly("hover", "msmc", duration=0.01, gains={"lambda": [float("nan")] * 6})
     a = quadsmc.fly("hover", "pid", duration=0.05, omega_max=np.float32(500),
                     actuator="rotor_speeds", physics_hz=np.int64(1000))
@@ -111,7 +111,7 @@ def test_flight_options_are_named():
 
 
 def test_tune_options_are_named():
-    with pytest.raises(TypeError, match=r"`bound\.k`: invalid type: string"):
+    with pytest.raises(TypeError, match=r"`bound\.k\[1\]`: invalid type: string"):
         quadsmc.control.tuning.tune(bound={"k": (0.0, "x")}, progress=False)
     with pytest.raises(TypeError, match=r"`inertia`: invalid type: boolean"):
         quadsmc.control.tuning.tune(inertia=True, progress=False)
