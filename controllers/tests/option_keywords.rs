@@ -45,10 +45,16 @@ fn fly_keywords_are_its_fields() {
 
 #[test]
 fn tune_keywords_are_its_fields() {
-    // `bound` is the serde name of `bounds` (what the front ends spell).
+    // `bound` is the serde name of `bounds` (what the front ends spell); serde lists the old
+    // name too, as an alias.
+    let fields: Vec<&str> = field_names::<TuneOptions>()
+        .iter()
+        .copied()
+        .filter(|f| *f != "bounds")
+        .collect();
     assert_eq!(
         sorted(&TuneOptions::KEYWORDS),
-        expected(field_names::<TuneOptions>(), &TuneOptions::SIM_KEYWORDS)
+        expected(&fields, &TuneOptions::SIM_KEYWORDS)
     );
     assert!(field_names::<TuneOptions>().contains(&"bound"));
 }

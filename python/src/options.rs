@@ -252,11 +252,12 @@ impl<'de, 'py> de::Deserializer<'de> for PyDe<'py> {
         }
         if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
             let items: Vec<Bound<'py, PyAny>> = obj.try_iter()?.collect::<PyResult<_>>()?;
-            return v.visit_seq(Seq {
+            return Seq {
                 items: items.into_iter(),
                 index: 0,
                 keys: None,
-            });
+            }
+            .visit_all(v);
         }
         if let Ok(d) = obj.cast::<PyDict>() {
             return v.visit_map(Map::of_dict(d)?);
@@ -319,11 +320,12 @@ impl<'de, 'py> de::Deserializer<'de> for PyDe<'py> {
                 keys.push(key_str(&k)?);
                 items.push(PyTuple::new(d.py(), [k, val])?.into_any());
             }
-            return v.visit_seq(Seq {
+            return Seq {
                 items: items.into_iter(),
                 index: 0,
                 keys: Some(keys),
-            });
+            }
+            .visit_all(v);
         }
         self.deserialize_any(v)
     }
@@ -472,6 +474,22 @@ struct Seq<'py> {
     index: usize,
     /// The dict keys of a dict read as pairs: the path names the key, not the index.
     keys: Option<Vec<String>>,
+}
+
+impl<'py> Seq<'py> {
+    /// `v` visits the sequence, which must take every element: a fixed-size array (`altitude`,
+    /// a `(lo, hi)` pair) refuses a longer list instead of dropping its tail.
+    fn visit_all<'de, V: Visitor<'de>>(mut self, v: V) -> Result<V::Value, DeError> {
+        let value = v.visit_seq(&mut self)?;
+        let left = self.items.len();
+        if left > 0 {
+            return Err(de::Error::invalid_length(
+                self.index + left,
+                &format!("{} elements", self.index).as_str(),
+            ));
+        }
+        Ok(value)
+    }
 }
 
 impl<'de, 'py> de::SeqAccess<'de> for Seq<'py> {

@@ -241,7 +241,7 @@ def test_fly_batch_matches_fly():
         ({"scenario": "nope"}, "unknown scenario"),
         ({"controller": "lqr"}, "unknown controller"),
         ({"backend": "ode"}, "unknown backend"),
-        ({"actuator": "jets"}, "unknown actuator mode"),
+        ({"actuator": "jets"}, r"`actuator`: unknown actuator `jets` \(expected one of: wrench"),
         ({"physics_hz": 0.0}, "physics_hz"),
         ({"control_hz": 300.0}, "whole multiple"),
         ({"duration": -1.0}, "duration"),

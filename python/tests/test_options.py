@@ -46,6 +46,8 @@ def test_wrong_types_are_type_errors_naming_the_field(kwargs, match):
         ({"termination": {"max_tilt": float("nan")}}, r"`termination\.max_tilt`.*finite"),
         ({"omega_max": float("nan")}, r"`omega_max`.*finite"),
         ({"reward": {"positon": 1.0}}, r"`reward`: unknown field `positon`"),
+        ({"termination": {"altitude": [0.0, 1.0, 2.0]}},
+         r"`termination\.altitude`: invalid length 3, expected 2 elements"),
     ],
 )
 def test_bad_values_are_value_errors_naming_the_field(kwargs, match):
