@@ -63,7 +63,8 @@ pub use controller::{ControlOutput, Controller};
 pub use error::ControlError;
 pub use flight::{
     check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim,
-    ChannelMetrics, ControlMetrics, Flight, FlightJob, FlightMetrics, FlightOptions, MetricOptions,
+    ChannelMetrics, ControlMetrics, Flight, FlightJob, FlightMetrics, FlightOptions, FlyOptions,
+    GainsChoice, MetricOptions, MetricsChoice, StopChoice,
     Record, Signals, StepMetrics, StopConditions, StopReason,
 };
 pub use sliding_mode::{

@@ -17,7 +17,7 @@ import quadsmc
 
 PACKAGE = Path(quadsmc.__file__).resolve().parent
 
-SHARED = {"quadsmc._core", "quadsmc._optional", "quadsmc._args", "quadsmc.files", "quadsmc.tables"}
+SHARED = {"quadsmc._core", "quadsmc._optional", "quadsmc.files", "quadsmc.tables"}
 """Modules whose names every module may use: the native module, the optional-import helper, the
 argument checks of the wrappers, and the two shared modules (output files; tables and numbers)."""
 
@@ -214,7 +214,7 @@ def test_no_source_file_is_long_without_a_reason():
 
 def test_the_top_level_holds_only_the_shared_modules():
     top = {p.name for p in PACKAGE.glob("*.py")}
-    assert top <= {"__init__.py", "__main__.py", "_optional.py", "_args.py", "files.py",
+    assert top <= {"__init__.py", "__main__.py", "_optional.py", "files.py",
                    "tables.py"}, top
 
 

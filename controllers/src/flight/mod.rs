@@ -1,7 +1,8 @@
 //! A flight: a controller flying a scenario on the simulator in closed loop, and how it is
 //! scored.
 //!
-//! [`runner`] flies it (control instants, zero-order hold, early stops, parallel batches,
+//! [`options`] is a flight's settings by name as the front ends take them ([`FlyOptions`], built
+//! into a [`FlightJob`]); [`runner`] flies it (control instants, zero-order hold, early stops, parallel batches,
 //! [`FlightJob`]); [`stop`] says when a flight is given up ([`StopConditions`], [`StopReason`]);
 //! [`record`] is what a flight keeps ([`Signals`] at the physics rate, optional [`Sample`]s);
 //! [`metrics`] turns the signals into the paper's figures (ISE, MSE, IAE, step response, CF1,
@@ -9,6 +10,7 @@
 //! (`spectrum`).
 
 pub mod metrics;
+pub mod options;
 pub mod record;
 pub mod runner;
 mod spectrum;
@@ -17,6 +19,7 @@ pub mod stop;
 pub use metrics::{
     ChannelMetrics, Channels, ControlMetrics, FlightMetrics, MetricOptions, StepMetrics,
 };
+pub use options::{FlyOptions, GainsChoice, MetricsChoice, StopChoice};
 pub use record::{Flight, Record, Sample, Signals};
 pub use runner::{
     check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim,

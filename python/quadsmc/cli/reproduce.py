@@ -41,9 +41,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
     r.add_argument("--particles", type=positive_int, default=200,
-                   help="swarm size of --tune (default: 200)")
+                   help="swarm size of --tune (default: %(default)s)")
     r.add_argument("--iterations", type=positive_int, default=50,
-                   help="PSO iterations of --tune (default: 50)")
+                   help="PSO iterations of --tune (default: %(default)s)")
     r.add_argument("--seed", type=non_negative_int, default=0,
                    help="noise and tuning seed (default: 0)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")

@@ -49,10 +49,10 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
     t.add_argument("--particles", type=positive_int, default=200,
-                   help="swarm size (default: 200); every method flies at most "
+                   help="swarm size (default: %(default)s); every method flies at most "
                         "particles x iterations candidates")
     t.add_argument("--iterations", type=positive_int, default=50,
-                   help="swarm iterations (default: 50)")
+                   help="swarm iterations (default: %(default)s)")
     t.add_argument("--seed", type=non_negative_int, default=0,
                    help="search and noise seed (default: 0)")
     t.add_argument("--duration", type=positive_float, default=None, help="flight length, s")
