@@ -59,6 +59,7 @@ pub use env::{
     QuadEnv, RandomTask, RewardWeights, StepInfo, StepResult, Termination, ACT_DIM,
 };
 pub mod autoreset;
+pub mod bench;
 pub mod vec_env;
 pub use autoreset::AutoresetMode;
 pub use vec_env::{VecEnv, DEFAULT_WORLD_SIZE};

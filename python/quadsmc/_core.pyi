@@ -25,6 +25,7 @@ __all__ = [
     "VecEnv",
     "__version__",
     "bench_native",
+    "bench_workload",
     "default_params",
     "evaluate_batch",
     "flight_job",
@@ -276,6 +277,16 @@ def reproduce(
     series: bool = True,
     convergence: bool = True,
 ) -> tuple[dict[str, Any], list[dict[str, Any]], str]: ...
-def bench_native(config: EnvConfig, steps: int) -> float: ...
+def bench_native(
+    config: EnvConfig,
+    workload: str = "flight",
+    layer: str = "env",
+    num_envs: int = 1,
+    threads: Optional[int] = None,
+    physics_steps: int = 1000,
+    min_seconds: float = 0.0,
+    repeats: int = 1,
+) -> dict[str, Any]: ...
+def bench_workload(workload: str) -> dict[str, str]: ...
 def scenario_json(scenario: _ScenarioLike) -> str: ...
 def default_params() -> dict[str, float]: ...

@@ -17,7 +17,7 @@ use quadsmc_env::{
 };
 
 use crate::convert::{from_dict, params_dict, read_action, scenario_with, seed_from_py};
-use crate::error::{detached, guard, Error, Result};
+use crate::error::{guard, Error, Result};
 
 /// The keyword arguments of `EnvConfig` (after the positional `scenario`), in signature order:
 /// the one list the Python signatures (`quadsmc.envs`, `quadsmc.vector`) and the stub are
@@ -445,26 +445,6 @@ pub fn reference_path<'py>(
             .collect())
     })?;
     Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?)
-}
-
-/// Seconds to run `steps` steps of a fresh env of `config` with the hover action, in Rust
-/// alone (the benchmark's baseline for the Python overhead); episodes are reset as they end.
-#[pyfunction]
-pub fn bench_native(py: Python<'_>, config: PyEnvConfig, steps: u64) -> Result<f64> {
-    let inner = config.inner.clone();
-    detached(py, "bench_native()", || {
-        let mut env = attitude_env(inner)?;
-        env.reset(Some(0));
-        let a = env.hover_action();
-        let t = std::time::Instant::now();
-        for _ in 0..steps {
-            let r = env.step(&a)?;
-            if r.terminated || r.truncated {
-                env.reset(None);
-            }
-        }
-        Ok(t.elapsed().as_secs_f64())
-    })
 }
 
 /// `{"time": t, "errors": array([ex, ey, ez, eψ])}` of a reset.

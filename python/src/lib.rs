@@ -16,6 +16,7 @@
 
 use pyo3::prelude::*;
 
+mod bench;
 mod controllers;
 mod convert;
 mod envs;
@@ -68,7 +69,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<envs::PyEnv>()?;
     m.add_class::<vector::PyVecEnv>()?;
     m.add_class::<controllers::PyController>()?;
-    m.add_function(wrap_pyfunction!(envs::bench_native, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::bench_native, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::bench_workload, m)?)?;
     m.add_function(wrap_pyfunction!(flight::fly_job, m)?)?;
     m.add_function(wrap_pyfunction!(flight::flight_job, m)?)?;
     m.add_function(wrap_pyfunction!(flight::fly_batch, m)?)?;

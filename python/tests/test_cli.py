@@ -35,6 +35,23 @@ def test_bench_quick(capsys):
     text = capsys.readouterr().out
     for layer in ("rust", "raw", "gymnasium.make", "vector"):
         assert f"| {layer} |" in text
+    assert text.startswith("workload: flight")
+
+
+def test_bench_ground_workload_runs_every_layer_through_one_harness(capsys):
+    assert main(["bench", "--backends", "analytic", "--substeps", "2", "--num-envs", "3",
+                 "--seconds", "0.02", "--workload", "ground", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("workload: ground") and text.count("| analytic | 2 |") == 4
+    from quadsmc import _core
+    from quadsmc.gym.env import make_config
+
+    r = _core.bench_native(make_config(backend="analytic", control_hz=500.0), "ground",
+                           "vector", num_envs=3, physics_steps=60, repeats=2)
+    assert (r["workload"], r["actions"], r["layer"], r["num_envs"], r["substeps"]) == (
+        "ground", "random", "vector", 3, 2)
+    assert len(r["samples"]) == 2 and all(s[1] >= 60 and s[1] % 6 == 0 for s in r["samples"])
+    assert r["physics_steps_per_s"] > 0 and r["env_steps_per_s"] * 2 == r["physics_steps_per_s"]
 
 
 def test_bad_arguments_are_reported(capsys):

@@ -28,6 +28,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     b.add_argument("--num-envs", type=list_of(positive_int), default=[1, 64, 1024],
                    help="comma-separated vector-env sizes (default: 1,64,1024)")
     b.add_argument("--threads", default=None, help="comma-separated thread counts or 'all'")
+    b.add_argument("--workload", choices=("flight", "ground"), default="flight",
+                   help="flight: in the air at the hover action (default); ground: from the "
+                        "ground with random actions (QuadSMC-v0's)")
     b.add_argument("--seconds", type=positive_float, default=None,
                    help="time per measurement, s (default 1; with --peers 2, --quick 0.3)")
     b.add_argument("--json", type=writable_file, default=None,
@@ -91,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
         threads=threads,
         min_seconds=args.seconds if args.seconds is not None else 1.0,
         progress=not args.quiet,
+        workload=args.workload,
     )
     print(format_table(rows))
     if args.json:

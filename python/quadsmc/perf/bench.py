@@ -1,10 +1,16 @@
 """Steps per second of the env layers: Rust alone, the raw native env, ``gymnasium.make``, and
-the vector env, at 1 and 10 physics substeps per env step (``quadsmc bench``)."""
+the vector env, at 1 and 10 physics substeps per env step (``quadsmc bench``).
+
+Every layer flies one workload of the Rust throughput harness (``quadsmc_env::bench``):
+``flight`` (default: in the air at 2 m under the hover action, the paper's disturbance on x, y,
+z) or ``ground`` (``QuadSMC-v0``'s: from the ground, uniform random actions), episodes reset as
+they end. The ``rust`` row is that harness (``_core.bench_native``, the loop ``cargo run
+--example bench`` and ``--example vec_scaling`` run); the Python rows time Python calls with the
+one Python timing loop the peers comparison uses too (``peer_drivers/_common.py``)."""
 
 from __future__ import annotations
 
 import json
-import time
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Optional
 
@@ -13,22 +19,16 @@ import numpy as np
 
 from quadsmc import _core
 from quadsmc.gym.env import make_config
+from quadsmc.perf.peer_drivers import _common as timing
 
-__all__ = ["BenchRow", "format_table", "run_bench"]
+__all__ = ["BenchRow", "bench_scenario", "format_table", "run_bench"]
 
-# Long episodes: the measurement is of stepping, not of resets.
-_EPISODE_SECONDS = 1e5
+WORKLOADS = ("flight", "ground")
 
 
-def bench_scenario() -> dict:
-    """The paper's hover, started at its set-point (1, 2, 2) m, ψ = 5 rad: with the hover action
-    the vehicle holds it in free flight (a vehicle resting on the ground would measure rapier's
-    contact solver instead of flight)."""
-    s = json.loads(_core.scenario_json("hover"))
-    s["name"] = "hover_in_flight"
-    s["initial_position"] = [1.0, 2.0, 2.0]
-    s["initial_yaw"] = 5.0
-    return s
+def bench_scenario(workload: str = "flight") -> dict:
+    """The scenario of a harness workload (``_core.bench_workload``), as a dict."""
+    return json.loads(_core.bench_workload(workload)["scenario"])
 
 
 @dataclass
@@ -39,79 +39,81 @@ class BenchRow:
     num_envs: int
     threads: Optional[int]
     env_steps_per_s: float
+    workload: str = "flight"
+    physics_steps_per_cpu_s: float = float("nan")
 
     @property
     def physics_steps_per_s(self) -> float:
         return self.env_steps_per_s * self.substeps
 
 
-def _timed(step: Callable[[], Any], per_call: int, min_seconds: float) -> float:
-    """Calls `step` until `min_seconds` have passed; returns env steps per second."""
-    step()  # warm up
-    calls, start = 0, time.perf_counter()
-    batch = 1
-    while True:
-        for _ in range(batch):
-            step()
-        calls += batch
-        elapsed = time.perf_counter() - start
-        if elapsed >= min_seconds:
-            return calls * per_call / elapsed
-        batch = min(batch * 2, 4096)
+def _kwargs(workload: str, backend: str, substeps: int) -> dict[str, Any]:
+    return {"scenario": bench_scenario(workload), "backend": backend, "physics_hz": 1000.0,
+            "control_hz": 1000.0 / substeps}
 
 
-def _config(backend: str, substeps: int) -> _core.EnvConfig:
-    control_hz = 1000.0 / substeps
-    return make_config(
-        bench_scenario(),
-        backend=backend,
-        physics_hz=1000.0,
-        control_hz=control_hz,
-        episode_seconds=_EPISODE_SECONDS,
-    )
+def _config(workload: str, backend: str, substeps: int) -> _core.EnvConfig:
+    return make_config(**_kwargs(workload, backend, substeps))
 
 
-def _rust(backend: str, substeps: int, min_seconds: float) -> float:
-    config = _config(backend, substeps)
-    steps = 1000
-    while True:
-        seconds = _core.bench_native(config, steps)
-        if seconds >= min_seconds:
-            return steps / seconds
-        steps = int(steps * max(2.0, 1.2 * min_seconds / max(seconds, 1e-6)))
+def _actions(workload: str, hover: Any, num_envs: Optional[int]) -> np.ndarray:
+    """The workload's actions, cycled: the hover action, or a block of random ones."""
+    if _core.bench_workload(workload)["actions"] == "hover":
+        a = np.asarray(hover, dtype=np.float32)
+        return (a if num_envs is None else np.tile(a, (num_envs, 1)))[None]
+    shape = (4,) if num_envs is None else (num_envs, 4)
+    return timing.action_block(-1.0, 1.0, shape)
 
 
-def _raw(backend: str, substeps: int, min_seconds: float) -> float:
-    env = _core.Env(_config(backend, substeps))
+def _single(env: Any, actions: np.ndarray) -> Callable[[], None]:
+    """One env step with the next action; a reset when the episode ends."""
+    k = [0]
+    step, reset, n = env.step, env.reset, len(actions)
+
+    def call() -> None:
+        r = step(actions[k[0] % n])
+        k[0] += 1
+        if r[2] or r[3]:
+            reset()
+
+    return call
+
+
+def _rust(workload: str, backend: str, substeps: int, min_seconds: float) -> tuple[float, float]:
+    r = _core.bench_native(_config(workload, backend, substeps), workload, "env",
+                           physics_steps=1000, min_seconds=min_seconds)
+    return r["env_steps_per_s"], r["physics_steps_per_cpu_s"] / substeps
+
+
+def _raw(workload: str, backend: str, substeps: int, min_seconds: float) -> tuple[float, float]:
+    env = _core.Env(_config(workload, backend, substeps))
     env.reset(0)
-    a = env.hover_action
-    step = env.step
-    return _timed(lambda: step(a), 1, min_seconds)
+    r = timing.rate(_single(env, _actions(workload, env.hover_action, None)), 1, min_seconds)
+    return r["rate"], r["rate_per_cpu_s"]
 
 
-def _made(backend: str, substeps: int, min_seconds: float) -> float:
-    env = gym.make(
-        "QuadSMC-v0",
-        scenario=bench_scenario(),
-        backend=backend,
-        physics_hz=1000.0,
-        control_hz=1000.0 / substeps,
-        episode_seconds=_EPISODE_SECONDS,
-    )
+def _made(workload: str, backend: str, substeps: int, min_seconds: float) -> tuple[float, float]:
+    env = gym.make("QuadSMC-v0", **_kwargs(workload, backend, substeps))
     env.reset(seed=0)
-    a = env.unwrapped.hover_action  # type: ignore[attr-defined]
-    step = env.step
-    return _timed(lambda: step(a), 1, min_seconds)
+    hover = env.unwrapped.hover_action  # type: ignore[attr-defined]
+    r = timing.rate(_single(env, _actions(workload, hover, None)), 1, min_seconds)
+    return r["rate"], r["rate_per_cpu_s"]
 
 
-def _vector(
-    backend: str, substeps: int, num_envs: int, threads: Optional[int], min_seconds: float
-) -> float:
-    venv = _core.VecEnv(_config(backend, substeps), num_envs, threads)
+def _vector(workload: str, backend: str, substeps: int, num_envs: int, threads: Optional[int],
+            min_seconds: float) -> tuple[float, float]:
+    venv = _core.VecEnv(_config(workload, backend, substeps), num_envs, threads)
     venv.reset(seed=0)
-    a = np.tile(_core.Env(venv.config).hover_action, (num_envs, 1))
-    step = venv.step
-    return _timed(lambda: step(a), num_envs, min_seconds)
+    actions = _actions(workload, _core.Env(venv.config).hover_action, num_envs)
+    k = [0]
+    step, n = venv.step, len(actions)
+
+    def call() -> None:
+        step(actions[k[0] % n])
+        k[0] += 1
+
+    r = timing.rate(call, num_envs, min_seconds)
+    return r["rate"], r["rate_per_cpu_s"]
 
 
 def run_bench(
@@ -121,8 +123,12 @@ def run_bench(
     threads: Iterable[Optional[int]] = (None,),
     min_seconds: float = 1.0,
     progress: bool = True,
+    workload: str = "flight",
 ) -> list[BenchRow]:
-    """Measures every layer; `threads=None` is rayon's default (one thread per core)."""
+    """Measures every layer on `workload` (``flight`` or ``ground``); `threads=None` is rayon's
+    default (one thread per core)."""
+    if workload not in WORKLOADS:
+        raise ValueError(f"workload must be one of {WORKLOADS}, got {workload!r}")
     plan: list[tuple[str, str, int, int, Optional[int]]] = []
     for backend in backends:
         for k in substeps:
@@ -139,22 +145,27 @@ def run_bench(
         it = tqdm(plan, desc="bench", unit="case", leave=False)
     for layer, backend, k, n, t in it:
         if layer == "rust":
-            rate = _rust(backend, k, min_seconds)
+            rate, cpu = _rust(workload, backend, k, min_seconds)
         elif layer == "raw":
-            rate = _raw(backend, k, min_seconds)
+            rate, cpu = _raw(workload, backend, k, min_seconds)
         elif layer == "gymnasium.make":
-            rate = _made(backend, k, min_seconds)
+            rate, cpu = _made(workload, backend, k, min_seconds)
         else:
-            rate = _vector(backend, k, n, t, min_seconds)
-        rows.append(BenchRow(layer, backend, k, n, t, rate))
+            rate, cpu = _vector(workload, backend, k, n, t, min_seconds)
+        rows.append(BenchRow(layer, backend, k, n, t, rate, workload, cpu * k))
     return rows
 
 
 def format_table(rows: Iterable[BenchRow]) -> str:
-    """A Markdown table of the rows."""
+    """A Markdown table of the rows, after a line naming their workload(s)."""
+    rows = list(rows)
+    workloads = sorted({r.workload for r in rows})
     lines = [
-        "| layer | backend | substeps | N | threads | env steps/s | physics steps/s |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        f"workload: {', '.join(workloads)}",
+        "",
+        "| layer | backend | substeps | N | threads | env steps/s | physics steps/s "
+        "| physics steps/CPU s |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         threads = "all" if r.threads is None else str(r.threads)
@@ -162,6 +173,7 @@ def format_table(rows: Iterable[BenchRow]) -> str:
             threads = "1"
         lines.append(
             f"| {r.layer} | {r.backend} | {r.substeps} | {r.num_envs} | {threads} | "
-            f"{r.env_steps_per_s:,.0f} | {r.physics_steps_per_s:,.0f} |"
+            f"{r.env_steps_per_s:,.0f} | {r.physics_steps_per_s:,.0f} | "
+            f"{r.physics_steps_per_cpu_s:,.0f} |"
         )
     return "\n".join(lines)

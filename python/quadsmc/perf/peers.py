@@ -306,7 +306,19 @@ class _Quadsmc:
 
         r = self.c.rate(step, float(num_envs), seconds, min_calls=3)
         venv.close()
+        # The same vector env without Python (the Rust harness, `ground` workload: this
+        # scenario from the ground, random actions, same-step auto-reset): what the Python
+        # layer costs, and the figure `vec_scaling` reports for this N.
+        from quadsmc import _core
+        from quadsmc.gym.env import make_config
+
+        native = _core.bench_native(make_config(backend=backend), "ground", "vector",
+                                    num_envs=num_envs, physics_steps=num_envs * self.SUBSTEPS,
+                                    min_seconds=seconds)
         return {"env_steps_per_s": r["rate"], "physics_steps_per_s": r["rate"] * self.SUBSTEPS,
+                "physics_steps_per_cpu_s": r["rate_per_cpu_s"] * self.SUBSTEPS,
+                "native_env_steps_per_s": native["env_steps_per_s"],
+                "native_physics_steps_per_cpu_s": native["physics_steps_per_cpu_s"],
                 "episodes": k[1], "calls": r["calls"]}
 
     def reset(self, seconds: float) -> dict[str, Any]:

@@ -31,15 +31,28 @@ def action_block(low: Any, high: Any, shape: tuple, seed: int = 0) -> np.ndarray
 
 def rate(call: Callable[[], Any], per_call: float, seconds: float, min_calls: int = 2) -> dict:
     """Calls `call` (after one warm-up call) until `seconds` have passed and at least `min_calls`
-    calls were made; returns the rate `per_call × calls / elapsed` and what it is made of."""
+    calls were made; returns the rate `per_call × calls / elapsed` and what it is made of, with
+    the process CPU time (``cpu_s``, every thread) and the rate per CPU second.
+
+    The one Python timing loop: every contender of ``quadsmc bench --peers`` and every Python
+    layer of ``quadsmc bench`` (native rates come from the Rust harness, ``_core.bench_native``).
+    Calls run in batches between clock reads, doubled while a batch stays under 1/16 of
+    `seconds` (the clock stays out of microsecond calls, a slow call overshoots little)."""
     call()
-    calls, start = 0, time.perf_counter()
+    calls, batch = 0, 1
+    cpu0, start = time.process_time(), time.perf_counter()
     while True:
-        call()
-        calls += 1
+        for _ in range(batch):
+            call()
+        calls += batch
         elapsed = time.perf_counter() - start
         if elapsed >= seconds and calls >= min_calls:
-            return {"rate": per_call * calls / elapsed, "calls": calls, "elapsed_s": elapsed}
+            cpu = time.process_time() - cpu0  # 0 when the calls took under a clock tick
+            return {"rate": per_call * calls / elapsed, "calls": calls, "elapsed_s": elapsed,
+                    "cpu_s": cpu,
+                    "rate_per_cpu_s": per_call * calls / cpu if cpu > 0 else float("nan")}
+        if 2 * batch * elapsed / calls <= seconds / 16:
+            batch *= 2
 
 
 def mean_time(call: Callable[[], Any], seconds: float, min_calls: int = 3) -> dict:
