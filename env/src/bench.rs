@@ -258,26 +258,11 @@ impl Report {
     }
 }
 
-/// CPU time of this process (user + system, every thread), s: the sum of the threads' run
-/// times in `/proc/self/task/*/schedstat` (ns), else `/proc/self/stat`'s utime + stime (10 ms
-/// ticks); NaN where neither exists.
+/// CPU time of this process (user + system, every thread, exited ones included), s, from
+/// `/proc/self/stat` (10 ms ticks: a sample should last a second or more); NaN where it does
+/// not exist. (Summing the live threads' `schedstat` would be finer but loses the time of
+/// threads that exit during a sample, such as a previous case's pool.)
 pub fn cpu_seconds() -> f64 {
-    if let Ok(tasks) = std::fs::read_dir("/proc/self/task") {
-        let mut ns = 0u64;
-        let mut any = false;
-        for t in tasks.flatten() {
-            if let Some(v) = std::fs::read_to_string(t.path().join("schedstat"))
-                .ok()
-                .and_then(|s| s.split_whitespace().next()?.parse::<u64>().ok())
-            {
-                ns += v;
-                any = true;
-            }
-        }
-        if any {
-            return ns as f64 * 1e-9;
-        }
-    }
     let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
         return f64::NAN;
     };
