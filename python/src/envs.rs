@@ -14,7 +14,7 @@ use quadsmc_env::math::{quat_from_euler_zyx, DMat3};
 use quadsmc_env::{EndReason, EnvConfig, EnvOptions, EpisodeStats, QuadEnv, StepInfo, ACT_DIM};
 
 use crate::convert::{columns, params_dict, read_action, scenario_or_hover, seed_from_py};
-use crate::error::{detached, guard, Error, Result};
+use crate::error::{guard, Error, Result};
 use crate::options::{options, Keywords};
 
 /// The keywords of `EnvConfig(scenario, **kwargs)`: [`EnvOptions`]' fields, the simulator's
@@ -367,26 +367,6 @@ pub fn reference_path<'py>(
             .collect())
     })?;
     Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?)
-}
-
-/// Seconds to run `steps` steps of a fresh env of `config` with the hover action, in Rust
-/// alone (the benchmark's baseline for the Python overhead); episodes are reset as they end.
-#[pyfunction]
-pub fn bench_native(py: Python<'_>, config: PyEnvConfig, steps: u64) -> Result<f64> {
-    let inner = config.inner.clone();
-    detached(py, "bench_native()", || {
-        let mut env = attitude_env(inner)?;
-        env.reset(Some(0));
-        let a = env.hover_action();
-        let t = std::time::Instant::now();
-        for _ in 0..steps {
-            let r = env.step(&a)?;
-            if r.terminated || r.truncated {
-                env.reset(None);
-            }
-        }
-        Ok(t.elapsed().as_secs_f64())
-    })
 }
 
 /// `{"time": t, "errors": array([ex, ey, ez, eψ])}` of a reset.
