@@ -64,8 +64,8 @@ pub use error::ControlError;
 pub use flight::{
     check_batch_size, check_flight_size, flight_steps, fly, fly_batch, fly_batch_map, paper_sim,
     ChannelMetrics, ControlMetrics, Flight, FlightJob, FlightMetrics, FlightOptions, FlyOptions,
-    GainsChoice, MetricOptions, MetricsChoice, StopChoice,
-    Record, Signals, StepMetrics, StopConditions, StopReason,
+    GainsChoice, MetricOptions, MetricsChoice, Record, Signals, StepMetrics, StopChoice,
+    StopConditions, StopReason,
 };
 pub use sliding_mode::{
     attitude_env, attitude_vec_env, env_attitude_loop, ControlModel, Law, LawKind,

@@ -13,11 +13,11 @@ use quadsmc_env::{
     apply_overrides, control_substeps, NoiseOverride, QuadParams, Scenario, SimOptions,
 };
 
-use crate::error::ControlError;
 use super::metrics::MetricOptions;
 use super::record::Record;
 use super::runner::{check_flight_size, FlightJob, FlightOptions};
 use super::stop::StopConditions;
+use crate::error::ControlError;
 use crate::sliding_mode::presets::SmcGains;
 use crate::spec::ControllerSpec;
 

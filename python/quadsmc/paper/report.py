@@ -561,7 +561,6 @@ def _benchmark_link(base: Path) -> str:
     js = base / "benchmark" / "benchmark.json"
     if not (md.is_file() and js.is_file()):
         return ""
-    import json
 
     doc = json.loads(js.read_text())
     rows = [[c["name"], c["action_mode"], f"{fmt(c['control_hz'])} Hz",
