@@ -33,7 +33,7 @@ site = Path(sysconfig.get_paths()["purelib"]).resolve()
 pkg = Path(quadsmc.__file__).resolve().parent
 assert pkg.parent == site, f"quadsmc imported from {pkg}, not from {site}"
 for data in ("py.typed", "_core.pyi", "rl/hyperparams/ppo.yml", "rl/policies/ppo/model.zip",
-             "perf/peer_drivers/_common.py"):
+             "perf/peer_drivers/timing.py"):
     assert (pkg / data).is_file(), f"{data} is missing from the wheel"
 check(f"quadsmc {quadsmc.__version__} installed in {site}, py.typed, _core.pyi and the "
       "package data shipped")

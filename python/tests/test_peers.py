@@ -54,7 +54,7 @@ def test_bad_arguments_are_named():
 
 
 def test_driver_protocol_survives_native_prints(tmp_path):
-    # A driver like the peers' (same _common.serve) whose measurement writes to file
+    # A driver like the peers' (same timing.serve) whose measurement writes to file
     # descriptor 1 the way pybullet does: the protocol channel must stay clean JSON.
     import subprocess
     import sys
@@ -63,7 +63,7 @@ def test_driver_protocol_survives_native_prints(tmp_path):
     script.write_text(
         "import os, sys\n"
         f"sys.path.insert(0, {str(peers.DRIVERS)!r})\n"
-        "from _common import rate, serve\n"
+        "from timing import rate, serve\n"
         "def noisy(seconds):\n"
         "    os.write(1, b'argv[0]=\\n')\n"
         "    r = rate(lambda: None, 1.0, seconds)\n"

@@ -6,7 +6,7 @@ Every layer flies one workload of the Rust throughput harness (``quadsmc_env::be
 z) or ``ground`` (``QuadSMC-v0``'s: from the ground, uniform random actions), episodes reset as
 they end. The ``rust`` row is that harness (``_core.bench_native``, the loop ``cargo run
 --example bench`` and ``--example vec_scaling`` run); the Python rows time Python calls with the
-one Python timing loop the peers comparison uses too (``peer_drivers/_common.py``)."""
+one Python timing loop the peers comparison uses too (``peer_drivers/timing.py``)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from quadsmc import _core, tables
 from quadsmc.gym.env import make_config
-from quadsmc.perf.peer_drivers import _common as timing
+from quadsmc.perf.peer_drivers import timing
 
 __all__ = ["BenchRow", "bench_scenario", "format_table", "run_bench"]
 

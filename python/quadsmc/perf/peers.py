@@ -242,16 +242,15 @@ class _Driver:
 
 # --- quadsmc's side, in this process ----------------------------------------------------------
 def _common() -> Any:
-    sys.path.insert(0, str(DRIVERS))
-    try:
-        import _common as common  # type: ignore[import-not-found]
-    finally:
-        sys.path.pop(0)
-    return common
+    # The drivers import it as a top-level module from their own directory; here it is the
+    # package's.
+    from quadsmc.perf.peer_drivers import timing
+
+    return timing
 
 
 class _Quadsmc:
-    """quadsmc's measurements, with the drivers' timing loops (``peer_drivers/_common.py``)."""
+    """quadsmc's measurements, with the drivers' timing loops (``peer_drivers/timing.py``)."""
 
     SUBSTEPS = 10  # QuadSMC-v0's defaults: physics 1 kHz, agent 100 Hz
 

@@ -14,7 +14,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import gymnasium as gym
 import PyFlyt
 import PyFlyt.gym_envs  # noqa: F401  (registers PyFlyt/QuadX-Hover-v4)
-from _common import action_block, mean_time, package_version, rate, serve
+from timing import action_block, mean_time, package_version, rate, serve
 
 ENV_ID = "PyFlyt/QuadX-Hover-v4"
 AGENT_HZ = 40

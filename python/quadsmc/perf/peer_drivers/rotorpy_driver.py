@@ -20,13 +20,13 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import numpy as np
 import torch
-from _common import action_block, mean_time, package_version, rate, serve
 from rotorpy.controllers.quadrotor_control import SE3Control
 from rotorpy.environments import Environment
 from rotorpy.learning.quadrotor_environments import make_default_vec_env
 from rotorpy.trajectories.circular_traj import ThreeDCircularTraj
 from rotorpy.vehicles.crazyflie_params import quad_params
 from rotorpy.vehicles.multirotor import Multirotor
+from timing import action_block, mean_time, package_version, rate, serve
 
 SIM_HZ = 100
 CONTROL_MODE = "cmd_motor_speeds"
