@@ -16,6 +16,10 @@ from quadsmc.cli.argtypes import (
 
 __all__ = ["add_parser", "run"]
 
+# The defaults are the core's (`ReproduceOptions`, `TuneOptions`), not copies of them.
+DEFAULTS = quadsmc._core.OPTIONS["reproduce"]
+TUNE_DEFAULTS = quadsmc._core.OPTIONS["tune"]
+
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Adds ``quadsmc reproduce`` to the subcommands ``sub``."""
@@ -26,13 +30,13 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     r.add_argument("--scenarios", default="all", help="'all' or a comma-separated list")
     r.add_argument("--controllers", default="all",
                    help="'all' or a comma-separated list of smc, s-smc, ssf-smc, msmc, pid, se3")
-    r.add_argument("--backend", default="rapier", choices=quadsmc.BACKENDS,
+    r.add_argument("--backend", default=DEFAULTS["backend"], choices=quadsmc.BACKENDS,
                    help="plant of the main section (default: rapier)")
     r.add_argument("--actuation", default="ideal", choices=["ideal", "rotors"],
                    help="ideal: the wrench as commanded (the paper's); rotors: clamped speeds")
     r.add_argument("--ground", action="store_true",
                    help="fly with the ground collider (off: the paper's model has no ground)")
-    r.add_argument("--tilt-limit", type=positive_float, default=0.6,
+    r.add_argument("--tilt-limit", type=positive_float, default=DEFAULTS["tilt_limit"],
                    help="set-point clamp of the tilt-limited candidates, rad")
     r.add_argument("--no-variants", action="store_true",
                    help="only the main section (no simplified model, no boundary variant)")
@@ -40,11 +44,11 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    help="skip the study of hover at 1-10 kHz physics on both backends")
     r.add_argument("--tune", action="store_true",
                    help="PSO-tune each sliding-mode controller on hover first (CF1)")
-    r.add_argument("--particles", type=positive_int, default=200,
+    r.add_argument("--particles", type=positive_int, default=TUNE_DEFAULTS["particles"],
                    help="swarm size of --tune (default: %(default)s)")
-    r.add_argument("--iterations", type=positive_int, default=50,
+    r.add_argument("--iterations", type=positive_int, default=TUNE_DEFAULTS["iterations"],
                    help="PSO iterations of --tune (default: %(default)s)")
-    r.add_argument("--seed", type=non_negative_int, default=0,
+    r.add_argument("--seed", type=non_negative_int, default=DEFAULTS["seed"],
                    help="noise and tuning seed (default: 0)")
     r.add_argument("--quiet", action="store_true", help="no progress bars")
     r.set_defaults(func=run)

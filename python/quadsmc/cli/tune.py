@@ -21,6 +21,9 @@ from quadsmc.cli.reproduce import PAPER_CONTROLLERS
 
 __all__ = ["add_parser", "run"]
 
+# The defaults are the core's (`TuneOptions`), not copies of them.
+DEFAULTS = quadsmc._core.OPTIONS["tune"]
+
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Adds ``quadsmc tune`` to the subcommands ``sub``."""
@@ -28,9 +31,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     t.add_argument("--controller", default="msmc", choices=PAPER_CONTROLLERS,
                    help="the sliding-mode controller to tune (default: msmc)")
     t.add_argument("--scenario", default="hover", help="preset name or .json/.toml file")
-    t.add_argument("--backend", default="analytic", choices=quadsmc.BACKENDS,
+    t.add_argument("--backend", default=DEFAULTS["backend"], choices=quadsmc.BACKENDS,
                    help="plant flown by every candidate (default: analytic, the fast one)")
-    t.add_argument("--actuator", default="wrench", choices=["wrench", "rotor_speeds"],
+    t.add_argument("--actuator", default=DEFAULTS["actuator"], choices=["wrench", "rotor_speeds"],
                    help="ideal wrench U1..U4 (the paper's) or rotor speeds clamped to "
                         "[0, omega_max]")
     t.add_argument("--omega-max", type=float, default=None,
@@ -48,12 +51,12 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "set); 'paper' adds all eight; repeatable")
     t.add_argument("--cost", default=None,
                    help="cf1, cf2 or e.g. 'cf1 + 0.001*energy.u1' (default: the paper's)")
-    t.add_argument("--particles", type=positive_int, default=200,
+    t.add_argument("--particles", type=positive_int, default=DEFAULTS["particles"],
                    help="swarm size (default: %(default)s); every method flies at most "
                         "particles x iterations candidates")
-    t.add_argument("--iterations", type=positive_int, default=50,
+    t.add_argument("--iterations", type=positive_int, default=DEFAULTS["iterations"],
                    help="swarm iterations (default: %(default)s)")
-    t.add_argument("--seed", type=non_negative_int, default=0,
+    t.add_argument("--seed", type=non_negative_int, default=DEFAULTS["seed"],
                    help="search and noise seed (default: 0)")
     t.add_argument("--duration", type=positive_float, default=None, help="flight length, s")
     t.add_argument("--ground", action="store_true",
@@ -66,7 +69,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     t.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="pin a gain (or a group: lambda, k, r); repeatable")
     t.add_argument("--warm-start", action="store_true", help="seed the swarm with Table 2")
-    t.add_argument("--method", default="paper",
+    t.add_argument("--method", default=DEFAULTS["method"],
                    help="search: paper (the paper's PSO, default), auto (best cold start: "
                         "CMA-ES on log-scaled gains), log-pso, feasible-pso, staged, restarts, "
                         "cmaes")
