@@ -13,12 +13,12 @@ use quadsmc_controllers::tuning::{OnIteration, Progress, TuneMethod, TuneOptions
 use quadsmc_env::Scenario;
 
 #[derive(Parser, Debug)]
-#[command(about = "Tune MSMC's gains on hover with the paper's PSO, on a small budget")]
+#[command(about = "Tune MSMC's gains on hover with the cold-start search (auto), on a small budget")]
 struct Args {
-    /// Swarm size (the paper's: 200).
+    /// Candidates per batch (`TuneOptions::default()` has the paper's swarm).
     #[arg(long, default_value_t = 24)]
     particles: usize,
-    /// Swarm evaluations (the paper's: 50).
+    /// Batches (`TuneOptions::default()` has the paper's iterations).
     #[arg(long, default_value_t = 8)]
     iterations: usize,
     /// Seed of the swarm.

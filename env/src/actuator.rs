@@ -71,16 +71,23 @@ impl Default for ActuatorConfig {
 impl ActuatorConfig {
     /// Checks `omega_max` and the motor time constant (fields named `actuator.*`).
     pub fn validate(&self) -> Result<(), ConfigError> {
-        positive("actuator.omega_max", self.omega_max)?;
+        self.check("actuator.")
+    }
+
+    /// The one rule for the rotor limit and the motor lag, the fields named with `prefix`
+    /// (`""` for a front end's keywords, `"actuator."` for the configuration's JSON form).
+    pub fn check(&self, prefix: &str) -> Result<(), ConfigError> {
+        let field = |name: &str| format!("{prefix}{name}");
+        positive(&field("omega_max"), self.omega_max)?;
         crate::limits::real_at_most(
-            "actuator.omega_max",
+            &field("omega_max"),
             self.omega_max,
             crate::limits::MAX_OMEGA,
         )?;
         if let Some(tau) = self.motor_time_constant {
-            positive("actuator.motor_time_constant", tau)?;
+            positive(&field("motor_time_constant"), tau)?;
             crate::limits::real_at_most(
-                "actuator.motor_time_constant",
+                &field("motor_time_constant"),
                 tau,
                 crate::limits::MAX_MOTOR_TIME_CONSTANT,
             )?;

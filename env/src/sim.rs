@@ -11,9 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
 use crate::dynamics::PlantInput;
 use crate::error::{positive, ConfigError};
-use crate::limits::{
-    real_at_most, MAX_MOTOR_TIME_CONSTANT, MAX_OMEGA, MAX_PHYSICS_HZ, MAX_SUBSTEPS, MIN_PHYSICS_HZ,
-};
+use crate::limits::{MAX_PHYSICS_HZ, MAX_SUBSTEPS, MIN_PHYSICS_HZ};
 use crate::math::{quat_from_euler_zyx, yaw_zyx, DVec3};
 use crate::noise::NoiseStream;
 use crate::params::QuadParams;
@@ -113,15 +111,6 @@ impl SimOptions {
     /// The validated simulator configuration; the error names the offending field.
     pub fn build(&self) -> Result<SimConfig, ConfigError> {
         physics_rate("physics_hz", self.physics_hz)?;
-        if let Some(w) = self.omega_max {
-            // Named as the user passed it, not as the actuator's field.
-            positive("omega_max", w)?;
-            real_at_most("omega_max", w, MAX_OMEGA)?;
-        }
-        if let Some(tau) = self.motor_time_constant {
-            positive("motor_time_constant", tau)?;
-            real_at_most("motor_time_constant", tau, MAX_MOTOR_TIME_CONSTANT)?;
-        }
         let mut sim = SimConfig {
             physics_dt: 1.0 / self.physics_hz,
             ..SimConfig::default()
@@ -133,10 +122,12 @@ impl SimOptions {
             sim.actuator.omega_max = w;
         }
         sim.actuator.motor_time_constant = self.motor_time_constant;
+        // The actuator's own rule, with the fields named as the user passed them.
+        sim.actuator.check("")?;
         for (name, value) in &self.params {
             sim.nominal.set(name, *value)?;
         }
-        sim.validate()?;
+        sim.nominal.validate()?;
         Ok(sim)
     }
 }

@@ -8,19 +8,13 @@ use numpy::{
     IxDyn, PyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use quadsmc_env::{QuadParams, Scenario};
-use serde::Serialize;
 
 use crate::error::{Error, Result};
-
-/// `TypeError(message)`.
-pub fn type_error(message: impl Into<String>) -> Error {
-    Error::Py(PyTypeError::new_err(message.into()))
-}
 
 /// A dict (or any JSON-serialisable object) as JSON text, through Python's `json` module (its
 /// float repr round-trips exactly).
@@ -36,15 +30,9 @@ pub fn to_json(obj: &Bound<'_, PyAny>, what: &str) -> Result<String> {
             if e.is_instance_of::<PyValueError>(py) {
                 Error::invalid(what, "contains a NaN or infinite number")
             } else {
-                type_error(format!("`{what}` is not JSON-serialisable: {e}"))
+                Error::type_error(format!("`{what}` is not JSON-serialisable: {e}"))
             }
         })
-}
-
-/// A serde value as a Python object (through JSON).
-pub fn to_py<'py, T: Serialize>(py: Python<'py>, value: &T) -> Result<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(value).map_err(|e| Error::invalid("result", e))?;
-    Ok(py.import("json")?.call_method1("loads", (text,))?)
 }
 
 /// K columns of equal length as an `(n, K)` float64 array.
@@ -81,7 +69,7 @@ pub fn scenario_from_py(obj: &Bound<'_, PyAny>) -> Result<Scenario> {
         os.call_method1("fspath", (obj,))
             .and_then(|p| p.extract())
             .map_err(|_| {
-                type_error(format!(
+                Error::type_error(format!(
                     "`scenario` must be a preset name, a path or a dict, got {}",
                     obj.get_type()
                         .name()
@@ -177,7 +165,7 @@ pub fn read_action<T: ActionElem>(
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
         let dtype = a.dtype();
         if dtype.kind() != b'f' {
-            return Err(type_error(format!(
+            return Err(Error::type_error(format!(
                 "action must be a floating-point array (float32 or float64), got dtype {}",
                 dtype.str()?
             )));
@@ -190,7 +178,7 @@ pub fn read_action<T: ActionElem>(
     let arr = np
         .call_method1(intern!(py, "asarray"), (obj,))
         .map_err(|e| {
-            type_error(format!(
+            Error::type_error(format!(
                 "action must be an array of real numbers, got {}: {e}",
                 type_name(obj)
             ))
@@ -198,7 +186,7 @@ pub fn read_action<T: ActionElem>(
     let a = arr.cast::<PyUntypedArray>().map_err(PyErr::from)?;
     let kind = a.dtype().kind();
     if !matches!(kind, b'f' | b'i' | b'u') {
-        return Err(type_error(format!(
+        return Err(Error::type_error(format!(
             "action must be an array of real numbers, got {} of dtype {}",
             type_name(obj),
             a.dtype().str()?

@@ -1,4 +1,4 @@
-//! `quadsmc.envs`: the environment's configuration (`EnvConfig`, built from the keyword
+//! `quadsmc.gym.env`: the environment's configuration (`EnvConfig`, built from the keyword
 //! arguments [`ENV_KEYWORDS`] through the core's `EnvOptions`) and one quadcopter environment (`Env`, over
 //! `quadsmc_env::QuadEnv`), with its info dicts.
 
@@ -275,7 +275,7 @@ impl PyEnv {
 
     /// The physics-rate record of the episode so far (`None` when not recording): `dt`,
     /// `errors` `(n, 6)` in `[φ, θ, ψ, x, y, z]` (φ, θ against level; the rest against the
-    /// reference), `wrench` and `rotor_speeds` `(n, 4)` as applied: `quadsmc.flight.metrics_of`
+    /// reference), `wrench` and `rotor_speeds` `(n, 4)` as applied: `_core.metrics_of`
     /// takes them.
     fn recording<'py>(&self, py: Python<'py>) -> Result<Option<Bound<'py, PyDict>>> {
         let Some(rec) = self.env.recording() else {

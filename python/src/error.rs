@@ -9,7 +9,7 @@
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::{PyErr, Python};
 use quadsmc_controllers::tuning::TuningError;
 use quadsmc_controllers::ControlError;
@@ -33,6 +33,11 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// A `TypeError` with `message` (a value of the wrong type).
+    pub fn type_error(message: impl Into<String>) -> Self {
+        Error::Py(PyTypeError::new_err(message.into()))
+    }
+
     /// `ValueError(message)`.
     pub fn value(message: impl Into<String>) -> Self {
         Self::Py(PyValueError::new_err(message.into()))

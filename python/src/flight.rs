@@ -1,4 +1,4 @@
-//! `quadsmc.flight`: the full closed loop (scenario, controller, simulator) in Rust, numpy
+//! `quadsmc.control.flight`: the full closed loop (scenario, controller, simulator) in Rust, numpy
 //! arrays out.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -9,8 +9,9 @@ use quadsmc_controllers::{
 };
 use quadsmc_env::ActuatorMode;
 
-use crate::convert::{columns, scenario_or_hover, to_py};
+use crate::convert::{columns, scenario_or_hover};
 use crate::error::{detached, guard, interruptible, Error, Result};
+use crate::options::to_py;
 use crate::options::{from_py, options, Keywords};
 
 fn rows<'py, const K: usize>(

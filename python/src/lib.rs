@@ -3,20 +3,23 @@
 //! A thin layer over `quadsmc-env` and `quadsmc-controllers`: every domain rule lives there;
 //! here are only Python ↔ Rust conversions, one file per Python module it serves:
 //!
-//! * [`envs`]: `EnvConfig` and `Env` (`quadsmc.envs`);
-//! * [`vector`]: `VecEnv` (`quadsmc.vector`);
-//! * [`controllers`]: `Controller` (`quadsmc.controllers`);
-//! * [`flight`]: `fly_job`, `flight_job`, `fly_batch`, `metrics_of` (`quadsmc.flight`);
-//! * [`tuning`]: `tune`, `evaluate_batch` (`quadsmc.tuning`);
-//! * [`reproduce`]: `reproduce` (`quadsmc.report`);
+//! * [`envs`]: `EnvConfig` and `Env` (`quadsmc.gym.env`);
+//! * [`vector`]: `VecEnv` (`quadsmc.gym.vector`);
+//! * [`controllers`]: `Controller` (`quadsmc.control.controllers`);
+//! * [`flight`]: `fly_job`, `flight_job`, `fly_batch`, `metrics_of` (`quadsmc.control.flight`, `quadsmc.rl`);
+//! * [`tuning`]: `tune`, `evaluate_batch` (`quadsmc.control.tuning`, `quadsmc.distributed`);
+//! * [`reproduce`]: `reproduce` (`quadsmc.paper.report`);
+//! * [`bench`]: `bench_native`, `bench_workload` (`quadsmc.perf`: the throughput harness);
 //! * [`options`]: the serde bridge that turns keyword arguments into the core's option structs
 //!   (`EnvOptions`, `FlyOptions`, `TuneOptions`, `ReproduceOptions`: every default, unit, range
 //!   and check is there); [`convert`]: the other conversions they share; [`error`]: the one
 //!   error type (core errors as `ValueError`, panics as `RuntimeError`) and the helpers that
-//!   release the GIL and catch panics.
+//!   catch panics (`guard`), release the GIL (`detached`) and turn Ctrl-C into a cancel
+//!   (`interruptible`).
 //!
-//! Dependencies point one way: the module files use [`options`], [`convert`] and [`error`]
-//! (and `controllers` uses `envs`' `EnvConfig`), never each other in a ring.
+//! Dependencies point one way: the module files use [`convert`], [`options`] and [`error`]
+//! (`convert` uses `options`, `options` only `error`; `controllers`, `vector` and `bench` use
+//! `envs`' `EnvConfig`), never each other in a ring.
 //!
 //! The Gymnasium classes, rendering and the CLI are Python (`python/quadsmc/`).
 

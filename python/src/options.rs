@@ -641,7 +641,7 @@ pub fn options<T: DeserializeOwned + serde::Serialize + Default>(
             let quoted: Vec<String> = items.map(|k| format!("'{k}'")).collect();
             format!("[{}]", quoted.join(", "))
         };
-        return Err(crate::convert::type_error(format!(
+        return Err(Error::type_error(format!(
             "{} got unexpected keyword argument(s) {}; known: {}",
             kw.what,
             list(&mut unknown.iter().map(String::as_str)),
@@ -655,7 +655,7 @@ pub fn options<T: DeserializeOwned + serde::Serialize + Default>(
         // The section's other fields keep `T`'s defaults (serde would take the section
         // type's own: the tuner's analytic backend would become rapier).
         let py = kwargs.expect("items come from kwargs").py();
-        let defaults = crate::convert::to_py(py, &T::default())?
+        let defaults = to_py(py, &T::default())?
             .cast_into::<PyDict>()
             .map_err(PyErr::from)?;
         if let Some(d) = defaults.get_item(field)? {
@@ -688,7 +688,7 @@ pub fn defaults<'py, T: serde::Serialize>(
     value: &T,
     kw: &Keywords<'_>,
 ) -> crate::error::Result<Bound<'py, PyDict>> {
-    let full = crate::convert::to_py(py, value)?;
+    let full = to_py(py, value)?;
     let full = full.cast::<PyDict>().map_err(PyErr::from)?;
     let out = PyDict::new(py);
     for key in kw.known {
@@ -700,4 +700,13 @@ pub fn defaults<'py, T: serde::Serialize>(
         out.set_item(*key, v.unwrap_or_else(|| py.None().into_bound(py)))?;
     }
     Ok(out)
+}
+
+/// A serde value as a Python object (through JSON).
+pub fn to_py<'py, T: serde::Serialize>(
+    py: Python<'py>,
+    value: &T,
+) -> crate::error::Result<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| Error::invalid("result", e))?;
+    Ok(py.import("json")?.call_method1("loads", (text,))?)
 }

@@ -1,13 +1,14 @@
 //! `reproduce`: the controllers crate's paper comparison (`quadsmc_controllers::reproduce`),
-//! served to the `quadsmc.report` Python module.
+//! served to the `quadsmc.paper.report` Python module.
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use quadsmc_controllers::reproduce::{run, ReproduceOptions, Series};
 
-use crate::convert::{columns, to_py};
+use crate::convert::columns;
 use crate::error::{interruptible, Result};
+use crate::options::to_py;
 use crate::options::{options, Keywords};
 
 /// A series as a dict of numpy arrays: `t` `(n,)`, `outputs`/`targets` `(n, 6)`,

@@ -1,4 +1,4 @@
-//! `quadsmc.tuning`: the controllers crate's PSO tuner (`tune`, over
+//! `quadsmc.control.tuning`: the controllers crate's PSO tuner (`tune`, over
 //! `quadsmc_controllers::tuning::TuneOptions`), locally or with every batch of evaluations
 //! handed to a Python executor (`quadsmc.distributed.RayExecutor`), whose workers call
 //! `evaluate_batch`.
@@ -16,8 +16,9 @@ use quadsmc_controllers::tuning::{
     TuningError, TuningProblem,
 };
 
-use crate::convert::{scenario_or_hover, to_py, type_error};
+use crate::convert::scenario_or_hover;
 use crate::error::{detached, interruptible, Error, Result};
+use crate::options::to_py;
 use crate::options::{options, Keywords};
 
 /// Reports to a Python callback `callback(event, info)`: `"evaluation"` (throttled) with the
@@ -240,7 +241,7 @@ pub fn tune<'py>(
         None => kwargs.cloned(),
         Some(c) => {
             if kwargs.is_some_and(|k| k.contains("controller").unwrap_or(false)) {
-                return Err(type_error(
+                return Err(Error::type_error(
                     "tune() got multiple values for argument 'controller'",
                 ));
             }

@@ -1,4 +1,4 @@
-//! `quadsmc.vector`: `VecEnv`, N environments stepped in one call with the GIL released
+//! `quadsmc.gym.vector`: `VecEnv`, N environments stepped in one call with the GIL released
 //! (`quadsmc_env::VecEnv`; same-step, next-step or no autoreset).
 //!
 //! The info dicts follow gymnasium's vector convention exactly as `SyncVectorEnv` in the same

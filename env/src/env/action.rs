@@ -3,7 +3,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::EnvConfig;
 use crate::actuator::{ActuatorMode, Command};
 use crate::mixer::RotorMixer;
 use crate::sim::Simulator;
@@ -91,16 +90,22 @@ impl AttitudeTarget {
 }
 
 impl ActionScale {
-    /// The ranges of `config`'s action mode with its nominal vehicle and rotor limit.
-    pub fn new(config: &EnvConfig) -> Self {
-        let p = &config.sim.nominal;
-        let wmax = config.sim.actuator.omega_max;
+    /// The ranges of action mode `mode` for a vehicle of thrust and drag coefficients `b`, `d`
+    /// with rotor limit `omega_max` (rad/s) and attitude set-point range `max_tilt` (rad); an
+    /// env's is `ActionScale::new(&config)`.
+    pub(crate) fn from_parts(
+        mode: ActionMode,
+        omega_max: f64,
+        b: f64,
+        d: f64,
+        max_tilt: f64,
+    ) -> Self {
         Self {
-            mode: config.action_mode,
-            omega_max: wmax,
-            rotor_thrust: p.b * wmax * wmax,
-            yaw_moment: 2.0 * p.d * wmax * wmax,
-            max_tilt: config.max_tilt_command,
+            mode,
+            omega_max,
+            rotor_thrust: b * omega_max * omega_max,
+            yaw_moment: 2.0 * d * omega_max * omega_max,
+            max_tilt,
         }
     }
 

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ActionMode, EndReason, ACT_DIM};
+use super::{ActionMode, ActionScale, EndReason, ACT_DIM};
 use crate::error::{non_negative, positive, ConfigError, FieldError};
 use crate::math::wrap_angle;
 use crate::reference::RefPoint;
@@ -280,6 +280,20 @@ pub(crate) const DEFAULT_MAX_TILT_COMMAND: f64 = 0.6;
 
 fn default_max_tilt_command() -> f64 {
     DEFAULT_MAX_TILT_COMMAND
+}
+
+impl ActionScale {
+    /// The ranges of `config`'s action mode with its nominal vehicle and rotor limit.
+    pub fn new(config: &EnvConfig) -> Self {
+        let p = &config.sim.nominal;
+        Self::from_parts(
+            config.action_mode,
+            config.sim.actuator.omega_max,
+            p.b,
+            p.d,
+            config.max_tilt_command,
+        )
+    }
 }
 
 impl EnvConfig {

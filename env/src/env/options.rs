@@ -1,5 +1,5 @@
 //! [`EnvOptions`]: an environment's settings by name, as every front end takes them
-//! (`gymnasium.make("QuadSMC-v0", **kwargs)`, `quadsmc.envs.make_config`, the vector env),
+//! (`gymnasium.make("QuadSMC-v0", **kwargs)`, `quadsmc.gym.env.make_config`, the vector env),
 //! validated once and built into an [`EnvConfig`] by [`EnvOptions::build`].
 //!
 //! The simulator's settings are not repeated here: they are the [`SimOptions`] in
