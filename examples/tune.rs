@@ -13,7 +13,9 @@ use quadsmc_controllers::tuning::{OnIteration, Progress, TuneMethod, TuneOptions
 use quadsmc_env::Scenario;
 
 #[derive(Parser, Debug)]
-#[command(about = "Tune MSMC's gains on hover with the cold-start search (auto), on a small budget")]
+#[command(
+    about = "Tune MSMC's gains on hover with the cold-start search (auto), on a small budget"
+)]
 struct Args {
     /// Candidates per batch (`TuneOptions::default()` has the paper's swarm).
     #[arg(long, default_value_t = 24)]
