@@ -1,14 +1,35 @@
-"""Shared fixtures: a headless matplotlib, the action modes, hyperparameter files, a Python
+"""Shared fixtures and helpers: a headless matplotlib, the action modes, bounded property tests
+and the refusal check (``FEW``, ``refused``), hyperparameter files, a Python
 child process to interrupt."""
 
 from __future__ import annotations
 
 import os
+import time
+from typing import Any, Callable
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Few hypothesis examples, each call bounded: a property file adds well under a minute.
+FEW = settings(
+    max_examples=15,
+    deadline=5000,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+
+
+def refused(call: Callable[[], Any], field: str, kinds: tuple = (ValueError, TypeError)) -> None:
+    """``call`` raises one of ``kinds`` whose message names ``field``, within 2 s."""
+    t = time.perf_counter()
+    with pytest.raises(kinds) as e:
+        call()
+    assert field in str(e.value), f"{field!r} not in {e.value!r}"
+    assert time.perf_counter() - t < 2.0
+
 
 # Every action mode, attitude included: an attitude env that cannot be built is a failure.
 MODES = ["rotor_speeds", "wrench", "thrust_moments", "attitude"]

@@ -5,35 +5,15 @@ score a candidate by not flying."""
 from __future__ import annotations
 
 import math
-import time
-from typing import Any, Callable
 
 import numpy as np
-import pytest
-from hypothesis import HealthCheck, given, settings
+from conftest import FEW, refused
+from hypothesis import given
 from hypothesis import strategies as st
 
 import quadsmc
 from quadsmc import QuadSMCEnv
 from quadsmc.control.tuning import tune
-
-# Few examples, each call bounded: the whole file adds well under a minute to the suite.
-FEW = settings(
-    max_examples=15,
-    deadline=5000,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
-)
-
-
-def refused(call: Callable[[], Any], field: str, kinds: tuple = (ValueError, TypeError)) -> None:
-    """``call`` raises one of ``kinds`` whose message names ``field``, within 2 s."""
-    t = time.perf_counter()
-    with pytest.raises(kinds) as e:
-        call()
-    assert field in str(e.value), f"{field!r} not in {e.value!r}"
-    assert time.perf_counter() - t < 2.0
-
-
 
 
 @FEW
