@@ -7,6 +7,10 @@
 //! ```text
 //! cargo run --release --example tune -- --particles 24 --iterations 8 --seed 3
 //! ```
+//!
+//! `--options JSON` takes a whole `TuneOptions` in its JSON form instead (what `quadsmc tune`
+//! builds from its flags), `--scenario` the scenario and `--out` where the gains go: the
+//! per-vehicle rotor presets were made this way (docs/VEHICLES.md).
 
 use clap::Parser;
 use quadsmc_controllers::tuning::{OnIteration, Progress, TuneMethod, TuneOptions};
@@ -26,20 +30,32 @@ struct Args {
     /// Seed of the swarm.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// A whole `TuneOptions` as JSON (overrides the three options above).
+    #[arg(long)]
+    options: Option<String>,
+    /// The scenario (a preset's name or a file).
+    #[arg(long, default_value = "hover")]
+    scenario: String,
+    /// Where to save the best gains (default: the temporary directory).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = Args::parse();
-    let opts = TuneOptions {
-        particles: args.particles,
-        iterations: args.iterations,
-        seed: args.seed,
-        // The paper's PSO (the default method) finds no flying gains in the `[0, 500]` box from a
-        // cold start on a small budget (docs/TUNING.md); `auto` does.
-        method: TuneMethod::Auto,
-        ..TuneOptions::default()
+    let opts = match &args.options {
+        Some(json) => serde_json::from_str(json)?,
+        None => TuneOptions {
+            particles: args.particles,
+            iterations: args.iterations,
+            seed: args.seed,
+            // The paper's PSO (the default method) finds no flying gains in the `[0, 500]` box
+            // from a cold start on a small budget (docs/TUNING.md); `auto` does.
+            method: TuneMethod::Auto,
+            ..TuneOptions::default()
+        },
     };
-    let (problem, pso) = opts.build(Scenario::preset("hover")?)?;
+    let (problem, pso) = opts.build(Scenario::load(&args.scenario)?)?;
     println!(
         "tuning {} on {} (cost {}, method {}): {} gains, {} particles x {} iterations",
         opts.controller.controller_name(),
@@ -66,7 +82,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "  lambda {:.5?}\n  k      {:.5?}",
         result.gains.lambda, result.gains.k
     );
-    let out = std::env::temp_dir().join("quadsmc_tune_example.json");
+    let out = args
+        .out
+        .unwrap_or_else(|| std::env::temp_dir().join("quadsmc_tune_example.json"));
     result.gains.save(&out)?;
     println!("gains: {} (load with SmcGains::load)", out.display());
     Ok(())

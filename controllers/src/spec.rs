@@ -1,6 +1,6 @@
 //! Controllers by description: what to build, serialisable, for batches and front ends.
 
-use quadsmc_env::{QuadParams, Scenario};
+use quadsmc_env::{QuadParams, Scenario, VehicleKind};
 use serde::{Deserialize, Serialize};
 
 use crate::baselines::pid::{PidController, PidGains};
@@ -19,7 +19,7 @@ use crate::sliding_mode::smc::SlidingModeController;
 ///
 /// ```
 /// use quadsmc_controllers::{ControllerSpec, OutputMode};
-/// use quadsmc_env::{QuadParams, Scenario};
+/// use quadsmc_env::{QuadParams, Scenario, VehicleKind};
 /// let spec = ControllerSpec::by_name("ssf-smc").unwrap();
 /// let c = spec.build(&QuadParams::default(), &Scenario::preset("hover").unwrap(), OutputMode::Wrench).unwrap();
 /// assert_eq!(c.name(), "SSF-SMC");
@@ -68,6 +68,15 @@ impl ControllerSpec {
         }
     }
 
+    /// [`ControllerSpec::rotors`] for `vehicle`: its `rotors` gains
+    /// ([`SmcGains::rotors_for`]) with the rotor cascade.
+    pub fn rotors_for(vehicle: VehicleKind, law: LawKind) -> Result<Self, ControlError> {
+        Ok(Self::Smc {
+            gains: SmcGains::rotors_for(vehicle, law)?,
+            cascade: CascadeOptions::rotor(),
+        })
+    }
+
     /// Names of the gain sets [`ControllerSpec::with_gain_set`] takes.
     pub const GAIN_SETS: [&'static str; 3] = ["paper", "default", "rotors"];
 
@@ -76,9 +85,15 @@ impl ControllerSpec {
     /// clamped rotors with the rotor cascade, [`ControllerSpec::rotors`]; PID and SE(3) keep
     /// their defaults, which fly the rotors as they are).
     pub fn with_gain_set(self, set: &str) -> Result<Self, ControlError> {
+        self.with_gain_set_for(set, VehicleKind::Paper)
+    }
+
+    /// [`ControllerSpec::with_gain_set`] on `vehicle`: `rotors` are that vehicle's
+    /// ([`SmcGains::rotors_for`]).
+    pub fn with_gain_set_for(self, set: &str, vehicle: VehicleKind) -> Result<Self, ControlError> {
         match (set, self) {
             ("paper" | "default", s) => Ok(s),
-            ("rotors", Self::Smc { gains, .. }) => Ok(Self::rotors(gains.law)),
+            ("rotors", Self::Smc { gains, .. }) => Self::rotors_for(vehicle, gains.law),
             ("rotors", s) => Ok(s),
             (other, _) => Err(ControlError::unknown("gain set", other, &Self::GAIN_SETS)),
         }

@@ -111,6 +111,7 @@ fn bad_input_is_an_error_that_names_the_problem() {
     assert!(e.contains("yaw_step_limit"), "{e}");
     let out = OutputMode::RotorSpeeds {
         omega_max: 0.0,
+        omega_min: 0.0,
         allocation: Allocation::Clamp,
     };
     let e = SlidingModeController::builder(SmcGains::paper(LawKind::Sign))

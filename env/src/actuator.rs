@@ -3,13 +3,16 @@
 //! * [`ActuatorMode::Wrench`] (ideal): `U1..U4` are applied exactly as commanded, as in the paper.
 //!   The rotor speeds behind the rotor gyroscopic torque come from inverting the mixing, a
 //!   negative `ω²` taken as zero (docs/PAPER.md §1, a documented choice).
-//! * [`ActuatorMode::RotorSpeeds`] (realistic): each rotor speed is clamped to `[0, ω_max]` and the
+//! * [`ActuatorMode::RotorSpeeds`] (realistic): each rotor speed is clamped to `[ω_min, ω_max]` and the
 //!   wrench follows from the mixing of eq 24, so saturation is physical. A wrench command is
 //!   turned into rotor speeds by [`RotorMixer::prioritised_speeds`] (roll/pitch, then thrust,
 //!   then yaw) so that a saturated moment does not take the thrust with it.
 //!
 //! Either mode can add a first-order motor lag (time constant `τ`, off by default), on the rotor
-//! speeds in rotor mode and on the four wrench components in ideal mode.
+//! speeds in rotor mode and on the four wrench components in ideal mode. Rotor mode also has an
+//! idle speed `ω_min` (rotors clamp to `[ω_min, ω_max]`) and an optional rate limit on the rotor
+//! speeds (`max_rotor_acceleration`, rad/s², after the lag). Both come from the vehicle
+//! ([`crate::vehicle::Vehicle`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -54,8 +57,14 @@ pub struct ActuatorConfig {
     pub mode: ActuatorMode,
     /// Upper rotor speed, rad/s (rotor mode only).
     pub omega_max: f64,
+    /// Lower (idle) rotor speed, rad/s (rotor mode only): armed motors do not stop.
+    #[serde(default)]
+    pub omega_min: f64,
     /// First-order motor lag time constant, s; `None` for instantaneous actuators.
     pub motor_time_constant: Option<f64>,
+    /// Largest change of a rotor's speed, rad/s² (rotor mode only); `None` for no limit.
+    #[serde(default)]
+    pub max_rotor_acceleration: Option<f64>,
 }
 
 impl Default for ActuatorConfig {
@@ -63,7 +72,9 @@ impl Default for ActuatorConfig {
         Self {
             mode: ActuatorMode::Wrench,
             omega_max: DEFAULT_OMEGA_MAX,
+            omega_min: 0.0,
             motor_time_constant: None,
+            max_rotor_acceleration: None,
         }
     }
 }
@@ -84,6 +95,19 @@ impl ActuatorConfig {
             self.omega_max,
             crate::limits::MAX_OMEGA,
         )?;
+        crate::error::non_negative(&field("omega_min"), self.omega_min)?;
+        if self.omega_min >= self.omega_max {
+            return Err(ConfigError::invalid(
+                field("omega_min"),
+                format!(
+                    "must be below omega_max ({}), got {}",
+                    self.omega_max, self.omega_min
+                ),
+            ));
+        }
+        if let Some(a) = self.max_rotor_acceleration {
+            positive(&field("max_rotor_acceleration"), a)?;
+        }
         if let Some(tau) = self.motor_time_constant {
             positive(&field("motor_time_constant"), tau)?;
             crate::limits::real_at_most(
@@ -148,7 +172,7 @@ impl Actuator {
     /// Sets the motors to the state that delivers `command` right away (e.g. a hover start).
     pub fn settle(&mut self, command: Command) {
         self.lagged = None;
-        self.output = self.realise(command, None);
+        self.output = self.realise(command, None, None);
         self.lagged = Some(self.lag_target(&self.output));
     }
 
@@ -159,8 +183,9 @@ impl Actuator {
         }
     }
 
-    /// Instantaneous response to `command`, then the lag if any (`alpha` = `1 − e^(−dt/τ)`).
-    fn realise(&self, command: Command, alpha: Option<f64>) -> ActuatorOutput {
+    /// Instantaneous response to `command`, then the lag if any (`alpha` = `1 − e^(−dt/τ)`),
+    /// then the rate limit over `dt` if any (`None`: the motors are set, as by `settle`).
+    fn realise(&self, command: Command, alpha: Option<f64>, dt: Option<f64>) -> ActuatorOutput {
         match self.config.mode {
             ActuatorMode::Wrench => {
                 let target = match command {
@@ -177,10 +202,22 @@ impl Actuator {
                 let target = match command {
                     // A wrench beyond the rotors' reach keeps roll/pitch, then thrust, then
                     // yaw, rather than clamping each rotor on its own.
-                    Command::Wrench(u) => self.mixer.prioritised_speeds(u, self.config.omega_max),
-                    Command::RotorSpeeds(w) => w.map(|x| x.clamp(0.0, self.config.omega_max)),
+                    Command::Wrench(u) => self.mixer.prioritised_speeds(
+                        u,
+                        self.config.omega_min,
+                        self.config.omega_max,
+                    ),
+                    Command::RotorSpeeds(w) => {
+                        w.map(|x| x.clamp(self.config.omega_min, self.config.omega_max))
+                    }
                 };
-                let speeds = lag(self.lagged, target, alpha);
+                let mut speeds = lag(self.lagged, target, alpha);
+                if let (Some(a), Some(dt)) = (self.config.max_rotor_acceleration, dt) {
+                    let was = self.output.rotor_speeds;
+                    let most = a * dt;
+                    speeds =
+                        std::array::from_fn(|i| was[i] + (speeds[i] - was[i]).clamp(-most, most));
+                }
                 ActuatorOutput {
                     wrench: self.mixer.wrench(speeds),
                     rotor_speeds: speeds,
@@ -195,7 +232,7 @@ impl Actuator {
             .config
             .motor_time_constant
             .map(|tau| 1.0 - (-dt / tau).exp());
-        self.output = self.realise(command, alpha);
+        self.output = self.realise(command, alpha, Some(dt));
         if alpha.is_some() {
             self.lagged = Some(self.lag_target(&self.output));
         }

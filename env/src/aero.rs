@@ -21,7 +21,7 @@
 //! use quadsmc_env::aero::{AeroModel, Aerodynamics};
 //! let aero = Aerodynamics { model: AeroModel::Full, ..Aerodynamics::default() };
 //! // 5 m/s of headwind on a level vehicle at rest, rotors at hover speed.
-//! let (force, _) = aero.body_loads([-5.0, 0.0, 0.0], [0.0; 3], [231.1; 4], 0.23);
+//! let (force, _) = aero.body_loads([-5.0, 0.0, 0.0], [0.0; 3], [231.1; 4], quadsmc_env::rotors::RotorLayout::plus().hubs(0.23));
 //! assert!(force[0] > 1.0 && force[0] < 3.0); // newtons, downwind
 //! ```
 
@@ -131,15 +131,15 @@ impl Aerodynamics {
 
     /// Force and moment (body frame, N and N·m) of the [`AeroModel::Full`] terms on a vehicle
     /// with airspeed `v_air` and body rates `rates` (body frame), rotor speeds
-    /// `rotor_speeds` (rad/s) and arm `arm` (m) of the + layout (rotor 1 on +x, 2 on −y, 3 on
-    /// −x, 4 on +y). Zero for the paper's model.
+    /// `rotor_speeds` (rad/s) at the hubs `hubs` (body `x, y`, m:
+    /// [`RotorLayout::hubs`](crate::rotors::RotorLayout::hubs)). Zero for the paper's model.
     #[inline]
     pub fn body_loads(
         &self,
         v_air: [f64; 3],
         rates: [f64; 3],
         rotor_speeds: [f64; 4],
-        arm: f64,
+        hubs: [[f64; 2]; 4],
     ) -> ([f64; 3], [f64; 3]) {
         if self.model == AeroModel::Paper {
             return ([0.0; 3], [0.0; 3]);
@@ -152,7 +152,6 @@ impl Aerodynamics {
             -half_rho * speed * self.drag_area[1] * vy,
             -half_rho * speed * self.drag_area[2] * vz,
         ];
-        let hubs = [[arm, 0.0], [0.0, -arm], [-arm, 0.0], [0.0, arm]];
         // Roll and pitch rates move the hubs along body z, out of the rotor plane: no H-force.
         let r = rates[2];
         let mut yaw = 0.0;
@@ -181,47 +180,112 @@ fn at_most(field: &str, v: f64, max: f64) -> Result<(), ConfigError> {
     Ok(())
 }
 
-/// Deserialises [`Aerodynamics`] from a model's name (`"paper"`, `"full"`) or a map of its
-/// fields: the options' form (`#[serde(deserialize_with = ...)]`).
-pub fn deserialize_options<'de, D: serde::Deserializer<'de>>(
-    d: D,
-) -> Result<Aerodynamics, D::Error> {
-    repr::deserialize(d)
+/// The `aero=` option: a model's name (`"paper"`, `"full"`) or a map of [`Aerodynamics`]'
+/// fields, every one optional. What it leaves out is the vehicle's
+/// ([`crate::vehicle::Vehicle::aero`]: its default model and its coefficients).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct AeroOptions {
+    /// The model (`None`: the vehicle's).
+    pub model: Option<AeroModel>,
+    /// Whether the thrust grows near the ground (Cheeseman–Bennett); needs a ground.
+    pub ground_effect: bool,
+    /// Air density, kg/m³ (`None`: 1.225).
+    pub air_density: Option<f64>,
+    /// Airframe drag areas, m² (`None`: the vehicle's).
+    pub drag_area: Option<[f64; 3]>,
+    /// Rotor drag coefficient, N/((rad/s)(m/s)) (`None`: the vehicle's).
+    pub rotor_drag: Option<f64>,
+    /// Rotor radius, m (`None`: the vehicle's).
+    pub rotor_radius: Option<f64>,
 }
 
-mod repr {
-    use super::{AeroModel, Aerodynamics};
-    use serde::Deserialize;
-
-    fn from_name<E: serde::de::Error>(v: &str) -> Result<Aerodynamics, E> {
-        AeroModel::from_name(v)
-            .map(Aerodynamics::of)
-            .ok_or_else(|| {
-                E::custom(format!(
-                    "unknown aero model `{v}` (expected one of {}, or a dict of fields)",
-                    AeroModel::NAMES.join(", ")
-                ))
-            })
+impl AeroOptions {
+    /// Only the model set.
+    pub fn of(model: AeroModel) -> Self {
+        Self {
+            model: Some(model),
+            ..Self::default()
+        }
     }
 
-    /// Deserialises a name (`"paper"`, `"full"`) or a map.
-    pub(super) fn deserialize<'de, D: serde::Deserializer<'de>>(
-        d: D,
-    ) -> Result<Aerodynamics, D::Error> {
+    /// The aerodynamics of a vehicle whose own are `vehicle`, with these options over them.
+    pub fn resolve(&self, vehicle: &Aerodynamics) -> Aerodynamics {
+        Aerodynamics {
+            model: self.model.unwrap_or(vehicle.model),
+            ground_effect: self.ground_effect,
+            air_density: self.air_density.unwrap_or(vehicle.air_density),
+            drag_area: self.drag_area.unwrap_or(vehicle.drag_area),
+            rotor_drag: self.rotor_drag.unwrap_or(vehicle.rotor_drag),
+            rotor_radius: self.rotor_radius.unwrap_or(vehicle.rotor_radius),
+        }
+    }
+}
+
+impl From<Aerodynamics> for AeroOptions {
+    fn from(a: Aerodynamics) -> Self {
+        Self {
+            model: Some(a.model),
+            ground_effect: a.ground_effect,
+            air_density: Some(a.air_density),
+            drag_area: Some(a.drag_area),
+            rotor_drag: Some(a.rotor_drag),
+            rotor_radius: Some(a.rotor_radius),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for AeroOptions {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        struct Fields {
+            model: Option<AeroModel>,
+            ground_effect: bool,
+            air_density: Option<f64>,
+            drag_area: Option<[f64; 3]>,
+            rotor_drag: Option<f64>,
+            rotor_radius: Option<f64>,
+        }
+        impl Default for Fields {
+            fn default() -> Self {
+                let o = AeroOptions::default();
+                Self {
+                    model: o.model,
+                    ground_effect: o.ground_effect,
+                    air_density: o.air_density,
+                    drag_area: o.drag_area,
+                    rotor_drag: o.rotor_drag,
+                    rotor_radius: o.rotor_radius,
+                }
+            }
+        }
         struct V;
         impl<'de> serde::de::Visitor<'de> for V {
-            type Value = Aerodynamics;
+            type Value = AeroOptions;
             fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
                 f.write_str("an aero model's name (\"paper\", \"full\") or a dict of fields")
             }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Aerodynamics, E> {
-                from_name(v)
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<AeroOptions, E> {
+                AeroModel::from_name(v).map(AeroOptions::of).ok_or_else(|| {
+                    E::custom(format!(
+                        "unknown aero model `{v}` (expected one of {}, or a dict of fields)",
+                        AeroModel::NAMES.join(", ")
+                    ))
+                })
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(
                 self,
                 map: A,
-            ) -> Result<Aerodynamics, A::Error> {
-                Aerodynamics::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+            ) -> Result<AeroOptions, A::Error> {
+                let f = Fields::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(AeroOptions {
+                    model: f.model,
+                    ground_effect: f.ground_effect,
+                    air_density: f.air_density,
+                    drag_area: f.drag_area,
+                    rotor_drag: f.rotor_drag,
+                    rotor_radius: f.rotor_radius,
+                })
             }
         }
         d.deserialize_any(V)
@@ -254,17 +318,32 @@ mod tests {
     #[test]
     fn rotor_drag_damps_yaw_and_opposes_airspeed() {
         let aero = Aerodynamics::of(AeroModel::Full);
-        let (f, m) = aero.body_loads([0.0; 3], [0.0, 0.0, 2.0], [200.0; 4], 0.2);
+        let (f, m) = aero.body_loads(
+            [0.0; 3],
+            [0.0, 0.0, 2.0],
+            [200.0; 4],
+            crate::rotors::RotorLayout::plus().hubs(0.2),
+        );
         assert!(f.iter().all(|x| x.abs() < 1e-12), "{f:?}");
         let expect = -aero.rotor_drag * 4.0 * 200.0 * 0.2 * 0.2 * 2.0;
         assert!((m[2] - expect).abs() < 1e-12, "{} vs {expect}", m[2]);
-        let (f, m) = aero.body_loads([0.0, 3.0, 1.0], [0.0; 3], [200.0; 4], 0.2);
+        let (f, m) = aero.body_loads(
+            [0.0, 3.0, 1.0],
+            [0.0; 3],
+            [200.0; 4],
+            crate::rotors::RotorLayout::plus().hubs(0.2),
+        );
         let speed = 10f64.sqrt();
         let fy = -0.5 * 1.225 * speed * 0.015 * 3.0 - aero.rotor_drag * 800.0 * 3.0;
         let fz = -0.5 * 1.225 * speed * 0.03 * 1.0;
         assert!((f[1] - fy).abs() < 1e-12 && (f[2] - fz).abs() < 1e-12 && f[0] == 0.0);
         assert_eq!(m, [0.0; 3]);
-        let paper = Aerodynamics::default().body_loads([5.0, 0.0, 0.0], [1.0; 3], [200.0; 4], 0.2);
+        let paper = Aerodynamics::default().body_loads(
+            [5.0, 0.0, 0.0],
+            [1.0; 3],
+            [200.0; 4],
+            crate::rotors::RotorLayout::plus().hubs(0.2),
+        );
         assert_eq!(paper, ([0.0; 3], [0.0; 3]));
     }
 

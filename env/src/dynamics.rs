@@ -7,7 +7,6 @@
 use crate::actuator::ActuatorOutput;
 use crate::aero::Aerodynamics;
 use crate::math::DVec3;
-use crate::mixer::RotorMixer;
 use crate::params::QuadParams;
 use crate::state::QuadState;
 
@@ -54,7 +53,7 @@ pub fn loads(params: &QuadParams, state: &QuadState, input: &PlantInput) -> Load
     let moments = DVec3::new(k * params.l * u[1], k * params.l * u[2], u[3]);
     // Sign-correct aerodynamic friction Kfa Ω|Ω| (docs/PAPER.md §1, choice).
     let friction = params.aero_friction() * w * w.abs();
-    let omega_r = RotorMixer::net_rotor_speed(input.actuator.rotor_speeds);
+    let omega_r = params.rotors.net_rotor_speed(input.actuator.rotor_speeds);
     let rotor_gyro = params.jr * omega_r * DVec3::new(w.y, -w.x, 0.0);
     let disturbance_torque = params.inertia() * DVec3::new(d[0], d[1], d[2]);
 
@@ -66,7 +65,7 @@ pub fn loads(params: &QuadParams, state: &QuadState, input: &PlantInput) -> Load
             body_air.to_array(),
             w.to_array(),
             input.actuator.rotor_speeds,
-            params.l,
+            params.rotors.hubs(params.l),
         );
         force += state.attitude * DVec3::from_array(f);
         torque += DVec3::from_array(m);

@@ -30,11 +30,13 @@ pub mod mixer;
 pub mod named;
 pub mod params;
 pub mod plant;
+pub mod rotors;
 pub mod state;
+pub mod vehicle;
 pub mod wind;
 
 pub use actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
-pub use aero::{AeroModel, Aerodynamics};
+pub use aero::{AeroModel, AeroOptions, Aerodynamics};
 pub use cancel::{Cancel, CancelScope};
 pub use dynamics::{loads, Loads, PlantInput};
 pub use error::{ConfigError, FieldError, StepError};
@@ -44,7 +46,9 @@ pub use plant::{
     AnalyticPlant, BackendKind, Plant, PlantConfig, RapierPlant, RapierSettings, RapierWorld,
     SharedWorld,
 };
+pub use rotors::{Rotor, RotorLayout, Spin};
 pub use state::{Measurement, QuadState, YawUnwrapper};
+pub use vehicle::{Vehicle, VehicleChoice, VehicleKind, VehicleSpec};
 pub use wind::{DrydenSpec, Intensity, Wind, WindSpec};
 pub mod noise;
 pub mod reference;

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{non_negative, positive, ConfigError};
 use crate::math::DVec3;
+use crate::rotors::RotorLayout;
 
 /// The quadcopter's physical parameters, SI units (Table 1 of the paper by default).
 ///
@@ -45,6 +46,10 @@ pub struct QuadParams {
     pub kfay: f64,
     /// `Kfaz`, N·m/(rad/s)².
     pub kfaz: f64,
+    /// Where the rotors are (in units of `l`), which way they turn and how strong each is; the
+    /// paper's `+` frame by default. Not a named parameter: parameter scaling leaves it alone
+    /// (it scales with `l`, `b` and `d`).
+    pub rotors: RotorLayout,
 }
 
 impl Default for QuadParams {
@@ -65,6 +70,7 @@ impl Default for QuadParams {
             kfax: 5.567e-4,
             kfay: 5.567e-4,
             kfaz: 6.354e-4,
+            rotors: RotorLayout::plus(),
         }
     }
 }
@@ -148,7 +154,7 @@ impl QuadParams {
             let v = self.get(name)?;
             crate::limits::real_at_most(&format!("params.{name}"), v, max)?;
         }
-        Ok(())
+        self.rotors.validate("params")
     }
 
     /// Every vehicle parameter multiplied by `factor` (gravity unchanged): the paper's "±200 %"
@@ -177,7 +183,8 @@ impl QuadParams {
         DVec3::new(self.kfax, self.kfay, self.kfaz)
     }
 
-    /// Rotor speed at which the four rotors together carry the weight: `sqrt(m g / 4b)`.
+    /// Rotor speed at which four identical rotors together carry the weight: `sqrt(m g / 4b)`
+    /// ([`crate::RotorMixer::hover_speeds`] for rotors of different strengths).
     pub fn hover_rotor_speed(&self) -> f64 {
         (self.m * self.g / (4.0 * self.b)).sqrt()
     }

@@ -90,6 +90,10 @@ pub struct Scenario {
     /// Start yaw, rad.
     #[serde(default)]
     pub initial_yaw: f64,
+    /// The vehicle this flight is for (a preset's name or a vehicle file's path), used when the
+    /// simulator's options name none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<String>,
 }
 
 fn default_duration() -> f64 {
@@ -152,6 +156,7 @@ impl Scenario {
             epsilon,
             initial_position: [0.0; 3],
             initial_yaw: 0.0,
+            vehicle: None,
         }
     }
 
@@ -253,6 +258,9 @@ impl Scenario {
         }
         self.params.apply(&QuadParams::default())?;
         positive("epsilon", self.epsilon)?;
+        if let Some(v) = &self.vehicle {
+            crate::vehicle::Vehicle::load(v)?;
+        }
         for (i, v) in self.initial_position.iter().enumerate() {
             finite(&format!("initial_position[{i}]"), *v)?;
         }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::actuator::{Actuator, ActuatorConfig, ActuatorMode, ActuatorOutput, Command};
-use crate::aero::Aerodynamics;
+use crate::aero::{AeroOptions, Aerodynamics};
 use crate::dynamics::PlantInput;
 use crate::error::{positive, ConfigError};
 use crate::limits::{MAX_PHYSICS_HZ, MAX_SUBSTEPS, MIN_PHYSICS_HZ};
@@ -20,6 +20,7 @@ use crate::plant::{BackendKind, Plant, PlantConfig};
 use crate::reference::RefPoint;
 use crate::scenario::Scenario;
 use crate::state::{Measurement, QuadState, YawUnwrapper};
+use crate::vehicle::{Vehicle, VehicleChoice, VehicleKind};
 use crate::wind::Wind;
 
 /// Height below which the vehicle counts as touching the ground, m.
@@ -41,6 +42,10 @@ pub struct SimConfig {
     /// The aerodynamic model beyond Table 1's drag, and its coefficients.
     #[serde(default)]
     pub aero: Aerodynamics,
+    /// Which vehicle `nominal`, the motors and the coefficients describe (the controllers'
+    /// presets are looked up by it).
+    #[serde(default)]
+    pub vehicle: VehicleKind,
 }
 
 impl Default for SimConfig {
@@ -51,6 +56,7 @@ impl Default for SimConfig {
             actuator: ActuatorConfig::default(),
             nominal: QuadParams::default(),
             aero: Aerodynamics::default(),
+            vehicle: VehicleKind::Paper,
         }
     }
 }
@@ -85,7 +91,9 @@ impl SimConfig {
 /// The simulator settings a front end sets by name (the Python `EnvConfig` and `fly`, the
 /// command-line tools), built into a [`SimConfig`] in one place. Every field defaults to
 /// [`SimConfig::default`]: rapier over a ground, 1 kHz physics, the ideal wrench actuator,
-/// Table 1's vehicle.
+/// Table 1's vehicle. The vehicle sets the nominal parameters, the rotor range, the motor lag
+/// and the aerodynamic coefficients; `params`, `omega_max`, `motor_time_constant` and `aero`
+/// override them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimOptions {
@@ -95,19 +103,23 @@ pub struct SimOptions {
     pub physics_hz: f64,
     /// What the actuator realises: the wrench `[U1..U4]` or clamped rotor speeds.
     pub actuator: ActuatorMode,
-    /// Upper rotor speed, rad/s (`None`: [`ActuatorConfig`]'s default).
+    /// The vehicle: a preset's name (`paper`, `crazyflie`, `iris`), a vehicle file's path or
+    /// an inline table ([`VehicleSpec`](crate::vehicle::VehicleSpec)); `None`: the scenario's,
+    /// else `paper`.
+    pub vehicle: Option<VehicleChoice>,
+    /// Upper rotor speed, rad/s (`None`: the vehicle's).
     pub omega_max: Option<f64>,
-    /// First-order motor lag time constant, s (`None`: instantaneous rotors).
+    /// First-order motor lag time constant, s (`None`: the vehicle's; `0`: instantaneous).
     pub motor_time_constant: Option<f64>,
-    /// Table 1 overrides of the nominal vehicle by parameter name ([`QuadParams::NAMES`]).
+    /// Overrides of the nominal vehicle's parameters by name ([`QuadParams::NAMES`]).
     pub params: BTreeMap<String, f64>,
     /// Whether there is a ground at z = 0.
     pub ground: bool,
     /// The aerodynamics: `"paper"` (Table 1's linear drag alone), `"full"` (with airframe and
     /// rotor drag), or a map of [`Aerodynamics`]' fields (`model`, `ground_effect`,
-    /// `air_density`, `drag_area`, `rotor_drag`, `rotor_radius`).
-    #[serde(deserialize_with = "crate::aero::deserialize_options")]
-    pub aero: Aerodynamics,
+    /// `air_density`, `drag_area`, `rotor_drag`, `rotor_radius`); what it leaves out is the
+    /// vehicle's (the paper's vehicle: `paper`; the others: `full`).
+    pub aero: AeroOptions,
 }
 
 impl Default for SimOptions {
@@ -117,11 +129,12 @@ impl Default for SimOptions {
             backend: sim.plant.backend,
             physics_hz: 1.0 / sim.physics_dt,
             actuator: sim.actuator.mode,
+            vehicle: None,
             omega_max: None,
             motor_time_constant: None,
             params: BTreeMap::new(),
             ground: sim.plant.ground,
-            aero: sim.aero,
+            aero: AeroOptions::default(),
         }
     }
 }
@@ -129,24 +142,45 @@ impl Default for SimOptions {
 impl SimOptions {
     /// The validated simulator configuration; the error names the offending field.
     pub fn build(&self) -> Result<SimConfig, ConfigError> {
+        self.build_with(None)
+    }
+
+    /// [`SimOptions::build`] for flights of `scenario`: its `vehicle` unless these options
+    /// name one.
+    pub fn build_for(&self, scenario: &Scenario) -> Result<SimConfig, ConfigError> {
+        self.build_with(scenario.vehicle.as_deref())
+    }
+
+    fn build_with(&self, scenario_vehicle: Option<&str>) -> Result<SimConfig, ConfigError> {
         physics_rate("physics_hz", self.physics_hz)?;
+        let vehicle = match (&self.vehicle, scenario_vehicle) {
+            (Some(v), _) => v.resolve()?,
+            (None, Some(name)) => Vehicle::load(name)?,
+            (None, None) => Vehicle::paper(),
+        };
         let mut sim = SimConfig {
             physics_dt: 1.0 / self.physics_hz,
             ..SimConfig::default()
         };
         sim.plant.backend = self.backend;
         sim.plant.ground = self.ground;
+        sim.vehicle = vehicle.kind;
+        sim.nominal = vehicle.params;
         sim.actuator.mode = self.actuator;
-        if let Some(w) = self.omega_max {
-            sim.actuator.omega_max = w;
-        }
-        sim.actuator.motor_time_constant = self.motor_time_constant;
+        sim.actuator.omega_max = self.omega_max.unwrap_or(vehicle.motor.omega_max);
+        sim.actuator.omega_min = vehicle.motor.omega_min;
+        sim.actuator.motor_time_constant = match self.motor_time_constant {
+            None => vehicle.motor.time_constant,
+            Some(0.0) => None,
+            Some(t) => Some(t),
+        };
+        sim.actuator.max_rotor_acceleration = vehicle.motor.max_acceleration;
         // The actuator's own rule, with the fields named as the user passed them.
         sim.actuator.check("")?;
         for (name, value) in &self.params {
             sim.nominal.set(name, *value)?;
         }
-        sim.aero = self.aero;
+        sim.aero = self.aero.resolve(&vehicle.aero);
         sim.validate()?;
         Ok(sim)
     }

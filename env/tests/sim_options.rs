@@ -15,11 +15,12 @@ fn options_set_every_field() {
         backend: BackendKind::Analytic,
         physics_hz: 500.0,
         actuator: ActuatorMode::RotorSpeeds,
+        vehicle: None,
         omega_max: Some(600.0),
         motor_time_constant: Some(0.02),
         params: BTreeMap::from([("m".to_string(), 0.7)]),
         ground: false,
-        aero: quadsmc_env::Aerodynamics::of(quadsmc_env::AeroModel::Full),
+        aero: quadsmc_env::AeroOptions::of(quadsmc_env::AeroModel::Full),
     };
     let sim = o.build().unwrap();
     assert_eq!(sim.physics_dt, 1.0 / 500.0);

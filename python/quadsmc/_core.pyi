@@ -75,6 +75,7 @@ _ActionLike: TypeAlias = Union[npt.ArrayLike, Sequence[float]]
 _Info: TypeAlias = dict[str, Any]
 _WindLike: TypeAlias = Union[bool, str, Mapping[str, Any]]
 _AeroLike: TypeAlias = Union[str, Mapping[str, Any]]
+_VehicleLike: TypeAlias = Union[str, Mapping[str, Any]]
 
 @final
 class EnvConfig:
@@ -96,9 +97,11 @@ class EnvConfig:
         random_wind: Optional[Mapping[str, Any]] = None,
         observe_wind: bool = False,
         randomize: float = 0.0,
+        vehicle: Optional[_VehicleLike] = None,
         omega_max: Optional[float] = None,
         motor_time_constant: Optional[float] = None,
         max_tilt_command: float = 0.6,
+        hover_centred: bool = False,
         ground: bool = True,
         aero: Optional[_AeroLike] = None,
         reward: Optional[Mapping[str, float]] = None,
@@ -131,6 +134,8 @@ class EnvConfig:
     def episode_seconds(self) -> float: ...
     @property
     def params(self) -> dict[str, float]: ...
+    @property
+    def vehicle(self) -> str: ...
     @property
     def omega_max(self) -> float: ...
     @property
@@ -236,6 +241,7 @@ def flight_job(
     physics_hz: float = 1000.0,
     control_hz: Optional[float] = None,
     actuator: str = "wrench",
+    vehicle: Optional[_VehicleLike] = None,
     omega_max: Optional[float] = None,
     motor_time_constant: Optional[float] = None,
     duration: Optional[float] = None,
@@ -269,6 +275,7 @@ def tune(
     executor: Callable[[str, npt.NDArray[np.float64]], list[str]] | None = None,
     backend: str = "analytic",
     actuator: str = "wrench",
+    vehicle: _VehicleLike | None = None,
     omega_max: float | None = None,
     motor_time_constant: float | None = None,
     params: Mapping[str, float] | None = None,
@@ -292,6 +299,7 @@ def tune(
     boundary: str = "absorb",
     fix: Mapping[str, float] | None = None,
     warm_start: bool = False,
+    initial_gains: str | None = None,
     method: str = "paper",
     threads: int | None = None,
 ) -> dict[str, Any]: ...
@@ -302,6 +310,7 @@ def reproduce(
     *,
     backend: str = "rapier",
     ground: bool = False,
+    vehicle: _VehicleLike | None = None,
     aero: _AeroLike | None = None,
     wind: _WindLike | None = None,
     scenarios: list[str] | None = None,

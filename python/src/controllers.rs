@@ -33,6 +33,7 @@ pub fn controller_spec(
     name: &str,
     gains: Option<&Bound<'_, PyAny>>,
     nominal: &quadsmc_env::QuadParams,
+    vehicle: quadsmc_env::VehicleKind,
 ) -> Result<ControllerSpec> {
     let base = ControllerSpec::by_name(name)?;
     let gains: Option<GainsChoice> = match gains {
@@ -40,7 +41,7 @@ pub fn controller_spec(
         None => None,
     };
     Ok(match gains {
-        Some(g) => g.apply(base, nominal)?,
+        Some(g) => g.apply(base, nominal, vehicle)?,
         None => base,
     })
 }
@@ -118,7 +119,12 @@ impl PyController {
     #[new]
     #[pyo3(signature = (name, config, gains = None))]
     fn new(name: &str, config: PyEnvConfig, gains: Option<&Bound<'_, PyAny>>) -> Result<Self> {
-        let spec = controller_spec(name, gains, &config.inner.sim.nominal)?;
+        let spec = controller_spec(
+            name,
+            gains,
+            &config.inner.sim.nominal,
+            config.inner.sim.vehicle,
+        )?;
         Self::build(spec, config)
     }
 

@@ -150,6 +150,12 @@ impl PyEnvConfig {
         params_dict(&self.inner.sim.nominal)
     }
 
+    /// The vehicle's name (`paper`, `crazyflie`, `iris`, or `custom` for a file's).
+    #[getter]
+    fn vehicle(&self) -> &'static str {
+        self.inner.sim.vehicle.name()
+    }
+
     /// Largest rotor speed, rad/s.
     #[getter]
     fn omega_max(&self) -> f64 {

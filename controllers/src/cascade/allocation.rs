@@ -32,10 +32,13 @@ pub enum OutputMode {
     /// `Command::Wrench(U1..U4)`, unlimited (the paper's model).
     #[default]
     Wrench,
-    /// `Command::RotorSpeeds` through the nominal mixer, limited to `[0, omega_max]`.
+    /// `Command::RotorSpeeds` through the nominal mixer, limited to `[omega_min, omega_max]`.
     RotorSpeeds {
         /// Upper rotor speed ω_max, rad/s.
         omega_max: f64,
+        /// Idle rotor speed ω_min, rad/s.
+        #[serde(default)]
+        omega_min: f64,
         /// How a wrench that does not fit is cut down.
         allocation: Allocation,
     },
@@ -49,6 +52,7 @@ impl OutputMode {
             ActuatorMode::Wrench => OutputMode::Wrench,
             ActuatorMode::RotorSpeeds => OutputMode::RotorSpeeds {
                 omega_max: actuator.omega_max,
+                omega_min: actuator.omega_min,
                 allocation: Allocation::Prioritised,
             },
         }
@@ -62,6 +66,7 @@ impl OutputMode {
         match config.action_mode {
             ActionMode::RotorSpeeds => OutputMode::RotorSpeeds {
                 omega_max: config.sim.actuator.omega_max,
+                omega_min: config.sim.actuator.omega_min,
                 allocation: Allocation::Prioritised,
             },
             ActionMode::Wrench | ActionMode::ThrustMoments | ActionMode::Attitude => {
@@ -85,7 +90,7 @@ impl OutputMode {
 /// use quadsmc_controllers::{Allocation, OutputMode, OutputStage};
 /// use quadsmc_env::{Command, QuadParams};
 /// let p = QuadParams::default();
-/// let out = OutputStage::new(&p, OutputMode::RotorSpeeds { omega_max: 400.0, allocation: Allocation::Prioritised });
+/// let out = OutputStage::new(&p, OutputMode::RotorSpeeds { omega_max: 400.0, omega_min: 0.0, allocation: Allocation::Prioritised });
 /// // A huge yaw demand: thrust is kept, yaw gets what is left.
 /// let Command::RotorSpeeds(w) = out.command([p.m * p.g, 0.0, 0.0, 100.0]) else { unreachable!() };
 /// let u = out.mixer().wrench(w);
@@ -124,11 +129,13 @@ impl OutputStage {
             OutputMode::RotorSpeeds {
                 omega_max,
                 allocation: Allocation::Clamp,
+                ..
             } => Command::RotorSpeeds(self.mixer.rotor_speeds(u, omega_max)),
             OutputMode::RotorSpeeds {
                 omega_max,
+                omega_min,
                 allocation: Allocation::Prioritised,
-            } => Command::RotorSpeeds(self.mixer.prioritised_speeds(u, omega_max)),
+            } => Command::RotorSpeeds(self.mixer.prioritised_speeds(u, omega_min, omega_max)),
         }
     }
 }
@@ -142,6 +149,7 @@ mod tests {
             &QuadParams::default(),
             OutputMode::RotorSpeeds {
                 omega_max: 400.0,
+                omega_min: 0.0,
                 allocation,
             },
         )

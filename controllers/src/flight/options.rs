@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use quadsmc_env::{
     apply_overrides, control_substeps, NoiseOverride, QuadParams, Scenario, SimOptions,
-    WindOverride,
+    VehicleKind, WindOverride,
 };
 
 use super::metrics::MetricOptions;
@@ -34,15 +34,17 @@ pub enum GainsChoice {
 }
 
 impl GainsChoice {
-    /// `base` with these gains (`nominal`: the vehicle a patch's SE(3) defaults scale to).
+    /// `base` with these gains (`nominal`: the vehicle a patch's SE(3) defaults scale to;
+    /// `vehicle`: whose `rotors` gains are taken).
     pub fn apply(
         &self,
         base: ControllerSpec,
         nominal: &QuadParams,
+        vehicle: VehicleKind,
     ) -> Result<ControllerSpec, ControlError> {
         match self {
             Self::Named(s) => match s.as_str() {
-                "paper" | "default" | "rotors" => base.with_gain_set(s),
+                "paper" | "default" | "rotors" => base.with_gain_set_for(s, vehicle),
                 path if path.ends_with(".json") => match base {
                     ControllerSpec::Smc { cascade, .. } => Ok(ControllerSpec::Smc {
                         gains: SmcGains::load(path)?,
@@ -268,13 +270,14 @@ impl Default for FlyOptions {
 
 impl FlyOptions {
     /// The keywords of `quadsmc.fly` after `scenario`, in its signature order.
-    pub const KEYWORDS: [&'static str; 19] = [
+    pub const KEYWORDS: [&'static str; 20] = [
         "controller",
         "gains",
         "backend",
         "physics_hz",
         "control_hz",
         "actuator",
+        "vehicle",
         "omega_max",
         "motor_time_constant",
         "duration",
@@ -291,10 +294,11 @@ impl FlyOptions {
     ];
 
     /// The simulator's fields a flight takes at the top level: all of [`SimOptions`]'.
-    pub const SIM_KEYWORDS: [&'static str; 8] = [
+    pub const SIM_KEYWORDS: [&'static str; 9] = [
         "backend",
         "physics_hz",
         "actuator",
+        "vehicle",
         "omega_max",
         "motor_time_constant",
         "params",
@@ -310,7 +314,7 @@ impl FlyOptions {
             self.wind.as_ref(),
             &self.plant_params,
         )?;
-        let sim = self.sim.build()?;
+        let sim = self.sim.build_for(&scenario)?;
         let control_every = match self.control_hz {
             None => 1,
             Some(hz) => control_substeps(self.sim.physics_hz, hz)?,
@@ -320,7 +324,7 @@ impl FlyOptions {
         let base = ControllerSpec::by_name(&self.controller)?;
         let controller = match &self.gains {
             None => base,
-            Some(g) => g.apply(base, &sim.nominal)?,
+            Some(g) => g.apply(base, &sim.nominal, sim.vehicle)?,
         };
         let job = FlightJob {
             sim,

@@ -71,7 +71,9 @@ impl PaperModel {
     /// `x'' = [(cφ sθ cψ + sφ sψ) U1 − Kftx x']/m`, ..., `z'' = [cφ cθ U1 − Kftz z']/m − g`.
     pub fn step(&mut self, u: Wrench, d: [f64; 6], dt: f64) {
         let p = &self.params;
-        let omega_r = RotorMixer::net_rotor_speed(self.mixer.rotor_speeds(u, f64::INFINITY));
+        let omega_r = self
+            .mixer
+            .net_rotor_speed(self.mixer.rotor_speeds(u, f64::INFINITY));
         let (sph, cph) = self.x[0].sin_cos();
         let (sth, cth) = self.x[1].sin_cos();
         let (sps, cps) = self.x[2].sin_cos();

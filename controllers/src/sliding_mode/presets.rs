@@ -13,6 +13,7 @@
 //! Arrays are per channel in the order `[φ, θ, ψ, x, y, z]`; `epsilon: null` takes the
 //! scenario's ε (0.1 hovering, 0.2 on trajectories, as the paper sets it).
 
+use quadsmc_env::VehicleKind;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -103,6 +104,29 @@ const ROTORS: [&str; 4] = [
     include_str!("../../presets/rotors/msmc.json"),
 ];
 
+/// The `rotors` presets of the other vehicles, tuned the same way for each
+/// (docs/VEHICLES.md, "Controllers"), in the order of [`LawKind::ALL`].
+const VEHICLE_ROTORS: [(VehicleKind, [&str; 4]); 2] = [
+    (
+        VehicleKind::Crazyflie,
+        [
+            include_str!("../../presets/rotors/crazyflie/smc.json"),
+            include_str!("../../presets/rotors/crazyflie/s-smc.json"),
+            include_str!("../../presets/rotors/crazyflie/ssf-smc.json"),
+            include_str!("../../presets/rotors/crazyflie/msmc.json"),
+        ],
+    ),
+    (
+        VehicleKind::Iris,
+        [
+            include_str!("../../presets/rotors/iris/smc.json"),
+            include_str!("../../presets/rotors/iris/s-smc.json"),
+            include_str!("../../presets/rotors/iris/ssf-smc.json"),
+            include_str!("../../presets/rotors/iris/msmc.json"),
+        ],
+    ),
+];
+
 impl SmcGains {
     /// Names of the gain sets [`SmcGains::preset`] takes.
     pub const SETS: [&'static str; 2] = ["paper", "rotors"];
@@ -130,6 +154,42 @@ impl SmcGains {
     pub fn rotors(law: LawKind) -> Self {
         // Shipped data, parsed and flown by the tests (tests/rotor_presets.rs).
         Self::from_json(ROTORS[law as usize]).expect("the shipped rotor presets parse")
+    }
+
+    /// The vehicles with shipped `rotors` gains ([`SmcGains::rotors_for`]).
+    pub fn rotor_vehicles() -> Vec<VehicleKind> {
+        std::iter::once(VehicleKind::Paper)
+            .chain(VEHICLE_ROTORS.iter().map(|(v, _)| *v))
+            .collect()
+    }
+
+    /// The `rotors` gains of `law` for `vehicle`: tuned by the project's tuner on that vehicle's
+    /// rotors (its limits and lag) over the eight paper scenarios (docs/VEHICLES.md has the
+    /// commands). A custom vehicle has none: tune its gains.
+    pub fn rotors_for(vehicle: VehicleKind, law: LawKind) -> Result<Self, ControlError> {
+        if vehicle == VehicleKind::Paper {
+            return Ok(Self::rotors(law));
+        }
+        let files = VEHICLE_ROTORS
+            .iter()
+            .find(|(v, _)| *v == vehicle)
+            .map(|(_, f)| f)
+            .ok_or_else(|| {
+                ControlError::invalid(
+                    "gains",
+                    format!(
+                        "no `rotors` gains ship for the {} vehicle (they do for: {}); tune them \
+                         (`quadsmc tune --vehicle ... --actuator rotor_speeds`) and pass the file",
+                        vehicle.name(),
+                        Self::rotor_vehicles()
+                            .iter()
+                            .map(|v| v.name())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+            })?;
+        Ok(Self::from_json(files[law as usize]).expect("the shipped rotor presets parse"))
     }
 
     /// The paper's PSO-tuned gains (Table 2) for `law`, μ = [`DEFAULT_MU`], ε from the scenario,

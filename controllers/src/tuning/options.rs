@@ -77,8 +77,12 @@ pub struct TuneOptions {
     pub boundary: BoundaryHandling,
     /// Gains (or groups) `(name, value)` held fixed instead of searched, applied in order.
     pub fix: Vec<(String, f64)>,
-    /// Put the paper's Table 2 gains in the initial swarm (as particle 0).
+    /// Put the paper's Table 2 gains in the initial swarm (as particle 0; the first mean of
+    /// `cmaes`/`auto`).
     pub warm_start: bool,
+    /// Start from these gains instead (an SMC gains `.json` file, of any law: its λ, k and R
+    /// are taken), as `warm_start` does.
+    pub initial_gains: Option<String>,
     /// How the gains are searched: the paper's PSO (default) or a cold-start method
     /// ([`TuneMethod`]); every method spends at most `particles × iterations` flights.
     pub method: TuneMethod,
@@ -122,6 +126,7 @@ impl Default for TuneOptions {
             boundary: pso.boundary,
             fix: Vec::new(),
             warm_start: false,
+            initial_gains: None,
             method: TuneMethod::Paper,
             threads: None,
             wind: None,
@@ -139,10 +144,11 @@ impl TuneOptions {
     /// The keywords of `quadsmc.tuning.tune` / `_core.tune` after `controller` and `scenario`
     /// (the option fields, the simulator's at the top level), in signature order. `bound` is
     /// [`TuneOptions::bounds`] as the front ends spell it (a dict in order).
-    pub const KEYWORDS: [&'static str; 28] = [
+    pub const KEYWORDS: [&'static str; 30] = [
         "controller",
         "backend",
         "actuator",
+        "vehicle",
         "omega_max",
         "motor_time_constant",
         "params",
@@ -166,15 +172,17 @@ impl TuneOptions {
         "boundary",
         "fix",
         "warm_start",
+        "initial_gains",
         "method",
         "threads",
     ];
 
     /// The fields of [`SimOptions`] a tuning run takes at the top level: all but
     /// `physics_hz` (the paper's 1 kHz).
-    pub const SIM_KEYWORDS: [&'static str; 7] = [
+    pub const SIM_KEYWORDS: [&'static str; 8] = [
         "backend",
         "actuator",
+        "vehicle",
         "omega_max",
         "motor_time_constant",
         "params",
@@ -194,7 +202,7 @@ impl TuneOptions {
             physics_hz: 1.0 / problem.sim.physics_dt,
             ..self.sim.clone()
         }
-        .build()?;
+        .build_for(&problem.scenario)?;
         problem.extra_scenarios = self.load_extra_scenarios(&problem.scenario.name)?;
         if let Some(w) = &self.wind {
             let wind = w.spec()?;
@@ -225,8 +233,21 @@ impl TuneOptions {
         pso.social = self.social;
         pso.velocity_clamp = self.velocity_clamp;
         pso.boundary = self.boundary;
-        if self.warm_start {
-            pso.initial = vec![problem.space.position(&SmcGains::paper(law))?];
+        match (&self.initial_gains, self.warm_start) {
+            (Some(_), true) => {
+                return Err(TuningError::invalid(
+                    "initial_gains",
+                    "give either initial_gains or warm_start, not both",
+                ))
+            }
+            (Some(path), false) => {
+                let g = SmcGains::load(path)
+                    .map_err(|e| TuningError::invalid("initial_gains", e.to_string()))?;
+                let start = SmcGains { law, ..g };
+                pso.initial = vec![problem.space.position(&start)?];
+            }
+            (None, true) => pso.initial = vec![problem.space.position(&SmcGains::paper(law))?],
+            (None, false) => {}
         }
         problem.validate()?;
         pso.validate()?;

@@ -59,6 +59,11 @@ pub struct ActionScale {
     pub mode: ActionMode,
     /// Upper rotor speed ω_max, rad/s.
     pub omega_max: f64,
+    /// Lower (idle) rotor speed ω_min, rad/s: the rotor-speed box is `[ω_min, ω_max]`.
+    pub omega_min: f64,
+    /// With `hover_centred`: each rotor's hover speed (rad/s) and the hover thrust (N), where
+    /// `a = 0` maps to; `None`: the boxes map linearly.
+    pub hover: Option<([f64; 4], f64)>,
     /// `b ω_max²`: one rotor's largest thrust, N (U1 spans `[0, 4bω_max²]`, U2 and U3
     /// `±bω_max²`).
     pub rotor_thrust: f64,
@@ -95,14 +100,17 @@ impl ActionScale {
     /// env's is `ActionScale::new(&config)`.
     pub(crate) fn from_parts(
         mode: ActionMode,
-        omega_max: f64,
+        [omega_min, omega_max]: [f64; 2],
         b: f64,
         d: f64,
         max_tilt: f64,
+        hover: Option<([f64; 4], f64)>,
     ) -> Self {
         Self {
             mode,
             omega_max,
+            omega_min,
+            hover,
             rotor_thrust: b * omega_max * omega_max,
             yaw_moment: 2.0 * d * omega_max * omega_max,
             max_tilt,
@@ -113,7 +121,14 @@ impl ActionScale {
     /// the attitude loop).
     pub fn command(&self, a: &[f64; ACT_DIM]) -> Command {
         match self.mode {
-            ActionMode::RotorSpeeds => Command::RotorSpeeds(a.map(|x| half(x) * self.omega_max)),
+            ActionMode::RotorSpeeds => Command::RotorSpeeds(std::array::from_fn(|i| {
+                from_unit(
+                    a[i],
+                    self.omega_min,
+                    self.hover.map(|h| h.0[i]),
+                    self.omega_max,
+                )
+            })),
             ActionMode::Wrench | ActionMode::ThrustMoments | ActionMode::Attitude => {
                 Command::Wrench([
                     self.thrust(a[0]),
@@ -142,7 +157,7 @@ impl ActionScale {
 
     /// Collective thrust U1, N, of the normalised thrust component `a0`.
     fn thrust(&self, a0: f64) -> f64 {
-        half(a0) * 4.0 * self.rotor_thrust
+        from_unit(a0, 0.0, self.hover.map(|h| h.1), 4.0 * self.rotor_thrust)
     }
 
     /// The normalised action (not clipped) that asks for `command` (rotor speeds and wrench
@@ -159,14 +174,22 @@ impl ActionScale {
             Command::Wrench(u) => u,
             Command::RotorSpeeds(w) => mixer.wrench(w),
         };
-        let thrust = |u: [f64; 4]| 2.0 * u[0] / (4.0 * self.rotor_thrust) - 1.0;
+        let thrust =
+            |u: [f64; 4]| to_unit(u[0], 0.0, self.hover.map(|h| h.1), 4.0 * self.rotor_thrust);
         match self.mode {
             ActionMode::RotorSpeeds => {
                 let w = match command {
                     Command::RotorSpeeds(w) => w,
                     Command::Wrench(u) => mixer.rotor_speeds(u, self.omega_max),
                 };
-                w.map(|w| 2.0 * w / self.omega_max - 1.0)
+                std::array::from_fn(|i| {
+                    to_unit(
+                        w[i],
+                        self.omega_min,
+                        self.hover.map(|h| h.0[i]),
+                        self.omega_max,
+                    )
+                })
             }
             ActionMode::Wrench | ActionMode::ThrustMoments => {
                 let u = wrench(command);
@@ -190,6 +213,25 @@ impl ActionScale {
 /// `[-1, 1] → [0, 1]`.
 fn half(x: f64) -> f64 {
     0.5 * (x + 1.0)
+}
+
+/// `a ∈ [−1, 1]` onto `[lo, hi]`: linearly, or with `mid` at `a = 0` (`[−1, 0] → [lo, mid]`,
+/// `[0, 1] → [mid, hi]`).
+fn from_unit(a: f64, lo: f64, mid: Option<f64>, hi: f64) -> f64 {
+    match mid {
+        None => lo + half(a) * (hi - lo),
+        Some(m) if a <= 0.0 => m + a * (m - lo),
+        Some(m) => m + a * (hi - m),
+    }
+}
+
+/// The inverse of [`from_unit`] (not clipped).
+fn to_unit(v: f64, lo: f64, mid: Option<f64>, hi: f64) -> f64 {
+    match mid {
+        None => 2.0 * (v - lo) / (hi - lo) - 1.0,
+        Some(m) if v <= m => (v - m) / (m - lo),
+        Some(m) => (v - m) / (hi - m),
+    }
 }
 
 /// An inner attitude loop for [`ActionMode::Attitude`]: body moments from attitude set-points.

@@ -386,6 +386,11 @@ pub struct EnvConfig {
     /// Roll/pitch set-point range of the attitude mode, rad.
     #[serde(default = "default_max_tilt_command")]
     pub max_tilt_command: f64,
+    /// Whether `a = 0` is the hover: rotor speeds (and the collective thrust) map `[−1, 0]` to
+    /// `[ω_min, ω_hover]` (`[0, m g]`) and `[0, 1]` to `[ω_hover, ω_max]` (`[m g, 4 b ω_max²]`);
+    /// off: linearly onto the box.
+    #[serde(default)]
+    pub hover_centred: bool,
     /// Random start and set-point on every reset.
     #[serde(default)]
     pub task: RandomTask,
@@ -413,12 +418,17 @@ impl ActionScale {
     /// The ranges of `config`'s action mode with its nominal vehicle and rotor limit.
     pub fn new(config: &EnvConfig) -> Self {
         let p = &config.sim.nominal;
+        let hover = config.hover_centred.then(|| {
+            let weight = p.m * p.g;
+            (crate::RotorMixer::new(p).hover_speeds(weight), weight)
+        });
         Self::from_parts(
             config.action_mode,
-            config.sim.actuator.omega_max,
+            [config.sim.actuator.omega_min, config.sim.actuator.omega_max],
             p.b,
             p.d,
             config.max_tilt_command,
+            hover,
         )
     }
 }
@@ -436,6 +446,7 @@ impl EnvConfig {
             reward: RewardWeights::default(),
             randomize: 0.0,
             max_tilt_command: default_max_tilt_command(),
+            hover_centred: false,
             task: RandomTask::default(),
             random_wind: RandomWind::default(),
             observe_wind: false,

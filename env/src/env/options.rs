@@ -206,6 +206,9 @@ pub struct EnvOptions {
     pub randomize: f64,
     /// Roll/pitch set-point range of the attitude mode, rad, > 0.
     pub max_tilt_command: f64,
+    /// Whether the action `a = 0` is the hover (rotor speeds and thrust mapped piecewise
+    /// linearly around it); off: linearly onto the boxes.
+    pub hover_centred: bool,
     /// Reward weights (each field defaults on its own).
     pub reward: RewardWeights,
     /// Early-termination limits (each field defaults on its own).
@@ -230,6 +233,7 @@ impl Default for EnvOptions {
             observe_wind: false,
             randomize: 0.0,
             max_tilt_command: super::config::DEFAULT_MAX_TILT_COMMAND,
+            hover_centred: false,
             reward: RewardWeights::default(),
             termination: Termination::default(),
             task: RandomTask::default(),
@@ -242,7 +246,7 @@ impl EnvOptions {
     /// The keywords a front end takes, in its signature order: the env's own fields and the
     /// simulator's ([`Self::SIM_KEYWORDS`]) at the top level. A test checks this list against
     /// the struct's fields.
-    pub const KEYWORDS: [&'static str; 20] = [
+    pub const KEYWORDS: [&'static str; 22] = [
         "action_mode",
         "control_hz",
         "physics_hz",
@@ -255,9 +259,11 @@ impl EnvOptions {
         "random_wind",
         "observe_wind",
         "randomize",
+        "vehicle",
         "omega_max",
         "motor_time_constant",
         "max_tilt_command",
+        "hover_centred",
         "ground",
         "aero",
         "reward",
@@ -267,9 +273,10 @@ impl EnvOptions {
 
     /// The fields of [`SimOptions`] an env takes at the top level (all but `actuator`, which
     /// the action mode sets).
-    pub const SIM_KEYWORDS: [&'static str; 7] = [
+    pub const SIM_KEYWORDS: [&'static str; 8] = [
         "backend",
         "physics_hz",
+        "vehicle",
         "omega_max",
         "motor_time_constant",
         "params",
@@ -286,7 +293,7 @@ impl EnvOptions {
             self.wind.as_ref(),
             &self.plant_params,
         )?;
-        let sim = self.sim.build()?;
+        let sim = self.sim.build_for(&scenario)?;
         let mut config = EnvConfig::new(scenario);
         config.substeps = control_substeps(self.sim.physics_hz, self.control_hz)?;
         config.sim = sim;
@@ -294,6 +301,7 @@ impl EnvOptions {
         config.episode_seconds = self.episode_seconds;
         config.randomize = self.randomize;
         config.max_tilt_command = self.max_tilt_command;
+        config.hover_centred = self.hover_centred;
         config.reward = self.reward;
         config.termination = self.termination;
         config.task = self.task;

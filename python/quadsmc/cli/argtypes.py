@@ -161,14 +161,19 @@ def aero_spec(text: str) -> Union[str, dict[str, Any]]:
 
 
 def add_air_arguments(p: argparse.ArgumentParser, ground_hint: str = "") -> None:
-    """``--wind``, ``--aero`` and ``--ground-effect``, the same on every command."""
+    """``--vehicle``, ``--wind``, ``--aero`` and ``--ground-effect``, the same on every
+    command."""
+    p.add_argument("--vehicle", default=None, metavar="NAME",
+                   help="the vehicle: paper (Table 1, + frame; default), crazyflie, iris, or a "
+                   ".toml/.json vehicle file (docs/VEHICLES.md)")
     p.add_argument("--wind", type=wind_spec, default=None, metavar="SPEC",
                    help="wind: off, none, light, moderate, severe (Dryden turbulence), a JSON "
                    "object such as '{\"model\": \"constant\", \"velocity\": [3, 0, 0]}' or a "
                    ".json/.toml file holding one (default: the scenario's)")
     p.add_argument("--aero", type=aero_spec, default=None, metavar="MODEL",
-                   help="aerodynamics: paper (Table 1's linear drag; default), full (plus "
-                   "airframe and rotor drag on the airspeed) or a JSON object of its fields")
+                   help="aerodynamics: paper (Table 1's linear drag), full (plus airframe and "
+                   "rotor drag on the airspeed) or a JSON object of its fields (default: the "
+                   "vehicle's: paper for the paper's vehicle, full for the others)")
     p.add_argument("--ground-effect", action="store_true",
                    help=f"thrust gain near the ground (Cheeseman-Bennett){ground_hint}")
 
@@ -176,13 +181,15 @@ def add_air_arguments(p: argparse.ArgumentParser, ground_hint: str = "") -> None
 def air_options(
     args: argparse.Namespace, ground: bool, ground_flag: str = "--ground"
 ) -> dict[str, Any]:
-    """The ``wind=`` and ``aero=`` options of ``args`` (only those given), checked by the core
-    once before any work starts (``ValueError`` naming ``wind.*``/``aero.*``, which
+    """The ``vehicle=``, ``wind=`` and ``aero=`` options of ``args`` (only those given),
+    checked by the core once before any work starts (``ValueError`` naming the field, which
     :func:`quadsmc.cli.main` prints as one line). ``ground``: whether the command flies over
     the ground, which ``--ground-effect`` needs; ``ground_flag`` says how to ask for it."""
     from quadsmc import _core
 
     out: dict[str, Any] = {}
+    if getattr(args, "vehicle", None) is not None:
+        out["vehicle"] = args.vehicle
     if args.wind is not None:
         out["wind"] = args.wind
     aero = args.aero
@@ -193,7 +200,7 @@ def air_options(
         if isinstance(aero, dict):
             aero = {**aero, "ground_effect": True}
         else:
-            aero = {"model": aero or "paper", "ground_effect": True}
+            aero = {"model": aero, "ground_effect": True} if aero else {"ground_effect": True}
     if aero is not None:
         out["aero"] = aero
     if out:

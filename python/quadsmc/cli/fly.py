@@ -117,9 +117,9 @@ def describe_air(scenario: Any, air: dict[str, Any]) -> str:
     wind = air.get("wind")
     if wind is None:
         wind = json.loads(quadsmc.scenario_json(scenario)).get("wind")
-    aero = air.get("aero", "paper")
+    aero = air.get("aero", "the vehicle's")
     if isinstance(aero, dict):
-        model = aero.get("model", "paper")
+        model = aero.get("model") or "the vehicle's"
         aero = model + (" + ground effect" if aero.get("ground_effect") else "")
     return f"wind: {_describe_wind(wind)}, aero: {aero}"
 

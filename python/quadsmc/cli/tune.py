@@ -72,6 +72,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     t.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help="pin a gain (or a group: lambda, k, r); repeatable")
     t.add_argument("--warm-start", action="store_true", help="seed the swarm with Table 2")
+    t.add_argument("--initial-gains", default=None, metavar="FILE",
+                   help="start from these SMC gains (a .json gains file of any law) instead: "
+                   "particle 0, or the first mean of cmaes/auto (docs/VEHICLES.md)")
     t.add_argument("--method", default=DEFAULTS["method"],
                    help="search: paper (the paper's PSO, default), auto (best cold start: "
                         "CMA-ES on log-scaled gains), log-pso, feasible-pso, staged, restarts, "
@@ -149,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         fix=fix or None,
         bound=bound or None,
         warm_start=args.warm_start,
+        initial_gains=args.initial_gains,
         method=args.method,
         threads=args.threads,
         progress=not args.quiet,

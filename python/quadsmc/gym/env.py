@@ -124,8 +124,9 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
 
     ``Box(-1, 1, (4,), float32)`` in every mode. Components outside ``[-1, 1]`` are **clipped**
     to it by the env (the only change it makes to an action); the control penalty of the reward
-    uses the clipped action. ``ω_max`` is ``omega_max`` (400 rad/s by default; hover ≈ 231 rad/s),
-    ``b, d`` the thrust and drag coefficients of the nominal vehicle.
+    uses the clipped action. ``ω_max`` is ``omega_max`` (the vehicle's: 400 rad/s for the paper's,
+    whose hover is ≈ 231 rad/s), ``b, d`` the thrust and drag coefficients of the nominal vehicle;
+    rotor speeds map to ``[ω_min, ω_max]`` (``ω_min`` the vehicle's idle, 0 for the presets).
 
     ==================  ========================  ======================  ===================
     mode                a[0]                      a[1], a[2]              a[3]
@@ -276,8 +277,14 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       a random horizontal heading; ``dryden`` adds turbulence of one of ``intensities``
       (default light and moderate). No models (the default): off.
     * ``observe_wind``: append the true wind to the observation (27 floats; default off).
-    * ``aero``: ``"paper"`` (default: Table 1's linear drag only), ``"full"`` (plus the
-      airframe's parasitic drag and the rotors' drag, on the airspeed) or a dict
+    * ``vehicle``: ``"paper"`` (default: Table 1, + frame), ``"crazyflie"`` (Crazyflie 2.x, X),
+      ``"iris"`` (3DR Iris, X), a ``.toml``/``.json`` vehicle file or a dict of its fields
+      (docs/VEHICLES.md). It sets the nominal parameters, the rotor layout, ``omega_max``, the
+      motor lag and the aerodynamic coefficients; ``params``, ``omega_max``,
+      ``motor_time_constant`` (``0``: none) and ``aero`` override them.
+    * ``aero``: ``"paper"`` (the paper vehicle's default: Table 1's linear drag only),
+      ``"full"`` (the other vehicles' default; plus the airframe's parasitic drag and the
+      rotors' drag, on the airspeed) or a dict
       ``{"model", "ground_effect", "air_density", "drag_area", "rotor_drag",
       "rotor_radius"}``; ``ground_effect: True`` (needs ``ground``) adds the thrust gain near
       the ground. docs/AERODYNAMICS.md derives the coefficients.
@@ -286,6 +293,9 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       ``render`` extra (``pip install "quadsmc[render]"``); ``gymnasium.wrappers.RecordVideo``
       (or :func:`quadsmc.gym.render.record_video`) over ``rgb_array`` writes MP4s with the ``video``
       extra.
+    * ``hover_centred``: ``True`` puts the hover at the action ``0``: rotor speeds (and the
+      collective thrust) map ``[-1, 0]`` to ``[ω_min, ω_hover]`` (``[0, m g]``) and ``[0, 1]`` to
+      ``[ω_hover, ω_max]``; default ``False``, linear over the box (the shipped policies').
     * Also: ``plant_params`` (overrides for the plant only: model mismatch), ``omega_max``,
       ``motor_time_constant`` (first-order motor lag, s), ``max_tilt_command``, ``ground``,
       ``reward`` and ``termination`` (dicts, see above).
@@ -316,7 +326,8 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       Wind, turbulence and aerodynamics (``wind``, ``random_wind``, ``observe_wind``,
       ``aero``; ``info["wind"]``) were added later: their defaults (the scenario's wind, none
       for the paper's flights; 24 observations; the paper's aerodynamics) leave the dynamics,
-      observations and rewards unchanged.
+      observations and rewards unchanged. ``vehicle`` and ``hover_centred`` were added later:
+      their defaults (the paper's vehicle, the linear box) are the same env bit for bit.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention: a class-level dict)

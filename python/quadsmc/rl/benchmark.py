@@ -211,9 +211,9 @@ def _drawn_scenario(task_env: Mapping[str, Any], seed: int) -> dict[str, Any]:
     return s
 
 
-def gains_available(name: str) -> bool:
-    """Whether every sliding-mode controller has a gains preset ``name``."""
-    config = make_config("hover")
+def gains_available(name: str, vehicle: Any = None) -> bool:
+    """Whether every sliding-mode controller has a gains preset ``name`` (for ``vehicle``)."""
+    config = make_config("hover", **({} if vehicle is None else {"vehicle": vehicle}))
     for c in SMCS:
         try:
             _core.Controller(c, config, name)
@@ -229,6 +229,7 @@ class Air:
 
     wind: Any = None
     aero: Any = None
+    vehicle: Any = None
 
     def options(self, seed: int, ground: bool) -> dict[str, Any]:
         """The ``wind=``/``aero=`` options of one flight seeded with ``seed``.
@@ -252,6 +253,8 @@ class Air:
             aero = {**aero, "ground_effect": False}
         if aero is not None:
             out["aero"] = aero
+        if self.vehicle is not None:
+            out["vehicle"] = self.vehicle
         return out
 
 
@@ -356,26 +359,32 @@ def run(
     verbose: bool = True,
     wind: Any = None,
     aero: Any = None,
+    vehicle: Any = None,
 ) -> dict[str, Any]:
     """Flies every contender through every task and writes ``benchmark.json`` (schema in
     docs/BENCHMARK.md), ``benchmark.md`` and plots into ``out``. ``policies`` are
     ``(name, directory)`` pairs (default: the shipped ones); ``rotor_gains`` the SMC gains preset
     flown on the rotors (default ``"rotors"`` when it exists, else ``"paper"``). ``wind`` and
     ``aero`` (the env's options) are flown by every contender on both paths, Dryden
-    turbulence seeded by each task's seed (:class:`Air`)."""
+    turbulence seeded by each task's seed (:class:`Air`). ``vehicle`` is flown by every
+    contender (the SMCs' ``rotors`` gains are that vehicle's); the shipped policies were
+    trained on the paper's vehicle, so another vehicle flies only the ``policies`` given."""
     t0 = time.perf_counter()
-    air = Air(wind, aero)
+    air = Air(wind, aero, vehicle)
+    if vehicle is not None:
+        make_config("hover", vehicle=vehicle)  # a bad vehicle is refused before anything flies
     out = Path(out)
     files.check_writable_dir(out)  # refused now, not after the flights; nothing made yet
     if policies is None:
-        policies = [(n, str(shipped_policy_dir(n))) for n in SHIPPED
-                    if (shipped_policy_dir(n) / "model.zip").exists()]
+        policies = [] if vehicle not in (None, "paper") else [
+            (n, str(shipped_policy_dir(n))) for n in SHIPPED
+            if (shipped_policy_dir(n) / "model.zip").exists()]
     learned: dict[str, LearnedPolicy] = {}
     if policies:
         require_rl()
         learned = {name: LearnedPolicy.load(d, name) for name, d in policies}
     if rotor_gains is None:
-        rotor_gains = "rotors" if gains_available("rotors") else "paper"
+        rotor_gains = "rotors" if gains_available("rotors", vehicle) else "paper"
     all_tasks = tasks(n_random, seed)
     if scenarios is not None:
         keep = set(scenarios)
@@ -401,6 +410,7 @@ def run(
             "rotor_gains": rotor_gains, "rotor_gains_are_tuned": rotor_gains == "rotors",
             "success_radius": SUCCESS_RADIUS, "channels": CHANNELS,
             "physics_hz": 1000.0, "metrics": metrics, "wind": wind, "aero": aero,
+            "vehicle": vehicle,
         },
         "tasks": all_tasks,
         "contenders": results,
@@ -436,7 +446,7 @@ def markdown(doc: Mapping[str, Any]) -> str:
            " (Table 2's: the rotor-tuned presets were not available)") + ". "
         "φ and θ channels: the attitude itself (against level), for every contender. "
         "Means over the flights flown to the end."
-        + "".join(f" {k.capitalize()}: `{json.dumps(s[k])}`." for k in ("wind", "aero")
+        + "".join(f" {k.capitalize()}: `{json.dumps(s[k])}`." for k in ("vehicle", "wind", "aero")
                   if s.get(k) is not None),
         "",
         "| contender | kind | path | action mode | control rate | paper: crash | paper: "

@@ -113,7 +113,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
     }
     // The paper's order, whatever order they were asked in.
     controllers.sort_by_key(|(k, _)| ControllerSpec::NAMES.iter().position(|n| n == k));
-    let sim = opts.sim();
+    let sim = opts.sim()?;
 
     let mut variants = OrderedMap::<VariantSection>::default();
     let mut flights = 0;
@@ -300,7 +300,8 @@ pub fn run(opts: &ReproduceOptions) -> Result<Reproduction, ControlError> {
             main_reason,
             backend: opts.backend.name().to_string(),
             ground: opts.ground,
-            aero: opts.aero,
+            aero: sim.aero,
+            vehicle: sim.vehicle,
             wind: wind.flatten(),
             actuation: opts.actuation.name().to_string(),
             physics_hz: 1.0 / sim.physics_dt,

@@ -1,7 +1,10 @@
 //! What a reproduction flies ([`ReproduceOptions`]: backend, ground, scenarios, controllers,
 //! [`Actuation`], seed, gains, sections) and its validation before anything flies.
 
-use quadsmc_env::{ActuatorMode, Aerodynamics, BackendKind, Scenario, SimConfig, WindOverride};
+use quadsmc_env::{
+    ActuatorMode, AeroOptions, BackendKind, Scenario, SimConfig, SimOptions, VehicleChoice,
+    WindOverride,
+};
 use serde::{Deserialize, Serialize};
 use std::str::FromStr;
 
@@ -66,10 +69,11 @@ pub struct ReproduceOptions {
     pub backend: BackendKind,
     /// Ground collider on (see the module documentation; off by default).
     pub ground: bool,
-    /// The aerodynamics (`"paper"` by default: Table 1's drag alone; `"full"` adds airframe
-    /// and rotor drag, [`Aerodynamics`]).
-    #[serde(deserialize_with = "quadsmc_env::aero::deserialize_options")]
-    pub aero: Aerodynamics,
+    /// The vehicle (`None`: the paper's; a preset's name, a file's path or a table).
+    pub vehicle: Option<VehicleChoice>,
+    /// The aerodynamics (`None` fields: the vehicle's; the paper's vehicle flies Table 1's
+    /// drag alone, `"full"` adds airframe and rotor drag, [`quadsmc_env::Aerodynamics`]).
+    pub aero: AeroOptions,
     /// Wind over every scenario (`None`: the scenarios' own, which have none); Dryden
     /// turbulence is seeded by `seed`.
     pub wind: Option<WindOverride>,
@@ -103,9 +107,10 @@ pub struct ReproduceOptions {
 impl ReproduceOptions {
     /// The keywords of Python's `_core.reproduce` (every field), in declaration order; a test
     /// checks them against the struct's fields.
-    pub const KEYWORDS: [&'static str; 14] = [
+    pub const KEYWORDS: [&'static str; 15] = [
         "backend",
         "ground",
+        "vehicle",
         "aero",
         "wind",
         "scenarios",
@@ -126,7 +131,8 @@ impl Default for ReproduceOptions {
         Self {
             backend: BackendKind::Rapier,
             ground: false,
-            aero: Aerodynamics::default(),
+            vehicle: None,
+            aero: AeroOptions::default(),
             wind: None,
             scenarios: Scenario::PRESETS.iter().map(|s| s.to_string()).collect(),
             controllers: ControllerSpec::NAMES
@@ -154,7 +160,7 @@ impl ReproduceOptions {
     /// and valid. Scenario names are checked when [`run`](super::run) builds the presets.
     pub fn validate(&self) -> Result<(), ControlError> {
         self.metrics.validate()?;
-        self.sim().validate()?;
+        self.sim()?;
         if let Some(w) = &self.wind {
             w.spec()?;
         }
@@ -183,13 +189,16 @@ impl ReproduceOptions {
         Ok(())
     }
 
-    pub(super) fn sim(&self) -> SimConfig {
-        let mut sim = SimConfig::default();
-        sim.plant.backend = self.backend;
-        sim.plant.ground = self.ground;
-        sim.actuator.mode = self.actuation.mode();
-        sim.aero = self.aero;
-        sim
+    pub(super) fn sim(&self) -> Result<SimConfig, ControlError> {
+        Ok(SimOptions {
+            backend: self.backend,
+            ground: self.ground,
+            actuator: self.actuation.mode(),
+            vehicle: self.vehicle.clone(),
+            aero: self.aero,
+            ..SimOptions::default()
+        }
+        .build()?)
     }
 
     /// The gains flown for an SMC key.

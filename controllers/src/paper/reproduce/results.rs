@@ -215,6 +215,9 @@ pub struct Meta {
     /// The aerodynamics flown (`paper`: Table 1's drag alone).
     #[serde(default)]
     pub aero: quadsmc_env::Aerodynamics,
+    /// The vehicle flown.
+    #[serde(default)]
+    pub vehicle: quadsmc_env::VehicleKind,
     /// The wind over every scenario, if any.
     #[serde(default)]
     pub wind: Option<quadsmc_env::WindSpec>,

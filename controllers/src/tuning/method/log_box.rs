@@ -34,6 +34,22 @@ impl LogBox {
         y.iter().map(|v| v.exp()).collect()
     }
 
+    /// The unit box's coordinates of `gains` (clamped into the box).
+    pub(super) fn unit_at_gains(&self, gains: &[f64]) -> Vec<f64> {
+        gains
+            .iter()
+            .enumerate()
+            .map(|(d, g)| {
+                let span = self.hi[d] - self.lo[d];
+                if span > 0.0 {
+                    ((g.max(LOG_FLOOR).ln() - self.lo[d]) / span).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
     /// Gains from the unit box's coordinates.
     pub(super) fn gains_at_unit(&self, u: &[f64]) -> Vec<f64> {
         u.iter()

@@ -172,13 +172,28 @@ pub fn tune_with_on<O: Observer>(
             }
         }
         TuneMethod::Cmaes => {
+            // One generation is the least it can fly; a smaller budget would end with nothing.
+            let lambda = 4 + (3.0 * (problem.dims() as f64).ln()).floor() as usize;
+            if budget < lambda {
+                return Err(TuningError::invalid(
+                    "iterations",
+                    format!(
+                        "cmaes (and auto) fly generations of {lambda} candidates for {} gains: \
+                         particles × iterations = {budget} is less than one",
+                        problem.dims()
+                    ),
+                ));
+            }
             let scale = LogBox::new(&pso.bounds);
             let config = CmaesConfig {
                 dims: problem.dims(),
                 budget,
-                sigma0: 0.3,
+                // A warm start searches near its gains (×/÷ 2.4 per σ), a cold start the box.
+                sigma0: if pso.initial.is_empty() { 0.3 } else { 0.05 },
                 population: None,
-                mean: None,
+                // A warm start (`TuneOptions::warm_start`, `initial_gains`) is the first mean;
+                // restarts draw theirs.
+                mean: pso.initial.first().map(|g| scale.unit_at_gains(g)),
                 seed: pso.seed,
             };
             cmaes::minimize_unit(&config, |us| {
