@@ -153,3 +153,17 @@ def test_hover_centred_puts_the_hover_at_zero():
         assert np.all(np.abs(obs[3:6]) < 0.5), obs[3:6]
     with pytest.raises(TypeError, match="hover_centred"):
         _core.EnvConfig("hover", hover_centred=1)
+
+
+def test_a_scenario_file_names_its_vehicle(tmp_path):
+    spec = json.loads(quadsmc.scenario_json("hover"))
+    spec.update(name="cf_hover", duration=2.0, vehicle="crazyflie")
+    path = tmp_path / "cf_hover.json"
+    path.write_text(json.dumps(spec))
+    assert _core.EnvConfig(str(path)).vehicle == "crazyflie"
+    # The options' vehicle wins over the scenario's.
+    assert _core.EnvConfig(str(path), vehicle="iris").vehicle == "iris"
+    spec["vehicle"] = "blimp"
+    path.write_text(json.dumps(spec))
+    with pytest.raises(ValueError, match="blimp"):
+        _core.EnvConfig(str(path))
