@@ -117,9 +117,13 @@ def describe_air(scenario: Any, air: dict[str, Any]) -> str:
     wind = air.get("wind")
     if wind is None:
         wind = json.loads(quadsmc.scenario_json(scenario)).get("wind")
-    aero = air.get("aero", "the vehicle's")
+    # Unset, the model is the vehicle's: the paper vehicle's is `paper`, the presets' `full`.
+    vehicle = air.get("vehicle")
+    default = {None: "paper", "paper": "paper", "crazyflie": "full", "iris": "full"}.get(
+        vehicle, "the vehicle's")
+    aero = air.get("aero", default)
     if isinstance(aero, dict):
-        model = aero.get("model") or "the vehicle's"
+        model = aero.get("model") or default
         aero = model + (" + ground effect" if aero.get("ground_effect") else "")
     return f"wind: {_describe_wind(wind)}, aero: {aero}"
 
