@@ -221,7 +221,8 @@ fn msmc_attitude_loop_flies_the_env_attitude_mode() {
         } else {
             MsmcAttitudeLoop::paper(&nominal)
         };
-        let mut env = QuadEnv::with_attitude_loop(config, Some(Box::new(inner))).unwrap();
+        let mut env =
+            QuadEnv::with_inner_loop(config, Some(InnerLoop::Attitude(Box::new(inner)))).unwrap();
         env.reset(Some(1));
         let hover = env.hover_action();
         let mut end = None;

@@ -17,7 +17,7 @@ pub struct ControlOutput {
 ///
 /// Controllers are built from the *nominal* parameters (`Simulator::nominal_params`), never
 /// from the plant's.
-pub trait Controller: Send + std::fmt::Debug {
+pub trait Controller: Send + Sync + std::fmt::Debug {
     /// Short display name ("MSMC", "PID", ...).
     fn name(&self) -> &str;
     /// Forget internal state (integrators, filters) before a new flight.

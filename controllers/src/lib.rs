@@ -9,8 +9,11 @@
 //!   [`SmcChannel`], whose control law `U = (1/b)[Xd'' − f − σ(S) − 2λe' − λ²e]` is written once;
 //!   [`SlidingModeController`] is six channels in the cascade, gains from [`SmcGains`] (Table 2,
 //!   JSON, flat vectors for the tuner); [`MsmcAttitudeLoop`] is the environment's attitude action
-//!   mode, [`attitude_env`] / [`attitude_vec_env`] build an environment of any action mode with
-//!   the loop it needs.
+//!   mode.
+//! * [`inner_loop`]: the loops an environment's action mode runs inside at the physics rate
+//!   ([`env_inner_loop`]: the attitude loop, or [`ResidualBase`], any controller as the
+//!   residual mode's base); [`env_with_inner_loop`] / [`vec_env_with_inner_loop`] build an
+//!   environment of any action mode with the loop it needs.
 //! * [`cascade`]: eq 27 (the position loops' force → attitude set-points and thrust) and the
 //!   allocation of the wrench to the actuators ([`cascade::allocation`]).
 //! * [`baselines`]: [`PidController`], [`Se3Controller`].
@@ -32,6 +35,7 @@ pub mod cascade;
 pub mod controller;
 pub mod error;
 pub mod flight;
+pub mod inner_loop;
 pub mod paper;
 pub mod sliding_mode;
 pub mod spec;
@@ -67,10 +71,10 @@ pub use flight::{
     GainsChoice, MetricOptions, MetricsChoice, Record, Signals, StepMetrics, StopChoice,
     StopConditions, StopReason,
 };
+pub use inner_loop::{env_inner_loop, env_with_inner_loop, vec_env_with_inner_loop, ResidualBase};
 pub use sliding_mode::{
-    attitude_env, attitude_vec_env, env_attitude_loop, ControlModel, Law, LawKind,
-    ModifiedExponentialLaw, MsmcAttitudeLoop, ReachingLaw, SaturationLaw, SignLaw,
-    SlidingModeController, SlidingSurface, SmcBuilder, SmcChannel, SmcDiagnostics, SmcGains,
-    SmoothSignBoundary, SmoothSignLaw, CHANNELS, TORQUE_LIMIT_FRACTION,
+    ControlModel, Law, LawKind, ModifiedExponentialLaw, MsmcAttitudeLoop, ReachingLaw,
+    SaturationLaw, SignLaw, SlidingModeController, SlidingSurface, SmcBuilder, SmcChannel,
+    SmcDiagnostics, SmcGains, SmoothSignBoundary, SmoothSignLaw, CHANNELS, TORQUE_LIMIT_FRACTION,
 };
 pub use spec::ControllerSpec;

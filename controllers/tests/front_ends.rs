@@ -161,30 +161,34 @@ fn a_partial_gains_patch_keeps_the_other_gains() {
 }
 
 #[test]
-fn attitude_env_builds_every_action_mode() {
+fn env_with_inner_loop_builds_every_action_mode() {
     for mode in [
         ActionMode::RotorSpeeds,
         ActionMode::Wrench,
         ActionMode::ThrustMoments,
         ActionMode::Attitude,
+        ActionMode::Residual,
     ] {
         let mut config = EnvConfig::new(Scenario::preset("hover").unwrap());
         config.action_mode = mode;
         assert_eq!(
-            env_attitude_loop(&config).unwrap().is_some(),
-            mode == ActionMode::Attitude
+            env_inner_loop(&config).unwrap().is_some(),
+            matches!(mode, ActionMode::Attitude | ActionMode::Residual)
         );
-        let mut env = attitude_env(config.clone()).unwrap();
+        let mut env = env_with_inner_loop(config.clone()).unwrap();
         env.reset(Some(0));
         let step = env.step(&env.hover_action()).unwrap();
         assert!(step.reward.is_finite());
-        let v = attitude_vec_env(config, 2).unwrap();
+        let v = vec_env_with_inner_loop(config, 2).unwrap();
         assert_eq!(v.num_envs(), 2);
     }
-    // Without the loop the core refuses the attitude mode.
-    let mut config = EnvConfig::new(Scenario::preset("hover").unwrap());
-    config.action_mode = ActionMode::Attitude;
-    assert!(QuadEnv::new(config).is_err());
+    // Without the loop the core refuses the attitude and residual modes, naming the mode.
+    for mode in [ActionMode::Attitude, ActionMode::Residual] {
+        let mut config = EnvConfig::new(Scenario::preset("hover").unwrap());
+        config.action_mode = mode;
+        let e = QuadEnv::new(config).unwrap_err().to_string();
+        assert!(e.contains("action_mode") && e.contains(mode.name()), "{e}");
+    }
 }
 
 #[test]

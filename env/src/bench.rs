@@ -13,7 +13,7 @@
 //! step whatever share of the clock the scheduler gave the process.
 
 use crate::{
-    AttitudeLoop, BackendKind, Command, ConfigError, Disturbance, EnvConfig, QuadEnv, Scenario,
+    BackendKind, Command, ConfigError, Disturbance, EnvConfig, InnerLoop, QuadEnv, Scenario,
     SimConfig, Simulator, VecEnv, ACT_DIM,
 };
 use rand::{RngExt, SeedableRng};
@@ -342,11 +342,11 @@ pub fn run(case: &Case) -> Result<Report, ConfigError> {
 }
 
 /// Measures `case` on `config` (its scenario, backend and substeps instead of the workload's;
-/// the workload gives the actions) with `attitude_loop` for the action modes that need one.
+/// the workload gives the actions) with `inner`, the loop of the action modes that need one.
 pub fn run_config(
     case: &Case,
     config: EnvConfig,
-    attitude_loop: Option<&dyn AttitudeLoop>,
+    inner: Option<&InnerLoop>,
 ) -> Result<Report, ConfigError> {
     crate::limits::count("num_envs", case.num_envs, crate::limits::MAX_NUM_ENVS)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
@@ -390,10 +390,7 @@ pub fn run_config(
                 (s, e, 0, None)
             }
             Layer::Env => {
-                let mut env = QuadEnv::with_attitude_loop(
-                    config.clone(),
-                    attitude_loop.map(|l| l.boxed_clone()),
-                )?;
+                let mut env = QuadEnv::with_inner_loop(config.clone(), inner.cloned())?;
                 env.reset(Some(0));
                 let acts: Vec<[f64; ACT_DIM]> = match case.workload.actions {
                     Actions::Hover => vec![env.hover_action()],
@@ -418,7 +415,7 @@ pub fn run_config(
             Layer::Vector => {
                 let n = case.num_envs;
                 let before = rss_kib();
-                let mut venv = VecEnv::new(config.clone(), n, attitude_loop)?;
+                let mut venv = VecEnv::new(config.clone(), n, inner)?;
                 if let Some(ws) = case.world_size {
                     venv = venv.with_world_size(ws)?;
                 }

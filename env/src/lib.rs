@@ -64,9 +64,10 @@ pub mod env;
 // re-export the `env::observation` module under the function's name.
 pub use env::observation::{measurement_from_observation, observation, Obs, OBS_DIM, OBS_DIM_WIND};
 pub use env::{
-    apply_overrides, ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, EndReason, EnvConfig,
-    EnvOptions, EpisodeStats, NoiseOverride, QuadEnv, RandomTask, RandomWind, RewardWeights,
-    StepInfo, StepResult, Termination, WindOverride, ACT_DIM,
+    apply_overrides, ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, BaseController,
+    EndReason, EnvConfig, EnvOptions, EpisodeStats, InnerLoop, NoiseOverride, QuadEnv, RandomTask,
+    RandomWind, ResidualOptions, RewardWeights, StepInfo, StepResult, Termination, WindOverride,
+    ACT_DIM,
 };
 pub mod autoreset;
 pub mod bench;

@@ -4,7 +4,7 @@ use rayon::prelude::*;
 
 use crate::autoreset::AutoresetMode;
 use crate::cancel::Cancel;
-use crate::env::{AttitudeLoop, EnvConfig, EpisodeStats, QuadEnv, StepInfo, ACT_DIM};
+use crate::env::{EnvConfig, EpisodeStats, InnerLoop, QuadEnv, StepInfo, ACT_DIM};
 use crate::error::{ConfigError, StepError};
 use crate::plant::{RapierWorld, SharedWorld};
 
@@ -87,18 +87,17 @@ struct Rows<'a> {
 }
 
 impl VecEnv {
-    /// `n` environments of one configuration; each gets its own copy of `attitude_loop`.
+    /// `n` environments of one configuration; each gets its own copy of `inner` (the loop its
+    /// action mode needs, [`QuadEnv::with_inner_loop`]).
     pub fn new(
         config: EnvConfig,
         n: usize,
-        attitude_loop: Option<&dyn AttitudeLoop>,
+        inner: Option<&InnerLoop>,
     ) -> Result<Self, ConfigError> {
         crate::limits::count("num_envs", n, crate::limits::MAX_NUM_ENVS)?;
         let d = config.obs_dim();
         let envs = (0..n)
-            .map(|_| {
-                QuadEnv::with_attitude_loop(config.clone(), attitude_loop.map(|l| l.boxed_clone()))
-            })
+            .map(|_| QuadEnv::with_inner_loop(config.clone(), inner.cloned()))
             .collect::<Result<Vec<_>, _>>()?;
         let mut venv = Self {
             envs,

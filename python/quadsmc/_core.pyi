@@ -102,6 +102,7 @@ class EnvConfig:
         motor_time_constant: Optional[float] = None,
         max_tilt_command: float = 0.6,
         hover_centred: bool = False,
+        residual: Optional[Mapping[str, Any]] = None,
         ground: bool = True,
         aero: Optional[_AeroLike] = None,
         reward: Optional[Mapping[str, float]] = None,

@@ -3,7 +3,7 @@
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsmc_controllers::env_attitude_loop;
+use quadsmc_controllers::env_inner_loop;
 use quadsmc_env::bench::{self, Actions, Case, Layer, Workload};
 
 use crate::envs::PyEnvConfig;
@@ -70,8 +70,8 @@ pub fn bench_native(
     };
     let inner = config.inner.clone();
     let r = detached(py, "bench_native()", || {
-        let attitude = env_attitude_loop(&inner)?;
-        Ok(bench::run_config(&case, inner, attitude.as_deref())?)
+        let loop_ = env_inner_loop(&inner)?;
+        Ok(bench::run_config(&case, inner, loop_.as_ref())?)
     })?;
     let d = PyDict::new(py);
     d.set_item("workload", &r.case.workload.name)?;

@@ -9,7 +9,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use quadsmc_controllers::attitude_env;
+use quadsmc_controllers::env_with_inner_loop;
 use quadsmc_env::math::{quat_from_euler_zyx, DMat3};
 use quadsmc_env::{EndReason, EnvConfig, EnvOptions, EpisodeStats, QuadEnv, StepInfo, ACT_DIM};
 
@@ -188,7 +188,7 @@ pub struct PyEnv {
 impl PyEnv {
     pub fn build(config: PyEnvConfig) -> Result<Self> {
         let inner = config.inner.clone();
-        let env = guard("Env()", || Ok(attitude_env(inner)?))?;
+        let env = guard("Env()", || Ok(env_with_inner_loop(inner)?))?;
         Ok(Self {
             env,
             config,

@@ -14,7 +14,7 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use quadsmc_controllers::attitude_vec_env;
+use quadsmc_controllers::vec_env_with_inner_loop;
 use quadsmc_env::{AutoresetMode, Cancel, StepInfo, VecEnv, ACT_DIM};
 
 use crate::pool::ProcessPool;
@@ -274,7 +274,7 @@ impl PyVecEnv {
         };
         let inner = config.inner.clone();
         let venv = guard("VecEnv()", || {
-            Ok(attitude_vec_env(inner, num_envs)?.with_autoreset(mode))
+            Ok(vec_env_with_inner_loop(inner, num_envs)?.with_autoreset(mode))
         })?;
         Ok(Self {
             venv,

@@ -69,9 +69,12 @@ impl OutputMode {
                 omega_min: config.sim.actuator.omega_min,
                 allocation: Allocation::Prioritised,
             },
-            ActionMode::Wrench | ActionMode::ThrustMoments | ActionMode::Attitude => {
-                OutputMode::Wrench
-            }
+            // Residual: the base controller flies; a controller acting as the policy adds no
+            // correction (`ActionScale::action` is 0 in that mode).
+            ActionMode::Wrench
+            | ActionMode::ThrustMoments
+            | ActionMode::Attitude
+            | ActionMode::Residual => OutputMode::Wrench,
         }
     }
 

@@ -1,8 +1,8 @@
-//! The MSMC attitude channels as the environment's inner attitude loop, and the choice of that
-//! loop for an environment ([`env_attitude_loop`], [`attitude_env`]): what
-//! `action_mode = "attitude"` flies in Rust and in Python alike.
+//! The MSMC attitude channels as the environment's inner attitude loop: what
+//! `action_mode = "attitude"` flies in Rust and in Python alike
+//! ([`crate::inner_loop::env_inner_loop`] chooses it).
 
-use quadsmc_env::{ActionMode, AttitudeLoop, EnvConfig, Measurement, QuadEnv, QuadParams, VecEnv};
+use quadsmc_env::{AttitudeLoop, EnvConfig, Measurement, QuadParams};
 
 use super::model::ControlModel;
 use super::presets::SmcGains;
@@ -115,41 +115,6 @@ impl MsmcAttitudeLoop {
             f * 2.0 * p.d * w2,
         ])
     }
-}
-
-/// The inner loop an environment of `config` needs: [`MsmcAttitudeLoop::for_env`] when its
-/// action mode is [`ActionMode::Attitude`], `None` otherwise.
-pub fn env_attitude_loop(
-    config: &EnvConfig,
-) -> Result<Option<Box<dyn AttitudeLoop>>, ControlError> {
-    if config.action_mode != ActionMode::Attitude {
-        return Ok(None);
-    }
-    Ok(Some(Box::new(MsmcAttitudeLoop::for_env(config)?)))
-}
-
-/// An environment of `config` with the attitude loop its action mode needs
-/// ([`env_attitude_loop`]); every action mode works.
-///
-/// ```
-/// use quadsmc_controllers::attitude_env;
-/// use quadsmc_env::{ActionMode, EnvConfig, Scenario};
-/// let mut config = EnvConfig::new(Scenario::preset("hover")?);
-/// config.action_mode = ActionMode::Attitude;
-/// let mut env = attitude_env(config)?;
-/// env.reset(Some(0));
-/// # Ok::<(), Box<dyn std::error::Error>>(())
-/// ```
-pub fn attitude_env(config: EnvConfig) -> Result<QuadEnv, ControlError> {
-    let l = env_attitude_loop(&config)?;
-    Ok(QuadEnv::with_attitude_loop(config, l)?)
-}
-
-/// `n` environments of `config` with the attitude loop its action mode needs
-/// ([`env_attitude_loop`]).
-pub fn attitude_vec_env(config: EnvConfig, n: usize) -> Result<VecEnv, ControlError> {
-    let l = env_attitude_loop(&config)?;
-    Ok(VecEnv::new(config, n, l.as_deref())?)
 }
 
 impl AttitudeLoop for MsmcAttitudeLoop {

@@ -16,9 +16,7 @@ pub mod reaching;
 pub mod smc;
 pub mod surface;
 
-pub use attitude_loop::{
-    attitude_env, attitude_vec_env, env_attitude_loop, MsmcAttitudeLoop, TORQUE_LIMIT_FRACTION,
-};
+pub use attitude_loop::{MsmcAttitudeLoop, TORQUE_LIMIT_FRACTION};
 pub use model::{ControlModel, CHANNELS};
 pub use presets::SmcGains;
 pub use reaching::{

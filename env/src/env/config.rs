@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{ActionMode, ActionScale, EndReason, ACT_DIM};
+use super::{ActionMode, ActionScale, EndReason, ResidualOptions, ACT_DIM};
 use crate::error::{non_negative, positive, ConfigError, FieldError};
 use crate::math::wrap_angle;
 use crate::reference::RefPoint;
@@ -391,6 +391,9 @@ pub struct EnvConfig {
     /// off: linearly onto the box.
     #[serde(default)]
     pub hover_centred: bool,
+    /// The residual mode's base controller and bound (used by [`ActionMode::Residual`] only).
+    #[serde(default)]
+    pub residual: ResidualOptions,
     /// Random start and set-point on every reset.
     #[serde(default)]
     pub task: RandomTask,
@@ -429,6 +432,7 @@ impl ActionScale {
             p.d,
             config.max_tilt_command,
             hover,
+            config.residual.bound,
         )
     }
 }
@@ -447,6 +451,7 @@ impl EnvConfig {
             randomize: 0.0,
             max_tilt_command: default_max_tilt_command(),
             hover_centred: false,
+            residual: ResidualOptions::default(),
             task: RandomTask::default(),
             random_wind: RandomWind::default(),
             observe_wind: false,
@@ -512,6 +517,7 @@ impl EnvConfig {
                 })?;
             }
         }
+        self.residual.validate()?;
         Ok(positive("max_tilt_command", self.max_tilt_command)?)
     }
 

@@ -4,7 +4,8 @@
 //! returns the observation, reward, `terminated` / `truncated` and an info record.
 //!
 //! * [`action`]: what the action components mean ([`ActionMode`], [`ActionScale`]) and the
-//!   attitude mode's inner loop ([`AttitudeLoop`]).
+//!   loops a mode runs inside ([`InnerLoop`]: the attitude mode's [`AttitudeLoop`], the
+//!   residual mode's [`BaseController`]).
 //! * [`config`]: [`EnvConfig`] with its [`Termination`] limits, [`RewardWeights`] and rates
 //!   ([`control_substeps`](crate::control_substeps)).
 //! * [`observation`](mod@observation): the observation vector and its inverse.
@@ -19,7 +20,10 @@ pub mod observation;
 pub mod options;
 pub mod recording;
 
-pub use action::{ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, ACT_DIM};
+pub use action::{
+    ActionMode, ActionScale, AttitudeLoop, AttitudeTarget, BaseController, InnerLoop,
+    ResidualOptions, ACT_DIM,
+};
 pub use config::{EnvConfig, RandomTask, RandomWind, RewardWeights, Termination};
 pub use episode::{EndReason, EpisodeStats, StepInfo, StepResult};
 pub use observation::{measurement_from_observation, observation, Obs, OBS_DIM, OBS_DIM_WIND};
@@ -83,29 +87,20 @@ struct PendingStep {
 }
 
 impl QuadEnv {
-    /// An environment without an attitude loop (not for [`ActionMode::Attitude`]).
+    /// An environment without an inner loop (not for [`ActionMode::Attitude`] nor
+    /// [`ActionMode::Residual`]).
     pub fn new(config: EnvConfig) -> Result<Self, ConfigError> {
-        Self::with_attitude_loop(config, None)
+        Self::with_inner_loop(config, None)
     }
 
-    /// An environment; [`ActionMode::Attitude`] needs `attitude_loop` (the other modes do not
-    /// use it).
-    pub fn with_attitude_loop(
+    /// An environment; [`ActionMode::Attitude`] needs an [`InnerLoop::Attitude`] and
+    /// [`ActionMode::Residual`] an [`InnerLoop::Residual`] (the other modes use none).
+    pub fn with_inner_loop(
         mut config: EnvConfig,
-        attitude_loop: Option<Box<dyn AttitudeLoop>>,
+        inner: Option<InnerLoop>,
     ) -> Result<Self, ConfigError> {
         config.validate()?;
-        let actuation =
-            match (config.action_mode, attitude_loop) {
-                (ActionMode::Attitude, Some(inner)) => Actuation::Attitude(inner),
-                (ActionMode::Attitude, None) => return Err(ConfigError::invalid(
-                    "action_mode",
-                    "`attitude` needs an attitude loop (quadsmc_controllers provides the MSMC one)",
-                )),
-                (ActionMode::RotorSpeeds | ActionMode::Wrench | ActionMode::ThrustMoments, _) => {
-                    Actuation::Hold
-                }
-            };
+        let actuation = Actuation::new(config.action_mode, inner)?;
         config.sim.actuator.mode = config.action_mode.actuator_mode();
         let sim = Simulator::new(config.sim, config.scenario.clone())?;
         let max_steps = config.max_steps();

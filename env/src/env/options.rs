@@ -11,7 +11,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::{ActionMode, EnvConfig, RandomTask, RandomWind, RewardWeights, Termination};
+use super::{
+    ActionMode, EnvConfig, RandomTask, RandomWind, ResidualOptions, RewardWeights, Termination,
+};
 use crate::error::ConfigError;
 use crate::noise::NoiseSpec;
 use crate::params::QuadParams;
@@ -183,7 +185,7 @@ impl<'de> Deserialize<'de> for WindOverride {
 #[serde(default, deny_unknown_fields)]
 pub struct EnvOptions {
     /// What the action components mean (`rotor_speeds`, `wrench`, `thrust_moments`,
-    /// `attitude`).
+    /// `attitude`, `residual`).
     pub action_mode: ActionMode,
     /// Control (environment-step) rate, Hz: finite, > 0, and `physics_hz` a whole multiple of
     /// it ([`control_substeps`]).
@@ -209,6 +211,9 @@ pub struct EnvOptions {
     /// Whether the action `a = 0` is the hover (rotor speeds and thrust mapped piecewise
     /// linearly around it); off: linearly onto the boxes.
     pub hover_centred: bool,
+    /// The residual mode's base controller and bound (`None`: [`ResidualOptions::default`]);
+    /// refused with any other action mode.
+    pub residual: Option<ResidualOptions>,
     /// Reward weights (each field defaults on its own).
     pub reward: RewardWeights,
     /// Early-termination limits (each field defaults on its own).
@@ -234,6 +239,7 @@ impl Default for EnvOptions {
             randomize: 0.0,
             max_tilt_command: super::config::DEFAULT_MAX_TILT_COMMAND,
             hover_centred: false,
+            residual: None,
             reward: RewardWeights::default(),
             termination: Termination::default(),
             task: RandomTask::default(),
@@ -246,7 +252,7 @@ impl EnvOptions {
     /// The keywords a front end takes, in its signature order: the env's own fields and the
     /// simulator's ([`Self::SIM_KEYWORDS`]) at the top level. A test checks this list against
     /// the struct's fields.
-    pub const KEYWORDS: [&'static str; 22] = [
+    pub const KEYWORDS: [&'static str; 23] = [
         "action_mode",
         "control_hz",
         "physics_hz",
@@ -264,6 +270,7 @@ impl EnvOptions {
         "motor_time_constant",
         "max_tilt_command",
         "hover_centred",
+        "residual",
         "ground",
         "aero",
         "reward",
@@ -302,6 +309,19 @@ impl EnvOptions {
         config.randomize = self.randomize;
         config.max_tilt_command = self.max_tilt_command;
         config.hover_centred = self.hover_centred;
+        match (&self.residual, self.action_mode) {
+            (Some(r), ActionMode::Residual) => config.residual = r.clone(),
+            (Some(_), mode) => {
+                return Err(ConfigError::invalid(
+                    "residual",
+                    format!(
+                        "applies to action_mode=\"residual\" only, not {:?}",
+                        mode.name()
+                    ),
+                ))
+            }
+            (None, _) => {}
+        }
         config.reward = self.reward;
         config.termination = self.termination;
         config.task = self.task;

@@ -31,6 +31,31 @@ def non_negative_int(text: str) -> int:
     return v
 
 
+MAX_SEEDS = 100
+"""Most seeds one ``--seeds`` list may name (each is a full training run)."""
+
+
+def seed_list(text: str) -> list[int]:
+    """Seeds as ``0-4`` (inclusive range), ``0,2,7`` or both (``0-2,9``): distinct, in order,
+    each in ``[0, 2**64)``, at most :data:`MAX_SEEDS`."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        lo_hi = part.split("-") if "-" in part[1:] else [part]
+        if len(lo_hi) > 2 or not all(x.strip() for x in lo_hi):
+            raise argparse.ArgumentTypeError(f"expected seeds like 0-4 or 0,2,7, got {text!r}")
+        lo, hi = (non_negative_int(x) for x in (lo_hi[0], lo_hi[-1]))
+        if hi < lo:
+            raise argparse.ArgumentTypeError(f"empty seed range {part!r}")
+        if hi - lo + 1 + len(seeds) > MAX_SEEDS:
+            raise argparse.ArgumentTypeError(f"at most {MAX_SEEDS} seeds, got more in {text!r}")
+        for s in range(lo, hi + 1):
+            if s in seeds:
+                raise argparse.ArgumentTypeError(f"seed {s} is named twice in {text!r}")
+            seeds.append(s)
+    return seeds
+
+
 def positive_int(text: str) -> int:
     """An integer >= 1 (counts)."""
     v = _int(text)

@@ -12,6 +12,7 @@ from quadsmc.cli.argtypes import (
     finite_float,
     non_negative_int,
     positive_int,
+    seed_list,
 )
 
 __all__ = ["add_parser", "run"]
@@ -29,7 +30,14 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     tr.add_argument("--out", default="runs/ppo", help="output directory")
     tr.add_argument("--timesteps", type=positive_int, default=None,
                     help="agent steps (default: the hyperparameter file's n_timesteps)")
-    tr.add_argument("--seed", type=non_negative_int, default=0, help="training seed (default: 0)")
+    seeds = tr.add_mutually_exclusive_group()
+    seeds.add_argument("--seed", type=non_negative_int, default=0,
+                       help="training seed (default: 0)")
+    seeds.add_argument("--seeds", type=seed_list, default=None, metavar="LIST",
+                       help="train one run per seed, one after another, into OUT/seed_<n> "
+                       "(e.g. 0-4 or 0,2,7); a seed whose directory holds a finished run of "
+                       "the same settings is skipped, so an interrupted set resumes; "
+                       "quadsmc benchmark --policy OUT flies every seed")
     tr.add_argument("--n-envs", type=positive_int, default=None,
                     help="native vector envs (default: the hyperparameter file's n_envs)")
     tr.add_argument("--hyperparams", default=None,
@@ -61,20 +69,28 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadsmc.rl.train import train
+    from quadsmc.rl.train import train, train_seeds
 
-    r = train(
-        args.algo, args.task, args.out, timesteps=args.timesteps, seed=args.seed,
-        n_envs=args.n_envs, hyperparams=args.hyperparams, action_mode=args.action_mode,
-        backend=args.backend,
-        max_minutes=args.max_minutes, eval_every=args.eval_every, keep=args.keep,
-        env_kwargs=args.env_kwargs,
-        command=args.argv,
-        verbose=not args.quiet,
+    kw: dict[str, Any] = dict(
+        timesteps=args.timesteps, n_envs=args.n_envs, hyperparams=args.hyperparams,
+        action_mode=args.action_mode, backend=args.backend, max_minutes=args.max_minutes,
+        eval_every=args.eval_every, keep=args.keep, env_kwargs=args.env_kwargs,
+        command=args.argv, verbose=not args.quiet,
     )
+    if args.seeds is not None:
+        runs = train_seeds(args.algo, args.task, args.out, seeds=args.seeds, **kw)
+        for seed, r in runs:
+            _report(r, f"seed {seed}: " + ("(finished already, not retrained) " if r.reused
+                                           else ""))
+        print(f"{len(runs)} seeds in {args.out}")
+        return 0
+    _report(train(args.algo, args.task, args.out, seed=args.seed, **kw))
+    return 0
+
+
+def _report(r: Any, prefix: str = "") -> None:
     rec = r.record
-    print(f"trained {rec['algo']} on {rec['task']}: {rec['timesteps']} steps in "
+    print(f"{prefix}trained {rec['algo']} on {rec['task']}: {rec['timesteps']} steps in "
           f"{rec['wall_seconds']:.0f} s ({rec['steps_per_second']:.0f} steps/s); "
           f"paper hover final error {rec['final_eval']['hover_final_error']:.4f} m; "
           f"wrote {r.out}")
-    return 0

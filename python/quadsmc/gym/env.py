@@ -135,9 +135,11 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     ``wrench``          U1 = (a+1)/2 · 4bω_max²   U2, U3 = a · bω_max²    U4 = a · 2dω_max²
     ``thrust_moments``  U1 as in ``wrench``       U2, U3 as ``wrench``    U4 as in ``wrench``
     ``attitude``        U1 as in ``wrench``       φ_d, θ_d = a · φ_max    ψ_d = ψ_ref + a · π
+    ``residual``        U1ᵇ + a · β · 2bω_max²    Uᵇ + a · β · bω_max²    U4ᵇ + a · β · 2dω_max²
     ==================  ========================  ======================  ===================
 
-    (``rotor_speeds`` is the default; ``φ_max`` is ``max_tilt_command``.)
+    (``rotor_speeds`` is the default; ``φ_max`` is ``max_tilt_command``; ``Uᵇ`` the base
+    controller's wrench and ``β`` the bound of ``residual``.)
 
     In ``rotor_speeds`` mode the rotors (1 on +x, 2 on −y, 3 on −x, 4 on +y) produce the wrench
     through eq 24 and saturate physically. ``wrench`` applies ``U1..U4`` as an ideal wrench (the
@@ -146,8 +148,14 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
     the path a controller's command takes on rotors. ``attitude`` mode tracks the roll/pitch/yaw
     set-points with the MSMC attitude loop of ``quadsmc-controllers`` at the physics rate (rotors
     clamped to ``[0, ω_max]``);
-    ``max_tilt_command`` defaults to 0.6 rad. ``env.unwrapped.hover_action`` is the action that
-    holds a hover with the nominal vehicle.
+    ``max_tilt_command`` defaults to 0.6 rad. ``residual`` mode runs a base controller inside
+    the env at the physics rate (``residual={"controller": "ssf-smc", "gains": "rotors",
+    "bound": 0.1}`` by default: the rotor-tuned SSF-SMC of the vehicle flown) and adds the action
+    as a correction of at most ``β`` of each wrench component's half-range to its wrench; the
+    sum goes through the controller's own rotor allocation and clamping, so the action ``0``
+    flies the base controller exactly (bit for bit its ``quadsmc.fly`` flight on rotors).
+    ``env.unwrapped.hover_action`` is the action that holds a hover with the nominal vehicle
+    (``0`` in ``residual`` mode: no correction).
 
     Observation Space
     -----------------
@@ -243,8 +251,12 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
         env = gym.make("QuadSMC-v0", scenario="circle", action_mode="wrench")
 
     * ``scenario``: a preset name, a ``.json``/``.toml`` file or a dict (default ``"hover"``).
-    * ``action_mode``: ``"rotor_speeds"`` (default), ``"wrench"``, ``"thrust_moments"`` or
-      ``"attitude"``.
+    * ``action_mode``: ``"rotor_speeds"`` (default), ``"wrench"``, ``"thrust_moments"``,
+      ``"attitude"`` or ``"residual"``.
+    * ``residual``: the ``residual`` mode's base, a dict ``{"controller", "gains", "bound"}``:
+      any of ``quadsmc.CONTROLLERS`` (default ``"ssf-smc"``), a gain set (``"rotors"``, the
+      default, or ``"paper"``) or an SMC gains ``.json``, and ``β`` in ``(0, 1]`` (0.1). Refused
+      with the other modes.
     * ``control_hz`` (100) and ``physics_hz`` (1000): the physics rate must be a whole multiple of
       the control rate.
     * ``episode_seconds``: episode length, s (default: the scenario's duration).
@@ -328,6 +340,7 @@ class QuadSMCEnv(gym.Env[np.ndarray, np.ndarray], EzPickle):
       for the paper's flights; 24 observations; the paper's aerodynamics) leave the dynamics,
       observations and rewards unchanged. ``vehicle`` and ``hover_centred`` were added later:
       their defaults (the paper's vehicle, the linear box) are the same env bit for bit.
+      The ``residual`` action mode (a new mode: the others are unchanged) was added later.
     """
 
     metadata: dict[str, Any] = {  # noqa: RUF012 (gymnasium's convention: a class-level dict)

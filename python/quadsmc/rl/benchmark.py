@@ -17,6 +17,7 @@ rotor speeds — and the same Rust function turns them into metrics
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
@@ -29,6 +30,7 @@ import numpy as np
 from quadsmc import _core, files
 from quadsmc._optional import require, require_rl
 from quadsmc.gym.env import make_config
+from quadsmc.rl import stats
 from quadsmc.rl.policy import (
     SUCCESS_RADIUS,
     LearnedPolicy,
@@ -36,6 +38,7 @@ from quadsmc.rl.policy import (
     measure,
     rollout,
 )
+from quadsmc.rl.train import seed_runs
 from quadsmc.tables import metric
 
 __all__ = [
@@ -130,12 +133,16 @@ class Contender:
     gains: Optional[str] = None
     controller: Optional[str] = None
     policy_dir: Optional[str] = None
+    group: Optional[str] = None  # a seed set's name: its seeds' rows aggregate under it
+    seed: Optional[int] = None  # the training seed of a seed set's row
+    base: Optional[str] = None  # the residual mode's base controller, by name
 
     def describe(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if v is not None}
 
 
 SMCS = ["smc", "s-smc", "ssf-smc", "msmc"]
+RESIDUAL_DEFAULT_BASE = "ssf-smc"  # the env's default `residual.controller`
 
 
 def contenders(
@@ -148,12 +155,20 @@ def contenders(
     rate in ``rates``; PID and SE(3) on the rotors at each rate (controllers: runner path)."""
     out: list[Contender] = []
     for name, d in policies:
-        rec = json.loads((Path(d) / "training.json").read_text())
-        mode = rec.get("action_mode", "rotor_speeds")
-        out.append(Contender(
-            name, "residual" if mode == "attitude" else "policy", "env", mode,
-            float(rec.get("control_hz", 100.0)), policy_dir=str(d),
-        ))
+        runs: list[tuple[Optional[int], Path]] = [*seed_runs(d)] or [(None, Path(d))]
+        for seed, run_dir in runs:
+            rec = json.loads((run_dir / "training.json").read_text())
+            mode = rec.get("action_mode", "rotor_speeds")
+            base = None
+            if mode == "residual":
+                base = str(((rec.get("env_kwargs") or {}).get("residual") or {}).get(
+                    "controller", RESIDUAL_DEFAULT_BASE))
+            out.append(Contender(
+                name if seed is None else f"{name} seed {seed}",
+                "residual" if mode in ("attitude", "residual") else "policy", "env", mode,
+                float(rec.get("control_hz", 100.0)), policy_dir=str(run_dir),
+                group=name, seed=seed if seed is not None else rec.get("seed"), base=base,
+            ))
     for c in SMCS:
         out.append(Contender(f"{c} paper ideal", "controller", "runner", "wrench", 1000.0,
                              gains="paper", controller=c))
@@ -340,6 +355,97 @@ def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _score(f: Mapping[str, Any], key: str) -> float:
+    """A flight's score for the aggregates (lower is better): ``inf`` for a crash or a flight
+    without metrics."""
+    if f["crashed"]:
+        return math.inf
+    if key == "final_position_error":
+        v = f.get(key)
+    else:
+        v = (f.get("metrics") or {}).get(key)
+    return math.inf if v is None else float(v)
+
+
+def _flight(run: Mapping[str, Any], task: str) -> Mapping[str, Any]:
+    return next(f for f in run["flights"] if f["task"] == task)
+
+
+def _table(runs: Sequence[Mapping[str, Any]], task_ids: Sequence[str],
+           key: str) -> list[list[float]]:
+    """Scores ``runs × tasks`` of ``key`` (:func:`_score`)."""
+    return stats.per_run([[_score(_flight(r, t), key) for t in task_ids] for r in runs])
+
+
+def _flags(runs: Sequence[Mapping[str, Any]], task_ids: Sequence[str],
+           key: str) -> list[list[bool]]:
+    """Flags ``runs × tasks`` of ``key`` (crashed, success)."""
+    return [[bool(_flight(r, t)[key]) for t in task_ids] for r in runs]
+
+
+def aggregates(results: Sequence[Mapping[str, Any]], seed: int = 0) -> list[dict[str, Any]]:
+    """Every contender over its runs (a seed set's seeds, or one run for a single policy and
+    for a deterministic controller), as :mod:`quadsmc.rl.stats` states them: the IQM with its
+    95 % stratified-bootstrap interval of the final position error over the paper's scenarios,
+    of hover's, and of CF2 over the seven tracking scenarios (a crash scores ``inf``); the
+    paper crash rate and the random success rate with intervals; for a residual policy also
+    CF2 over its base controller's at 1 kHz on the same task (tasks the base crashed are left
+    out)."""
+    groups: dict[str, list[Mapping[str, Any]]] = {}
+    for r in results:
+        groups.setdefault(str(r.get("group") or r["name"]), []).append(r)
+    by_name = {r["name"]: r for r in results}
+    out = []
+    for name, runs in groups.items():
+        ids = [f["task"] for f in runs[0]["flights"]]
+        paper = [t for t in ids if t in SCENARIOS]
+        track = [t for t in paper if t != "hover"]
+        random = [t for t in ids if t not in SCENARIOS]
+        table = functools.partial(_table, runs)
+        flags = functools.partial(_flags, runs)
+
+        entry: dict[str, Any] = {
+            "name": name, "kind": runs[0]["kind"], "runs": len(runs),
+            "seeds": [r.get("seed") for r in runs],
+        }
+        if paper:
+            entry["paper_final_position_error"] = stats.aggregate(
+                table(paper, "final_position_error"), seed=seed)
+            entry["paper_crash"] = stats.rate(flags(paper, "crashed"), seed=seed)
+        if "hover" in paper:
+            entry["hover_final_position_error"] = stats.aggregate(
+                table(["hover"], "final_position_error"), seed=seed)
+        if track:
+            entry["tracking_cf2"] = stats.aggregate(table(track, "cf2"), seed=seed)
+        if random:
+            entry["random_success"] = stats.rate(flags(random, "success"), seed=seed)
+        base = by_name.get(f"{runs[0].get('base')} tuned rotors 1000Hz")
+        if base is not None and track:
+            base_cf2 = {f["task"]: _score(f, "cf2") for f in base["flights"]}
+            kept = [t for t in track if math.isfinite(base_cf2[t])]
+            if kept:
+                ratios = [[v / base_cf2[t] for v, t in zip(row, kept)]
+                          for row in table(kept, "cf2")]
+                entry["tracking_cf2_over_base"] = {
+                    "base": base["name"], "tasks": kept,
+                    **stats.aggregate(ratios, seed=seed),
+                }
+        out.append(_finite_or_null(entry))
+    return out
+
+
+def _finite_or_null(x: Any) -> Any:
+    """``x`` with every non-finite float as ``None`` (JSON ``null``: an IQM or mean that
+    crashes dominate)."""
+    if isinstance(x, dict):
+        return {k: _finite_or_null(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite_or_null(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
 SHIPPED = ("ppo", "ppo_rotors", "ppo_attitude")
 """Policies shipped under ``quadsmc/rl/policies/`` (those present are benchmarked by default)."""
 
@@ -379,17 +485,18 @@ def run(
         policies = [] if vehicle not in (None, "paper") else [
             (n, str(shipped_policy_dir(n))) for n in SHIPPED
             if (shipped_policy_dir(n) / "model.zip").exists()]
+    if rotor_gains is None:
+        rotor_gains = "rotors" if gains_available("rotors", vehicle) else "paper"
+    rows = contenders(policies, rotor_gains, rates)
     learned: dict[str, LearnedPolicy] = {}
     if policies:
         require_rl()
-        learned = {name: LearnedPolicy.load(d, name) for name, d in policies}
-    if rotor_gains is None:
-        rotor_gains = "rotors" if gains_available("rotors", vehicle) else "paper"
+        learned = {c.name: LearnedPolicy.load(c.policy_dir, c.name)
+                   for c in rows if c.policy_dir is not None}
     all_tasks = tasks(n_random, seed)
     if scenarios is not None:
         keep = set(scenarios)
         all_tasks = [t for t in all_tasks if t["id"] in keep or t["id"] not in SCENARIOS]
-    rows = contenders(policies, rotor_gains, rates)
     results: list[dict[str, Any]] = []
     for c in rows:
         tc = time.perf_counter()
@@ -414,6 +521,7 @@ def run(
         },
         "tasks": all_tasks,
         "contenders": results,
+        "aggregates": aggregates(results, seed=seed),
         "wall_seconds": time.perf_counter() - t0,
     }
     # The three files or none: a failure part-way keeps the previous run's, and a run without
@@ -468,6 +576,7 @@ def markdown(doc: Mapping[str, Any]) -> str:
             f"{metric(m['mean_chattering_index'], 3)} | "
             f"{metric(m['mean_control_energy'])} |"
         )
+    lines += _aggregates_markdown(doc.get("aggregates") or [])
     for scen, key, cost in (("hover", "ise", "cf1"), ("circle_disturbed", "mse", "cf2")):
         lines += ["", f"## {scen}: {key.upper()} per channel and {cost.upper()}", "",
                   "| contender | end | final e_p (m) | " + " | ".join(CHANNELS)
@@ -485,6 +594,48 @@ def markdown(doc: Mapping[str, Any]) -> str:
                          + " | ".join(vals) + " |")
     lines += ["", f"Wall time: {doc['wall_seconds']:.0f} s.", ""]
     return "\n".join(lines)
+
+
+def _interval(a: Optional[Mapping[str, Any]], digits: int = 3, key: str = "iqm",
+              ci: str = "iqm_ci") -> str:
+    """``IQM [lo, hi]`` (or a rate and its interval); the point alone for one run. In an
+    aggregate ``None`` is an infinite score (crashes dominate): ``∞``."""
+    if a is None:
+        return "–"
+
+    def show(v: Optional[float]) -> str:
+        return "∞" if v is None else metric(v, digits)
+
+    if a["runs"] == 1:
+        return show(a[key])
+    lo, hi = a[ci]
+    return f"{show(a[key])} [{show(lo)}, {show(hi)}]"
+
+
+def _aggregates_markdown(aggs: Sequence[Mapping[str, Any]]) -> list[str]:
+    learned = [a for a in aggs if a["kind"] != "controller"]
+    if not learned:
+        return []
+    lines = [
+        "", "## Learned contenders over their seeds", "",
+        "IQM over seeds × tasks with its 95 % stratified-bootstrap interval (rliable's form; "
+        "a crash scores inf); rates over seeds × tasks with the same interval. One seed: the "
+        "point alone.", "",
+        "| contender | seeds | paper: crash rate | hover final e_p (m) | paper final e_p (m) | "
+        "tracking CF2 | CF2 / base | random: success rate |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for a in learned:
+        over = a.get("tracking_cf2_over_base")
+        lines.append(
+            f"| {a['name']} | {a['runs']} | "
+            f"{_interval(a.get('paper_crash'), 2, 'rate', 'ci')} | "
+            f"{_interval(a.get('hover_final_position_error'))} | "
+            f"{_interval(a.get('paper_final_position_error'))} | "
+            f"{_interval(a.get('tracking_cf2'))} | "
+            f"{_interval(over, 2) + ' (' + over['base'] + ')' if over else '–'} | "
+            f"{_interval(a.get('random_success'), 2, 'rate', 'ci')} |")
+    return lines
 
 
 def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:

@@ -30,6 +30,10 @@ __all__ = ["ALGOS", "SUCCESS_RADIUS", "LearnedPolicy", "env_kwargs", "load_model
 ALGOS = ("ppo", "sac")
 """The algorithms whose policies :func:`load_model` rebuilds."""
 
+POLICY_ENV_OPTIONS = ("residual",)
+"""Env arguments that belong to the policy rather than to the task it flies: the residual
+mode's base controller (a policy trained over the SSF-SMC flies over the SSF-SMC)."""
+
 SUCCESS_RADIUS = 0.05
 """A task succeeds when flown to the end without a crash and the final position error is below
 this, m."""
@@ -39,7 +43,8 @@ class LearnedPolicy:
     """A trained SB3 policy as a deterministic function ``obs (24,) → action (4,)``, with the
     observation normaliser it was trained with, its memory if it was trained with one
     (:class:`quadsmc.rl.memory.ErrorIntegral`: the integral of the position error, restarted by
-    :meth:`reset`), and its env's action mode and rate."""
+    :meth:`reset`), and its env's action mode, rate and ``env_options`` (the env arguments
+    the policy was trained with beyond the task's: the ``residual`` mode's base controller)."""
 
     def __init__(
         self,
@@ -52,6 +57,7 @@ class LearnedPolicy:
         control_hz: float = 100.0,
         name: str = "policy",
         memory: Optional[ErrorIntegral] = None,
+        env_options: Optional[Mapping[str, Any]] = None,
     ) -> None:
         torch = require("torch", "rl", "learned policies")
 
@@ -64,6 +70,7 @@ class LearnedPolicy:
         self.control_hz = control_hz
         self.name = name
         self.memory = memory
+        self.env_options = dict(env_options or {})
         self._fresh = True
 
     @classmethod
@@ -74,12 +81,14 @@ class LearnedPolicy:
         action_mode: str = "rotor_speeds",
         name: str = "policy",
         memory: Optional[ErrorIntegral] = None,
+        env_options: Optional[Mapping[str, Any]] = None,
     ) -> LearnedPolicy:
         """From a live SB3 model and its ``VecNormalize`` (or ``None``), e.g. during training.
         A ``VecNormalize`` that scales only the reward (``norm_obs=False``) leaves the
         observation as it is. ``memory``: a single-env copy of the training memory."""
         if norm is None or not norm.norm_obs:
-            return cls(model, action_mode=action_mode, name=name, memory=memory)
+            return cls(model, action_mode=action_mode, name=name, memory=memory,
+                       env_options=env_options)
         rms: Any = norm.obs_rms
         return cls(
             model,
@@ -90,6 +99,7 @@ class LearnedPolicy:
             action_mode=action_mode,
             name=name,
             memory=memory,
+            env_options=env_options,
         )
 
     @classmethod
@@ -115,6 +125,10 @@ class LearnedPolicy:
             memory = memory_from_record(record)
         except (KeyError, TypeError, ValueError) as e:
             raise ValueError(f"{where}: invalid `error_integral`: {_one_line(e)}") from None
+        env_kw = record.get("env_kwargs") or {}
+        if not isinstance(env_kw, dict):
+            raise ValueError(f"{where}: `env_kwargs` must be an object, got {env_kw!r}")
+        env_options = {k: env_kw[k] for k in POLICY_ENV_OPTIONS if k in env_kw}
         obs_dim = OBS_DIM + (0 if memory is None else memory.dim)
         model = load_model(d / "model.zip", algo, obs_dim)
         norm_path = d / "normalize.json"
@@ -125,6 +139,7 @@ class LearnedPolicy:
             control_hz=control_hz,
             name=name or d.name,
             memory=memory,
+            env_options=env_options,
             **kw,
         )
 
@@ -306,6 +321,7 @@ def rollout(
     returns its row: metrics from the physics-rate record, crash, end reason, final error."""
     mode = str(action_mode or getattr(policy, "action_mode", "rotor_speeds"))
     hz = float(control_hz if control_hz is not None else getattr(policy, "control_hz", 100.0))
+    task = {**task, **getattr(policy, "env_options", {})}
     config = make_config(**env_kwargs(task, mode, hz, ground))
     env = _core.Env(config)
     env.set_recording(True)
