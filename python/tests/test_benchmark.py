@@ -84,7 +84,7 @@ def test_benchmark_train_retrains_the_shipped_policies_and_flies_them(tmp_path):
                  "--out", str(out)]) == 0
     doc = json.loads((out / "benchmark.json").read_text())
     flown = {c["name"]: c for c in doc["contenders"]}
-    for name in benchmark.SHIPPED:
+    for name in benchmark.BENCHMARKED:
         d = out / "policies" / name
         rec = json.loads((d / "training.json").read_text())
         assert rec["timesteps"] >= 2048 and "--timesteps=2048" in rec["command"]
@@ -173,9 +173,10 @@ def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
     assert all(c["name"] in link for c in doc["contenders"])
     tmp_path = tmp_path / "benchmark"
     names = {c["name"] for c in doc["contenders"]}
-    for p in benchmark.SHIPPED:
+    for p in benchmark.BENCHMARKED:
         if (benchmark.shipped_policy_dir(p) / "model.zip").exists():
             assert p in names
+    assert "ppo_attitude" not in names  # shipped, but out of the table (docs/BENCHMARK.md)
     for c in benchmark.SMCS:
         assert f"{c} paper ideal" in names
         assert any(n.startswith(f"{c} ") and n.endswith("100Hz") for n in names)

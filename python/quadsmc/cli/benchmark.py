@@ -23,12 +23,15 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                         "tasks and metrics (docs/BENCHMARK.md)")
     bm.add_argument("--out", default="out/benchmark", help="output directory")
     bm.add_argument("--policy", action="append", default=[], metavar="[NAME=]DIR",
-                    help="a quadsmc train output directory (repeatable; default: the shipped). "
+                    help="a quadsmc train output directory, or a seed set's (train --seeds: "
+                    "every seed flies and the set is aggregated over its seeds) (repeatable; "
+                    "default: the shipped). "
                     "Its files are read as data: of model.zip only the weights (torch "
                     "weights_only) and plain JSON settings, nothing unpickled, so a crafted "
                     "directory cannot run code; SB3's own PPO.load would unpickle it")
     bm.add_argument("--train", action="store_true",
-                    help="retrain the shipped policies first (into OUT/policies)")
+                    help="retrain the benchmarked shipped policies (ppo, ppo_rotors) first "
+                    "(into OUT/policies)")
     bm.add_argument("--train-timesteps", type=positive_int, default=None, metavar="N",
                     help="with --train: agent steps per policy instead of the recorded budget "
                     "(a quick check of the pipeline; the training records say so)")

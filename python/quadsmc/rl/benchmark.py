@@ -42,6 +42,7 @@ from quadsmc.rl.train import seed_runs
 from quadsmc.tables import metric
 
 __all__ = [
+    "BENCHMARKED",
     "SCENARIOS",
     "Contender",
     "LearnedPolicy",
@@ -447,7 +448,13 @@ def _finite_or_null(x: Any) -> Any:
 
 
 SHIPPED = ("ppo", "ppo_rotors", "ppo_attitude")
-"""Policies shipped under ``quadsmc/rl/policies/`` (those present are benchmarked by default)."""
+"""Policies shipped under ``quadsmc/rl/policies/`` (the robustness study flies them all)."""
+
+BENCHMARKED = ("ppo", "ppo_rotors")
+"""The shipped policies the benchmark flies by default (and ``--train`` retrains).
+``ppo_attitude`` left the table: it crashes in 1 of the 8 paper scenarios and ends the paper
+hover 0.26 m off, short of the bar a contender must clear (no crash, hover < 5 cm); it stays
+shipped as the robustness study's record (docs/BENCHMARK.md, "The hybrid policy")."""
 
 
 def run(
@@ -483,7 +490,7 @@ def run(
     files.check_writable_dir(out)  # refused now, not after the flights; nothing made yet
     if policies is None:
         policies = [] if vehicle not in (None, "paper") else [
-            (n, str(shipped_policy_dir(n))) for n in SHIPPED
+            (n, str(shipped_policy_dir(n))) for n in BENCHMARKED
             if (shipped_policy_dir(n) / "model.zip").exists()]
     if rotor_gains is None:
         rotor_gains = "rotors" if gains_available("rotors", vehicle) else "paper"
@@ -689,7 +696,7 @@ def train_shipped(
     from quadsmc.rl.train import train
 
     done = []
-    for name in SHIPPED:
+    for name in BENCHMARKED:
         kw = SHIPPED_TRAINING[name]
         d = Path(out) / "policies" / name
         args = ["quadsmc", "train", f"--algo={kw['algo']}", f"--task={kw['task']}",

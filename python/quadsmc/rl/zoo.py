@@ -20,11 +20,26 @@ from typing import Any, Callable, Optional
 
 from quadsmc._optional import require, require_rl
 
-__all__ = ["ENV_ID", "check_hyperparams", "check_task", "class_specs", "import_object", "literal",
-           "load_hyperparams", "resolve_class", "schedule"]
+__all__ = ["ENV_ID", "check_hyperparams", "check_task", "class_specs", "hyperparams_file",
+           "import_object", "literal", "load_hyperparams", "resolve_class", "schedule"]
 
 ENV_ID = "QuadSMC-v0"
 """The env id the files key their hyperparameters by."""
+
+
+def hyperparams_file(name: str) -> Path:
+    """The path of the packaged hyperparameter file ``name`` (``"ppo"``, ``"ppo_static"``,
+    ``"sac"``), for rl-zoo3's ``--conf-file``:
+
+    ``python -m rl_zoo3.train --algo ppo --env QuadSMC-v0 --gym-packages quadsmc --conf-file
+    "$(python -m quadsmc.rl.zoo ppo)"``"""
+    package = resources.files("quadsmc.rl").joinpath("hyperparams")
+    p = Path(str(package.joinpath(f"{name}.yml")))
+    if not p.is_file():
+        shipped = sorted(q.name[:-4] for q in package.iterdir() if q.name.endswith(".yml"))
+        raise ValueError(f"no packaged hyperparameter file {name!r} (the package ships: "
+                         f"{', '.join(shipped)})")
+    return p
 
 
 def load_hyperparams(algo: str, path: Optional[str] = None) -> dict[str, Any]:
@@ -300,3 +315,12 @@ def check_task(task: Any) -> None:
             raise ValueError(f"env argument task.{key} = {v!r}: a training task's half-width "
                              f"must be in [0, {limit:g}] (a larger one overflows the "
                              "observation)")
+
+
+if __name__ == "__main__":  # python -m quadsmc.rl.zoo NAME: the packaged file's path
+    import sys
+
+    try:
+        print(hyperparams_file(sys.argv[1] if len(sys.argv) > 1 else "ppo"))
+    except ValueError as e:
+        sys.exit(f"python -m quadsmc.rl.zoo: {e}")
