@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import quadsmc  # noqa: F401  (registers QuadSMC-v0)
+import quadsmc
 from quadsmc.rl import benchmark
 
 
