@@ -135,10 +135,10 @@ def test_sac_trains_too(tmp_path):
 
 
 def _shipped(name):
-    d = benchmark.shipped_policy_dir(name)
-    if not (d / "model.zip").exists():
-        pytest.fail(f"the shipped policy {name} is missing from {d}")
-    return benchmark.LearnedPolicy.load(d)
+    if not benchmark.shipped_present(name):
+        pytest.fail(f"the shipped policy {name} is missing from "
+                    f"{benchmark.shipped_policy_dir(name)}")
+    return benchmark.LearnedPolicy.load(benchmark.shipped_run(name))
 
 
 @pytest.mark.parametrize("name", benchmark.SHIPPED)
@@ -174,8 +174,8 @@ def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):
     tmp_path = tmp_path / "benchmark"
     names = {c["name"] for c in doc["contenders"]}
     for p in benchmark.BENCHMARKED:
-        if (benchmark.shipped_policy_dir(p) / "model.zip").exists():
-            assert p in names
+        if benchmark.shipped_present(p):  # one run's row, or a seed set's rows
+            assert p in names or any(n.startswith(f"{p} seed ") for n in names)
     assert "ppo_attitude" not in names  # shipped, but out of the table (docs/BENCHMARK.md)
     for c in benchmark.SMCS:
         assert f"{c} paper ideal" in names

@@ -63,10 +63,10 @@ def test_a_forked_child_runs_what_its_parent_ran() -> None:
 
 
 def _load_and_act(queue: Any) -> None:
-    from quadsmc.rl.benchmark import shipped_policy_dir
+    from quadsmc.rl.benchmark import shipped_run
     from quadsmc.rl.policy import LearnedPolicy
 
-    policy = LearnedPolicy.load(shipped_policy_dir("ppo"))
+    policy = LearnedPolicy.load(shipped_run("ppo"))
     queue.put(policy(np.zeros((1, 24), np.float32)).tolist())
 
 

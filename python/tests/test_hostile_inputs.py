@@ -27,7 +27,7 @@ pytest.importorskip("yaml")
 import torch
 from stable_baselines3 import PPO, SAC
 
-from quadsmc.rl.benchmark import SHIPPED, shipped_policy_dir
+from quadsmc.rl.benchmark import SHIPPED, shipped_run
 from quadsmc.rl.policy import LearnedPolicy, load_model
 
 
@@ -65,14 +65,14 @@ def _rewrite(zip_path: Path, **members: bytes) -> None:
 def policy_dir(tmp_path: Path) -> Path:
     """A copy of the shipped ``ppo_rotors`` (no memory) to damage."""
     d = tmp_path / "pol"
-    shutil.copytree(shipped_policy_dir("ppo_rotors"), d)
+    shutil.copytree(shipped_run("ppo_rotors"), d)
     return d
 
 
 # Untrusted inputs: nothing in a policy directory or hyperparameter file runs --------------
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_policies_act_as_sb3_load_bit_for_bit(name: str) -> None:
-    d = shipped_policy_dir(name)
+    d = shipped_run(name)
     mine = LearnedPolicy.load(d)
     theirs = PPO.load(d / "model.zip", device="cpu")  # the shipped files are trusted
     dim = theirs.observation_space.shape[0]

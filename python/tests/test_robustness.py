@@ -10,11 +10,11 @@ import pytest
 
 from quadsmc.cli import main
 from quadsmc.paper import robustness
-from quadsmc.rl.benchmark import SHIPPED, shipped_policy_dir
+from quadsmc.rl.benchmark import SHIPPED, shipped_present
 
 HAS_RL = all(importlib.util.find_spec(m) is not None
              for m in ("stable_baselines3", "torch", "yaml"))
-SHIPPED_PRESENT = [n for n in SHIPPED if (shipped_policy_dir(n) / "model.zip").exists()]
+SHIPPED_PRESENT = [n for n in SHIPPED if shipped_present(n)]
 
 
 def test_the_grid_is_the_issues():

@@ -40,7 +40,8 @@ from quadsmc.rl.benchmark import (
     fly_runner_batch,
     gains_available,
     rollout,
-    shipped_policy_dir,
+    shipped_present,
+    shipped_run,
 )
 
 __all__ = [
@@ -195,8 +196,8 @@ def _policies(names: Sequence[str], say: Callable[[str], None]) -> tuple[list[tu
         why = f"policies skipped: {e}"
         say(why)
         return [], why
-    found = [(n, str(shipped_policy_dir(n))) for n in names
-             if (shipped_policy_dir(n) / "model.zip").exists()]
+    # A shipped seed set flies its median seed (one policy per name in the grid).
+    found = [(n, str(shipped_run(n))) for n in names if shipped_present(n)]
     missing = [n for n in names if n not in {f[0] for f in found}]
     if not missing:
         return found, None

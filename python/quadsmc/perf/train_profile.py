@@ -13,13 +13,12 @@ installed. Numbers, not assertions: the machine is shared.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from typing import Any, Callable, Optional, Sequence
 
 from quadsmc._optional import require, require_rl
 
-__all__ = ["LIBRARIES", "profile", "main"]
+__all__ = ["LIBRARIES", "main", "profile"]
 
 LIBRARIES = ("sb3", "sbx")
 

@@ -47,9 +47,12 @@ __all__ = [
     "Contender",
     "LearnedPolicy",
     "contenders",
+    "median_run",
     "rollout",
     "run",
     "shipped_policy_dir",
+    "shipped_present",
+    "shipped_run",
 ]
 
 SCENARIOS: list[str] = list(_core.SCENARIOS)
@@ -62,10 +65,40 @@ _MAX_IMPACT = 3.0
 
 
 def shipped_policy_dir(name: str) -> Path:
-    """The directory of a policy shipped with the package (``quadsmc/rl/policies/<name>``)."""
+    """The directory of a policy shipped with the package (``quadsmc/rl/policies/<name>``): one
+    run, or a seed set (``seed_<n>/`` runs, :func:`quadsmc.rl.train.seed_runs`)."""
     from importlib import resources
 
     return Path(str(resources.files("quadsmc.rl").joinpath(f"policies/{name}")))
+
+
+def shipped_present(name: str) -> bool:
+    """Whether the shipped policy ``name`` is on disk (a run's ``model.zip`` or a seed set)."""
+    d = shipped_policy_dir(name)
+    return (d / "model.zip").is_file() or bool(seed_runs(d))
+
+
+def median_run(directory: Union[str, Path]) -> Path:
+    """One run of ``directory``: itself, or for a seed set the median seed's by the validation
+    error of the model it kept (``training.json``'s ``kept.validation_error``; of an even
+    count the lower middle), the set's representative where one policy is flown (the
+    robustness study)."""
+    runs = seed_runs(directory)
+    if not runs:
+        return Path(directory)
+
+    def validation(run: tuple[int, Path]) -> tuple[float, int]:
+        rec = json.loads((run[1] / "training.json").read_text())
+        v = (rec.get("kept") or {}).get("validation_error")
+        return (float(v) if isinstance(v, (int, float)) else math.inf, run[0])
+
+    ranked = sorted(runs, key=validation)
+    return ranked[(len(ranked) - 1) // 2][1]
+
+
+def shipped_run(name: str) -> Path:
+    """The directory of one run of the shipped policy ``name`` (:func:`median_run`)."""
+    return median_run(shipped_policy_dir(name))
 
 
 _RUNNER_STOP = {
@@ -490,8 +523,7 @@ def run(
     files.check_writable_dir(out)  # refused now, not after the flights; nothing made yet
     if policies is None:
         policies = [] if vehicle not in (None, "paper") else [
-            (n, str(shipped_policy_dir(n))) for n in BENCHMARKED
-            if (shipped_policy_dir(n) / "model.zip").exists()]
+            (n, str(shipped_policy_dir(n))) for n in BENCHMARKED if shipped_present(n)]
     if rotor_gains is None:
         rotor_gains = "rotors" if gains_available("rotors", vehicle) else "paper"
     rows = contenders(policies, rotor_gains, rates)
