@@ -203,6 +203,12 @@ def test_a_bad_policy_directory_is_one_line(policy_dir: Path, tmp_path: Path, ca
      "__import__('os')"),
     ("QuadSMC-v0:\n  normalize: \"{'norm_obs': open('MARKER', 'w')}\"", "`normalize`"),
     ("QuadSMC-v0: 3", "QuadSMC-v0"),
+    ("QuadSMC-v0:\n  policy_kwargs: \"dict(net_arch=[-4, 64])\"", "`net_arch`"),
+    ("QuadSMC-v0:\n  policy_kwargs: \"dict(net_arch=[1000000000])\"", "`net_arch`"),
+    ("QuadSMC-v0:\n  policy_kwargs: \"dict(net_arch=dict(pi=[8], q=[8]))\"", "`net_arch`"),
+    ("QuadSMC-v0:\n  policy_kwargs: \"dict(log_std_init=1e999)\"", "`log_std_init`"),
+    ("QuadSMC-v0:\n  policy_kwargs: \"dict(ortho_init=1)\"", "`ortho_init`"),
+    ("QuadSMC-v0:\n  policy_kwargs: \"dict(features_dim=3)\"", "PPO refuses"),
 ])
 def test_a_bad_hyperparameter_file_is_one_line(body: str, field: str, tmp_path: Path,
                                                capsys: Any) -> None:

@@ -55,6 +55,7 @@ from quadsmc._optional import require, require_rl
 from quadsmc.gym.env import make_config
 from quadsmc.rl.zoo import (
     check_hyperparams,
+    check_policy_kwargs,
     check_task,
     class_specs,
     literal,
@@ -345,9 +346,7 @@ def train(
                       for path, kw in class_specs("callback", hp.pop("callback", None))]
     if "policy_kwargs" in hp:
         hp["policy_kwargs"] = literal(hp["policy_kwargs"], f"{where}: `policy_kwargs`")
-        if not isinstance(hp["policy_kwargs"], dict):
-            raise ValueError(f"{where}: `policy_kwargs` must be a dict, got "
-                             f"{hp['policy_kwargs']!r}")
+        check_policy_kwargs(hp["policy_kwargs"], source)
     for key in ("learning_rate", "clip_range"):
         if key in hp:
             hp[key] = schedule(key, hp[key])
@@ -380,7 +379,12 @@ def train(
         venv = norm = VecNormalize(venv, **kw)
     venv.seed(seed)
     cls = {"ppo": PPO, "sac": SAC}[algo]
-    model = cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
+    try:
+        model = cls(policy_name, venv, seed=seed, verbose=0, device="cpu", **hp)
+    except (TypeError, ValueError, AssertionError) as e:  # what SB3 says of an argument
+        venv.close()
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f"{where}: {algo.upper()} refuses its arguments: {first}") from None
 
     t0 = time.perf_counter()
     curve: list[dict[str, float]] = []

@@ -20,7 +20,8 @@ from typing import Any, Callable, Optional
 
 from quadsmc._optional import require, require_rl
 
-__all__ = ["ENV_ID", "check_hyperparams", "check_task", "class_specs", "hyperparams_file",
+__all__ = ["ENV_ID", "check_hyperparams", "check_policy_kwargs", "check_task", "class_specs",
+           "hyperparams_file",
            "import_object", "literal", "load_hyperparams", "resolve_class", "schedule"]
 
 ENV_ID = "QuadSMC-v0"
@@ -163,6 +164,51 @@ def check_hyperparams(hp: dict[str, Any], source: str) -> None:
                 raise bad(key, v, "a positive integer or [n, 'step' | 'episode']")
         elif key == "policy" and v != "MlpPolicy":
             raise bad(key, v, "'MlpPolicy' (the env's observation is a flat vector)")
+
+
+MAX_LAYER = 4096
+"""Widest hidden layer a ``net_arch`` may ask for (and at most 16 layers)."""
+
+_POLICY_BOOLS = ("ortho_init", "squash_output", "use_expln", "full_std",
+                 "share_features_extractor", "normalize_images", "use_sde")
+
+
+def check_policy_kwargs(pk: Any, source: str) -> None:
+    """Checks ``policy_kwargs`` (already read by :func:`literal`) before SB3 sees it:
+    ``net_arch`` a list of layer widths in ``[1, MAX_LAYER]`` (at most 16) or a dict of such
+    lists under ``pi``/``vf``/``qf``, ``log_std_init`` a finite number in ``[-20, 5]``,
+    ``n_critics`` an integer in ``[1, 10]``, the flags booleans; the error names the file and
+    the entry. Other keys are left to SB3 (its error is then named too)."""
+    where = f"hyperparameter file {source}: `policy_kwargs`"
+    if not isinstance(pk, dict):
+        raise ValueError(f"{where} must be a dict, got {pk!r}")
+
+    def layers(v: Any, name: str) -> None:
+        ok = isinstance(v, list) and len(v) <= 16 and all(
+            isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= MAX_LAYER for w in v)
+        if not ok:
+            raise ValueError(f"{where}: `{name}` must be a list of at most 16 layer widths in "
+                             f"[1, {MAX_LAYER}], got {v!r}")
+
+    for key, v in pk.items():
+        if key == "net_arch":
+            if isinstance(v, dict):
+                for k, arch in v.items():
+                    if k not in ("pi", "vf", "qf"):
+                        raise ValueError(f"{where}: `net_arch` keys are pi, vf and qf, got {k!r}")
+                    layers(arch, f"net_arch.{k}")
+            else:
+                layers(v, "net_arch")
+        elif key == "log_std_init":
+            if (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+                    or not -20.0 <= v <= 5.0):
+                raise ValueError(f"{where}: `log_std_init` must be a number in [-20, 5], got "
+                                 f"{v!r}")
+        elif key == "n_critics":
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 10:
+                raise ValueError(f"{where}: `n_critics` must be an integer in [1, 10], got {v!r}")
+        elif key in _POLICY_BOOLS and not isinstance(v, bool):
+            raise ValueError(f"{where}: `{key}` must be true or false, got {v!r}")
 
 
 def literal(v: Any, key: str = "hyperparameter") -> Any:
