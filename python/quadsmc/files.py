@@ -385,6 +385,18 @@ def _remove_made(made: list[Path]) -> None:
 def _commit(stage: Path, out: Path, names: tuple[str, ...]) -> None:
     """Puts ``stage``'s entries of ``names`` in ``out`` (the old ones, and those of ``names``
     the run did not write, go to ``stage/.previous``); undoes it if a rename fails."""
+    # A directory where the run writes a file (or a file where it writes a directory) is
+    # someone's data, not an earlier run's output: refused before anything moves.
+    for name in names:
+        new, old = stage / name, out / name
+        if os.path.lexists(new) and os.path.lexists(old):
+            old_dir = stat.S_ISDIR(os.lstat(old).st_mode)
+            if old_dir != new.is_dir():
+                what = "a directory" if old_dir else "a file"
+                raise OSError(
+                    errno.EISDIR if old_dir else errno.ENOTDIR,
+                    f"{what} is in the way of the run's {'file' if old_dir else 'directory'} "
+                    "(move it away)", str(old))
     previous = Path(tempfile.mkdtemp(dir=stage, prefix=".previous-"))
     done: list[tuple[str, bool, bool]] = []  # (name, old kept in previous, new moved in)
     try:

@@ -397,3 +397,21 @@ def test_retraining_removes_the_previous_runs_files_and_a_config_error_makes_no_
         train("ppo", "hover", str(tmp_path / "new" / "run"), timesteps=128, hyperparams=bad,
               max_minutes=None, verbose=False)
     assert not (tmp_path / "new").exists()
+
+
+def test_a_directory_where_a_run_writes_a_file_is_refused_and_kept(tmp_path):
+    # Someone's directory named like an output is not an earlier run's file: nothing moves.
+    out = tmp_path / "run"
+    (out / "x.json").mkdir(parents=True)
+    (out / "x.json" / "mine.txt").write_text("keep me")
+    with pytest.raises(IsADirectoryError, match="in the way"), \
+            files.run_directory(out, ["x.json"]) as stage:
+        (stage / "x.json").write_text("{}")
+    assert (out / "x.json" / "mine.txt").read_text() == "keep me"
+    assert sorted(p.name for p in out.iterdir()) == ["x.json"]  # no staging left behind
+    (tmp_path / "run2").mkdir()
+    (tmp_path / "run2" / "fig").write_text("a file")
+    with pytest.raises(NotADirectoryError, match="in the way"), \
+            files.run_directory(tmp_path / "run2", ["fig"]) as stage:
+        (stage / "fig").mkdir()
+    assert (tmp_path / "run2" / "fig").read_text() == "a file"
