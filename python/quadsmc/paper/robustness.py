@@ -348,6 +348,7 @@ def run(
         raise ValueError(f"condition ids repeat: {[c.id for c in conds]}")
     if not conds:
         raise ValueError("no condition to fly")
+    files.check_writable_dir(Path(out))  # refused now, not after the flights
     known = [*CONTROLLERS, *SHIPPED]
     wanted = select(known, contenders_, "contender")
     skipped = None
@@ -391,15 +392,21 @@ def run(
         "flights": flights,
         "wall_seconds": time.perf_counter() - t0,
     }
-    out = Path(out)
-    files.write_json(out / "robustness.json", doc, indent=1)
-    files.write_text(out / "robustness.md", markdown(doc))
-    if figure:
-        try:
-            write_figure(doc, out / "robustness.png")
-        except ImportError as e:
-            say(f"no figure: {e}")
+    # The three files as one run (files.run_directory): a failure part-way keeps the previous
+    # run's, and a run without the figure leaves no robustness.png of an earlier one.
+    with files.run_directory(Path(out), OUTPUTS) as stage:
+        files.write_json(stage / "robustness.json", doc, indent=1)
+        if figure:
+            try:
+                write_figure(doc, stage / "robustness.png")
+            except ImportError as e:
+                say(f"no figure: {e}")
+        files.write_text(stage / "robustness.md", markdown(doc))
     return doc
+
+
+OUTPUTS = ("robustness.json", "robustness.png", "robustness.md")
+"""What :func:`run` writes into its directory, in the order the files are put in place."""
 
 
 def seed_list_text(seed: int, seeds: int) -> str:
