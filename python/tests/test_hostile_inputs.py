@@ -330,6 +330,28 @@ def test_a_damaged_job_file_is_named_set_aside_and_run_again(tmp_path: Path,
     assert json.loads(job_file.read_text())["id"] == jobs[0].id
 
 
+@pytest.mark.parametrize("edit", [
+    lambda r: r["results"].clear(),  # the right id, nothing in it
+    lambda r: r["results"].pop("scenarios"),
+    lambda r: r["job"].update(seed=r["job"]["seed"] + 1),  # another job's settings
+    lambda r: r.pop("wall_time_s"),
+])
+def test_a_record_with_the_right_id_but_wrong_content_is_not_done(
+        edit: Any, tmp_path: Path, fake_ray: _FakeRay) -> None:
+    from quadsmc.distributed.sweep import Spec, job_status, sweep
+
+    out = tmp_path / "out"
+    jobs = Spec.from_dict(EVALUATE).jobs()
+    sweep(EVALUATE, out, progress=False)
+    job_file = out / "jobs" / f"{jobs[0].id}.json"
+    record = json.loads(job_file.read_text())
+    edit(record)
+    job_file.write_text(json.dumps(record))
+    assert job_status(out, jobs[0]) == "damaged" and job_status(out, jobs[1]) == "done"
+    fake_ray.calls.clear()
+    assert sweep(EVALUATE, out, progress=False).done == [jobs[0].id]
+
+
 def test_two_sweeps_do_not_share_a_directory(tmp_path: Path, fake_ray: _FakeRay,
                                              capsys: Any) -> None:
     from quadsmc.distributed.sweep import sweep, sweep_lock

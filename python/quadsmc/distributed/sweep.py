@@ -242,8 +242,17 @@ def read_job(path: Path, job: Job) -> Optional[dict[str, Any]]:
         record = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, RecursionError, json.JSONDecodeError):
         return None
-    if (not isinstance(record, dict) or record.get("id") != job.id
-            or not isinstance(record.get("results"), dict)):
+    if not isinstance(record, dict) or record.get("id") != job.id:
+        return None
+    # The id alone is not enough: an edited or half-written record with the right id must not
+    # count as done (its merge would fail, or merge another job's numbers).
+    results = record.get("results")
+    if (record.get("job") != json.loads(json.dumps(job.config()))
+            or not isinstance(results, dict)
+            or not isinstance(results.get("meta"), dict)
+            or not isinstance(results.get("scenarios"), dict)
+            or not results["scenarios"]
+            or not isinstance(record.get("wall_time_s"), (int, float))):
         return None
     return record
 
