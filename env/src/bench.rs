@@ -158,6 +158,9 @@ pub struct Case {
     pub min_seconds: f64,
     /// Samples (the reported rates are their medians).
     pub repeats: usize,
+    /// Polled after each batch of steps: a cancelled case stops measuring at once (its caller
+    /// discards the report; the binding turns Ctrl-C into this).
+    pub cancel: crate::Cancel,
 }
 
 impl Case {
@@ -175,6 +178,7 @@ impl Case {
             physics_steps: 1_000_000,
             min_seconds: 0.0,
             repeats: 1,
+            cancel: crate::Cancel::never(),
         }
     }
 
@@ -315,7 +319,7 @@ fn timed(case: &Case, mut step: impl FnMut() -> u64) -> (Vec<Sample>, u64) {
                 episodes += step();
             }
             calls += batch;
-            if start.elapsed().as_secs_f64() >= case.min_seconds {
+            if start.elapsed().as_secs_f64() >= case.min_seconds || case.cancel.is_cancelled() {
                 break;
             }
         }

@@ -7,7 +7,7 @@ use quadsmc_controllers::env_inner_loop;
 use quadsmc_env::bench::{self, Actions, Case, Layer, Workload};
 
 use crate::envs::PyEnvConfig;
-use crate::error::{detached, Error, Result};
+use crate::error::{interruptible, Error, Result};
 
 fn actions_name(a: Actions) -> &'static str {
     match a {
@@ -60,7 +60,7 @@ pub fn bench_native(
             format!("must be finite and >= 0, got {min_seconds}"),
         ));
     }
-    let case = Case {
+    let mut case = Case {
         num_envs,
         threads,
         physics_steps,
@@ -69,7 +69,9 @@ pub fn bench_native(
         ..Case::new(layer, Workload::named(workload)?)
     };
     let inner = config.inner.clone();
-    let r = detached(py, "bench_native()", || {
+    // Ctrl-C stops the measurement at its next batch (interruptible), even a long one.
+    let r = interruptible(py, "bench_native()", |cancel| {
+        case.cancel = cancel;
         let loop_ = env_inner_loop(&inner)?;
         Ok(bench::run_config(&case, inner, loop_.as_ref())?)
     })?;

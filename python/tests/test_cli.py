@@ -111,6 +111,10 @@ def test_every_option_has_help_and_the_epilog_shows_examples():
         ["bench", "--substeps", "0"],
         ["bench", "--seconds", "nan"],
         ["bench", "--num-envs", "1,,2"],
+        ["bench", "--seconds", "1e9"],  # bounded: a typo must not measure for days
+        ["benchmark", "--random", "100000"],
+        ["train", "--n-envs", "100000"],
+        ["robustness", "--seeds", "5000"],
     ],
 )
 def test_cli_bad_arguments(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:

@@ -83,6 +83,19 @@ def positive_float(text: str) -> float:
     return v
 
 
+def at_most(item: Callable[[str], Any], maximum: float) -> Callable[[str], Any]:
+    """``item``'s value, refused above ``maximum`` (a count or a duration a typo would make
+    run for days)."""
+    def parse(text: str) -> Any:
+        v = item(text)
+        if v > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum:g}, got {v:g}")
+        return v
+
+    parse.__name__ = getattr(item, "__name__", "value")
+    return parse
+
+
 def list_of(item: Callable[[str], int]) -> Callable[[str], list[int]]:
     """A comma-separated list of ``item``s."""
 

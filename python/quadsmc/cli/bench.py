@@ -9,6 +9,7 @@ from typing import Any, Optional
 
 from quadsmc import files
 from quadsmc.cli.argtypes import (
+    at_most,
     list_of,
     positive_float,
     positive_int,
@@ -31,8 +32,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     b.add_argument("--workload", choices=("flight", "ground"), default="flight",
                    help="flight: in the air at the hover action (default); ground: from the "
                         "ground with random actions (QuadSMC-v0's)")
-    b.add_argument("--seconds", type=positive_float, default=None,
-                   help="time per measurement, s (default 1; with --peers 2, --quick 0.3)")
+    b.add_argument("--seconds", type=at_most(positive_float, 3600.0), default=None,
+                   help="time per measurement, s, at most 3600 (default 1; with --peers 2, "
+                   "--quick 0.3); Ctrl-C stops a measurement at once")
     b.add_argument("--json", type=writable_file, default=None,
                    help="write the measurements (.json) here")
     b.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -10,6 +10,7 @@ from typing import Any
 from quadsmc.cli.argtypes import (
     add_air_arguments,
     air_options,
+    at_most,
     non_negative_int,
     positive_int,
 )
@@ -35,7 +36,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     bm.add_argument("--train-timesteps", type=positive_int, default=None, metavar="N",
                     help="with --train: agent steps per policy instead of the recorded budget "
                     "(a quick check of the pipeline; the training records say so)")
-    bm.add_argument("--random", type=non_negative_int, default=10, help="random set-point tasks")
+    bm.add_argument("--random", type=at_most(non_negative_int, 10_000), default=10,
+                    help="random set-point tasks (at most 10000)")
     bm.add_argument("--seed", type=non_negative_int, default=0,
                     help="seed of the random tasks and the noise (default: 0)")
     bm.add_argument("--rotor-gains", default=None,

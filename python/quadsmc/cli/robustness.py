@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any, Optional
 
-from quadsmc.cli.argtypes import non_negative_int, positive_int, wind_spec
+from quadsmc.cli.argtypes import at_most, non_negative_int, positive_int, wind_spec
 
 __all__ = ["add_parser", "run"]
 
@@ -44,7 +44,7 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                    metavar="NAME=SPEC",
                    help="an extra condition, after the chosen ones: SPEC as --wind takes it, "
                    "a JSON wind spec, a .json/.toml file or light/moderate/severe (repeatable)")
-    r.add_argument("--seeds", type=positive_int, default=None, metavar="N",
+    r.add_argument("--seeds", type=at_most(positive_int, 1000), default=None, metavar="N",
                    help="seeds of the Dryden conditions (default 5, --quick 1); the "
                    "deterministic winds are flown once")
     r.add_argument("--seed", type=non_negative_int, default=0, help="first seed (default 0)")

@@ -8,6 +8,7 @@ from typing import Any
 import quadsmc
 from quadsmc.cli.argtypes import (
     MergeDict,
+    at_most,
     env_kwarg,
     finite_float,
     non_negative_int,
@@ -38,8 +39,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
                        "(e.g. 0-4 or 0,2,7); a seed whose directory holds a finished run of "
                        "the same settings is skipped, so an interrupted set resumes; "
                        "quadsmc benchmark --policy OUT flies every seed")
-    tr.add_argument("--n-envs", type=positive_int, default=None,
-                    help="native vector envs (default: the hyperparameter file's n_envs)")
+    tr.add_argument("--n-envs", type=at_most(positive_int, 4096), default=None,
+                    help="native vector envs, at most 4096 (default: the hyperparameter "
+                    "file's n_envs)")
     tr.add_argument("--hyperparams", default=None,
                     help="rl-zoo3 YAML file, or the name of a packaged one such as ppo_static "
                          "(default: the package's hyperparams/<algo>.yml)")
