@@ -120,6 +120,8 @@ def test_a_seed_set_trains_resumes_and_is_aggregated_by_the_benchmark(tmp_path, 
     assert res["paper_crash"]["tasks"] == 2 and len(res["paper_crash"]["ci"]) == 2
     # The base is the MSMC the policies were trained over, at 1 kHz on the rotors.
     assert res["tracking_cf2_over_base"]["base"] == "msmc tuned rotors 1000Hz"
+    assert res["tracking_position_mse_over_base"]["base"] == "msmc tuned rotors 1000Hz"
+    assert res["tracking_position_mse"]["tasks"] == 1  # circle_disturbed
     assert agg["msmc tuned rotors 1000Hz"]["runs"] == 1
     text = (tmp_path / "bm" / "benchmark.md").read_text()
     assert "## Learned contenders over their seeds" in text and "| res | 2 |" in text

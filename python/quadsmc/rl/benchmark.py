@@ -394,10 +394,14 @@ def _score(f: Mapping[str, Any], key: str) -> float:
     without metrics."""
     if f["crashed"]:
         return math.inf
+    m = f.get("metrics") or {}
     if key == "final_position_error":
         v = f.get(key)
+    elif key == "position_mse":  # Σ MSE over x, y, z: CF2 without its attitude terms
+        ch = m.get("channels")
+        v = None if not ch else float(sum(c["mse"] for c in ch[3:6]))
     else:
-        v = (f.get("metrics") or {}).get(key)
+        v = m.get(key)
     return math.inf if v is None else float(v)
 
 
@@ -451,19 +455,22 @@ def aggregates(results: Sequence[Mapping[str, Any]], seed: int = 0) -> list[dict
                 table(["hover"], "final_position_error"), seed=seed)
         if track:
             entry["tracking_cf2"] = stats.aggregate(table(track, "cf2"), seed=seed)
+            entry["tracking_position_mse"] = stats.aggregate(
+                table(track, "position_mse"), seed=seed)
         if random:
             entry["random_success"] = stats.rate(flags(random, "success"), seed=seed)
         base = by_name.get(f"{runs[0].get('base')} tuned rotors 1000Hz")
         if base is not None and track:
-            base_cf2 = {f["task"]: _score(f, "cf2") for f in base["flights"]}
-            kept = [t for t in track if math.isfinite(base_cf2[t])]
-            if kept:
-                ratios = [[v / base_cf2[t] for v, t in zip(row, kept)]
-                          for row in table(kept, "cf2")]
-                entry["tracking_cf2_over_base"] = {
-                    "base": base["name"], "tasks": kept,
-                    **stats.aggregate(ratios, seed=seed),
-                }
+            for key in ("cf2", "position_mse"):
+                base_score = {f["task"]: _score(f, key) for f in base["flights"]}
+                kept = [t for t in track if 0 < base_score[t] < math.inf]
+                if kept:
+                    ratios = [[v / base_score[t] for v, t in zip(row, kept)]
+                              for row in table(kept, key)]
+                    entry[f"tracking_{key}_over_base"] = {
+                        "base": base["name"], "tasks": kept,
+                        **stats.aggregate(ratios, seed=seed),
+                    }
         out.append(_finite_or_null(entry))
     return out
 
@@ -661,18 +668,22 @@ def _aggregates_markdown(aggs: Sequence[Mapping[str, Any]]) -> list[str]:
         "a crash scores inf); rates over seeds × tasks with the same interval. One seed: the "
         "point alone.", "",
         "| contender | seeds | paper: crash rate | hover final e_p (m) | paper final e_p (m) | "
-        "tracking CF2 | CF2 / base | random: success rate |",
-        "|---|---|---|---|---|---|---|---|",
+        "tracking CF2 | CF2 / base | tracking position MSE (m²) | position MSE / base | "
+        "random: success rate |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for a in learned:
         over = a.get("tracking_cf2_over_base")
+        pos_over = a.get("tracking_position_mse_over_base")
         lines.append(
             f"| {a['name']} | {a['runs']} | "
             f"{_interval(a.get('paper_crash'), 2, 'rate', 'ci')} | "
             f"{_interval(a.get('hover_final_position_error'))} | "
             f"{_interval(a.get('paper_final_position_error'))} | "
             f"{_interval(a.get('tracking_cf2'))} | "
-            f"{_interval(over, 2) + ' (' + over['base'] + ')' if over else '–'} | "
+            f"{_interval(over, 3) + ' (' + over['base'] + ')' if over else '–'} | "
+            f"{_interval(a.get('tracking_position_mse'))} | "
+            f"{_interval(pos_over, 3) if pos_over else '–'} | "
             f"{_interval(a.get('random_success'), 2, 'rate', 'ci')} |")
     return lines
 
