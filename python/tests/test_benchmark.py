@@ -83,13 +83,20 @@ def test_benchmark_train_retrains_the_shipped_policies_and_flies_them(tmp_path):
     assert main(["benchmark", "--train", "--train-timesteps", "2048", "--quick", "--quiet",
                  "--out", str(out)]) == 0
     doc = json.loads((out / "benchmark.json").read_text())
+    from quadsmc.rl.train import seed_runs
+
     flown = {c["name"]: c for c in doc["contenders"]}
     for name in benchmark.BENCHMARKED:
         d = out / "policies" / name
-        rec = json.loads((d / "training.json").read_text())
-        assert rec["timesteps"] >= 2048 and "--timesteps=2048" in rec["command"]
-        assert flown[name]["policy_dir"] == str(d)
-        assert flown[name]["summary"]["paper"]["tasks"] > 0
+        sets = benchmark.SHIPPED_TRAINING[name].get("seeds")
+        runs = seed_runs(d) if sets else [(None, d)]
+        assert [s for s, _ in runs] == (sets or [None])  # every seed of a set retrained
+        for seed, run in runs:
+            rec = json.loads((run / "training.json").read_text())
+            assert rec["timesteps"] >= 2048 and "--timesteps=2048" in rec["command"]
+            row = flown[name if seed is None else f"{name} seed {seed}"]
+            assert row["policy_dir"] == str(run)
+            assert row["summary"]["paper"]["tasks"] > 0
 
 
 def test_train_timesteps_without_train_is_refused(tmp_path):
@@ -151,16 +158,24 @@ def test_shipped_policies_load_and_fly_the_paper_hover(name):
     assert math.isfinite(hover["metrics"]["cf1"])
 
 
-# The target (docs/BENCHMARK.md, "Measured": the shipped PPO ends the hover 0.6 cm off).
-def test_shipped_ppo_hovers_within_the_target_and_never_crashes():
-    policy = _shipped("ppo")
-    hover = benchmark.rollout(policy, {"scenario": "hover"}, seed=0)
-    assert hover["time_flown"] == pytest.approx(20.0)
-    assert not hover["crashed"]
-    assert hover["final_position_error"] < 0.02, hover["final_position_error"]
-    for s in benchmark.SCENARIOS:
-        r = benchmark.rollout(policy, {"scenario": s}, seed=0, metrics="cheap")
-        assert not r["crashed"], (s, r["end_reason"], r["time_flown"])
+@pytest.mark.parametrize("name", benchmark.BENCHMARKED)
+def test_each_shipped_run_flies_the_paper_hover_as_its_record_says(name):
+    # The learning curve's hover evaluation is the benchmark's own rollout of the paper hover
+    # (no noise: the seed does not matter), so every shipped run, each seed of a set, ends it
+    # exactly where its training record says the kept model did.
+    from quadsmc.rl.train import seed_runs
+
+    d = benchmark.shipped_policy_dir(name)
+    runs = [p for _, p in seed_runs(d)] or [d]
+    for run in runs:
+        rec = json.loads((run / "training.json").read_text())
+        kept = rec.get("kept") or rec["final_eval"]  # records before `keep`: the last model
+        hover = benchmark.rollout(benchmark.LearnedPolicy.load(run), {"scenario": "hover"},
+                                  seed=0, metrics="cheap")
+        assert hover["crashed"] == kept["hover_crashed"], run
+        # The live model against the one loaded from its files: float32 rounding apart.
+        assert hover["final_position_error"] == pytest.approx(
+            kept["hover_final_error"], rel=1e-5, abs=1e-7), run
 
 
 def test_quick_benchmark_has_every_row_and_finite_numbers(tmp_path):

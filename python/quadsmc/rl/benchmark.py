@@ -487,10 +487,10 @@ def _finite_or_null(x: Any) -> Any:
     return x
 
 
-SHIPPED = ("ppo", "ppo_rotors", "ppo_attitude")
+SHIPPED = ("ppo", "ppo_rotors", "ppo_residual", "ppo_attitude")
 """Policies shipped under ``quadsmc/rl/policies/`` (the robustness study flies them all)."""
 
-BENCHMARKED = ("ppo", "ppo_rotors")
+BENCHMARKED = ("ppo", "ppo_rotors", "ppo_residual")
 """The shipped policies the benchmark flies by default (and ``--train`` retrains).
 ``ppo_attitude`` left the table: it crashes in 1 of the 8 paper scenarios and ends the paper
 hover 0.26 m off, short of the bar a contender must clear (no crash, hover < 5 cm); it stays
@@ -720,30 +720,40 @@ def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
 
 
 SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
-    "ppo": {"algo": "ppo", "task": "all", "seed": 1, "action_mode": "thrust_moments",
-            "eval_every": 100_000, "env_kwargs": {"reward": {"yaw": 0.5}}},
+    # A seed set (`seeds`) is trained with `quadsmc train --seeds`, at the step budget the
+    # recipe had alone on this machine in 15 minutes (the shipped seed 1 was that run itself).
+    "ppo": {"algo": "ppo", "task": "all", "seeds": [0, 1, 2, 3, 4],
+            "action_mode": "thrust_moments", "eval_every": 100_000,
+            "env_kwargs": {"reward": {"yaw": 0.5}}, "timesteps": 4_358_160, "max_minutes": None},
     "ppo_rotors": {"algo": "ppo", "task": "all", "seed": 0, "hyperparams": "ppo_static"},
+    "ppo_residual": {"algo": "ppo", "task": "all", "seeds": [0, 1, 2, 3],
+                     "action_mode": "residual", "hyperparams": "ppo_residual",
+                     "eval_every": 250_000, "env_kwargs": {"reward": {"yaw": 0.5}},
+                     "max_minutes": 12.0},
     "ppo_attitude": {"algo": "ppo", "task": "all", "seed": 0, "action_mode": "attitude",
                      "hyperparams": "ppo_static"},
 }
-"""How each shipped policy was trained (``quadsmc train`` arguments; the record of each is its
-``training.json``)."""
+"""How each shipped policy was trained (``quadsmc train`` arguments; the record of each run is
+its ``training.json``)."""
 
 
 def train_shipped(
     out: Union[str, Path], quiet: bool = False, timesteps: Optional[int] = None
 ) -> list[tuple[str, str]]:
-    """Retrains the shipped policies into ``out/policies/<name>`` with their recorded
-    arguments (``timesteps``: that many agent steps each instead of the hyperparameter file's,
-    with no wall-time cap); returns ``(name, directory)`` pairs for :func:`run`."""
-    from quadsmc.rl.train import train
+    """Retrains the benchmarked shipped policies into ``out/policies/<name>`` with their
+    recorded arguments (a seed set seed by seed; ``timesteps``: that many agent steps each
+    instead of the recorded budget, with no wall-time cap); returns ``(name, directory)``
+    pairs for :func:`run`."""
+    from quadsmc.rl.train import train, train_seeds
 
     done = []
     for name in BENCHMARKED:
-        kw = SHIPPED_TRAINING[name]
+        kw = dict(SHIPPED_TRAINING[name])
         d = Path(out) / "policies" / name
+        seeds = kw.pop("seeds", None)
         args = ["quadsmc", "train", f"--algo={kw['algo']}", f"--task={kw['task']}",
-                f"--seed={kw['seed']}", f"--out={d}"]
+                f"--seeds={','.join(map(str, seeds))}" if seeds else f"--seed={kw['seed']}",
+                f"--out={d}"]
         if "action_mode" in kw:
             args.append(f"--action-mode={kw['action_mode']}")
         if "hyperparams" in kw:
@@ -752,10 +762,15 @@ def train_shipped(
             args.append(f"--eval-every={kw['eval_every']}")
         if "env_kwargs" in kw:
             args += ["--env-kwargs", *(f"{k}:{v!r}" for k, v in kw["env_kwargs"].items())]
-        run = dict(kw)
         if timesteps is not None:
-            args += [f"--timesteps={timesteps}", "--max-minutes=0"]
-            run.update(timesteps=timesteps, max_minutes=None, eval_every=max(1, timesteps))
-        train(out=str(d), command=args, verbose=not quiet, **run)
+            kw.update(timesteps=timesteps, max_minutes=None, eval_every=max(1, timesteps))
+        if kw.get("timesteps") is not None:
+            args.append(f"--timesteps={kw['timesteps']}")
+        if "max_minutes" in kw:
+            args.append(f"--max-minutes={kw['max_minutes'] or 0}")
+        if seeds:
+            train_seeds(out=str(d), seeds=seeds, command=args, verbose=not quiet, **kw)
+        else:
+            train(out=str(d), command=args, verbose=not quiet, **kw)
         done.append((name, str(d)))
     return done
