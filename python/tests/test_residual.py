@@ -137,3 +137,15 @@ def test_bad_seed_lists_are_usage_errors(text, match, capsys):
     with pytest.raises(SystemExit):
         main(["train", "--seeds", text, "--out", "unused"])
     assert "--seeds" in capsys.readouterr().err
+
+
+def test_median_run_is_the_median_seed_by_validation(tmp_path):
+    for seed, v in [(0, 0.3), (1, 0.01), (2, 0.2), (3, None), (4, 0.05)]:
+        d = tmp_path / f"seed_{seed}"
+        d.mkdir()
+        (d / "training.json").write_text(json.dumps({"kept": {"validation_error": v}}))
+    (tmp_path / "seed_x").mkdir()  # not a seed: ignored
+    # 0.01 (1), 0.05 (4), 0.2 (2), 0.3 (0), none (3, last): the middle one is seed 2.
+    assert benchmark.median_run(tmp_path) == tmp_path / "seed_2"
+    single = tmp_path / "seed_1"
+    assert benchmark.median_run(single) == single  # a run is its own representative

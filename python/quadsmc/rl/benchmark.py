@@ -662,6 +662,9 @@ def _aggregates_markdown(aggs: Sequence[Mapping[str, Any]]) -> list[str]:
     learned = [a for a in aggs if a["kind"] != "controller"]
     if not learned:
         return []
+    # The base controllers of the residual policies, beside them (one run: their points).
+    bases = {(a.get("tracking_cf2_over_base") or {}).get("base") for a in learned}
+    learned += [a for a in aggs if a["kind"] == "controller" and a["name"] in bases]
     lines = [
         "", "## Learned contenders over their seeds", "",
         "IQM over seeds × tasks with its 95 % stratified-bootstrap interval (rliable's form; "
