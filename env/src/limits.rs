@@ -70,6 +70,10 @@ pub const MAX_PARAMS: [(&str, f64); 15] = [
 /// Longest motor time constant, s.
 pub const MAX_MOTOR_TIME_CONSTANT: f64 = 1e3;
 
+/// Largest half-width of a random task (`task.start`, `task.setpoint` in m; `task.start_yaw`,
+/// `task.setpoint_yaw` in rad): wider draws overflow the observation's float32.
+pub const MAX_TASK_WIDTH: f64 = 1e3;
+
 /// Checks that the count `value` of `field` is at most `max`.
 ///
 /// ```

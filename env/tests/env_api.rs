@@ -438,3 +438,28 @@ fn rounded_episodes_say_so() {
     c.episode_seconds = Some(1.0);
     assert_eq!(c.episode_rounding(), None);
 }
+
+#[test]
+fn a_random_task_wider_than_the_observation_holds_is_refused_naming_it() {
+    for (name, set) in [
+        (
+            "task.start",
+            RandomTask {
+                start: 1e300,
+                ..RandomTask::default()
+            },
+        ),
+        (
+            "task.setpoint_yaw",
+            RandomTask {
+                setpoint_yaw: 1e4,
+                ..RandomTask::default()
+            },
+        ),
+    ] {
+        let mut c = EnvConfig::new(Scenario::preset("hover").unwrap());
+        c.task = set;
+        let e = QuadEnv::new(c).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains("<= 1e3"), "{e}");
+    }
+}

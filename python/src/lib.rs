@@ -201,6 +201,7 @@ fn limits(py: Python<'_>) -> PyResult<Bound<'_, pyo3::types::PyDict>> {
         ("MAX_MOTOR_TIME_CONSTANT", MAX_MOTOR_TIME_CONSTANT),
         ("MAX_NOISE_STD", MAX_NOISE_STD),
         ("MAX_REFERENCE_ACCELERATION", MAX_REFERENCE_ACCELERATION),
+        ("MAX_TASK_WIDTH", MAX_TASK_WIDTH),
     ] {
         d.set_item(k, v)?;
     }

@@ -209,6 +209,7 @@ def test_a_bad_policy_directory_is_one_line(policy_dir: Path, tmp_path: Path, ca
     ("QuadSMC-v0:\n  policy_kwargs: \"dict(log_std_init=1e999)\"", "`log_std_init`"),
     ("QuadSMC-v0:\n  policy_kwargs: \"dict(ortho_init=1)\"", "`ortho_init`"),
     ("QuadSMC-v0:\n  policy_kwargs: \"dict(features_dim=3)\"", "PPO refuses"),
+    ("QuadSMC-v0:\n  tensorboard_log: /tmp/elsewhere", "`tensorboard_log`"),
 ])
 def test_a_bad_hyperparameter_file_is_one_line(body: str, field: str, tmp_path: Path,
                                                capsys: Any) -> None:

@@ -220,7 +220,9 @@ impl RandomTask {
             ("setpoint", self.setpoint),
             ("setpoint_yaw", self.setpoint_yaw),
         ] {
-            non_negative(&format!("task.{name}"), v)?;
+            let field = format!("task.{name}");
+            non_negative(&field, v)?;
+            crate::limits::real_at_most(&field, v, crate::limits::MAX_TASK_WIDTH)?;
         }
         Ok(())
     }

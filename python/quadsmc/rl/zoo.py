@@ -112,6 +112,10 @@ _SCHEDULES = ("learning_rate", "clip_range")  # a positive number or lin_<positi
 _BOOLS = ("use_sde", "normalize_advantage", "optimize_memory_usage")
 
 
+# SB3 arguments that write files elsewhere than the run's directory.
+_PATH_KEYS = ("tensorboard_log",)
+
+
 def check_hyperparams(hp: dict[str, Any], source: str) -> None:
     """Checks the numbers of ``hp`` (rl-zoo3's keys and SB3's PPO/SAC arguments) before
     anything is built; the error names ``source`` (the file) and the key. Keys it does not
@@ -120,6 +124,10 @@ def check_hyperparams(hp: dict[str, Any], source: str) -> None:
         return ValueError(f"hyperparameter file {source}: `{key}` must be {what}, got {v!r}")
 
     for key, v in hp.items():
+        if key in _PATH_KEYS:
+            raise ValueError(f"hyperparameter file {source}: `{key}` names a place to write "
+                             "outside the run's --out; quadsmc train writes only there (its "
+                             "learning curve is learning_curve.csv)")
         if key in _NUMBERS:
             kind, lo, lo_in, hi, hi_in = _NUMBERS[key]
             if v is None and key in ("target_kl", "clip_range_vf"):
@@ -346,6 +354,8 @@ def eval_node(node: ast.expr) -> Any:
 # Bounds of the task half-widths a policy is trained on, m and rad: the env takes any finite
 # width, but a start 1e300 m away fills the float32 observation with ±3.4e38 and the
 # normaliser and the net with NaN (an "invalid loss" deep in torch, naming nothing).
+# The core's bound (MAX_TASK_WIDTH, `RandomTask::validate`), checked here too so that the
+# message says why before any env is built.
 _TASK_LIMITS = {"start": 1e3, "setpoint": 1e3, "start_yaw": 1e3, "setpoint_yaw": 1e3}
 
 
