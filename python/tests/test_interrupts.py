@@ -18,6 +18,9 @@ LONG_CALLS = {
     "vector_step": "v = quadsmc.QuadSMCVectorEnv(num_envs=256, physics_hz=100000.0,"
     " control_hz=10.0, backend='analytic'); v.reset(seed=0);"
     " [v.step(np.zeros((256, 4), np.float32)) for _ in range(100)]",
+    # One native measurement of a minute (quadsmc bench --seconds 60).
+    "bench": "quadsmc._core.bench_native(quadsmc.make_config(), 'flight', 'env',"
+    " physics_steps=1000, min_seconds=60.0)",
 }
 
 
