@@ -147,3 +147,16 @@ def test_cli_writes_atomically(tmp_path: Any) -> None:
     out = tmp_path / "sub" / "flight.json"
     assert main(["fly", "--duration", "0.05", "--json", str(out)]) == 0
     assert out.exists() and not list(out.parent.glob(".*.tmp"))
+
+
+def test_a_closed_reader_stops_the_printing_not_the_run(tmp_path: Any) -> None:
+    import subprocess
+    import sys
+
+    out = tmp_path / "f.json"
+    py = f"'{sys.executable}' -m quadsmc"
+    cmd = f"{py} fly --duration 1 --json '{out}' | head -c 3; {py} --help | head -1"
+    r = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=300)
+    assert out.is_file() and out.stat().st_size > 0  # the run wrote its file
+    assert "Traceback" not in r.stderr and "BrokenPipe" not in r.stderr, r.stderr
+    assert "Exception ignored" not in r.stderr, r.stderr

@@ -9,8 +9,10 @@ share are :mod:`quadsmc.cli.argtypes`.
 from __future__ import annotations
 
 import argparse
+import io
+import os
 import sys
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 from quadsmc.cli import (
     bench,
@@ -55,11 +57,61 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+class _PipeSafeStdout(io.TextIOBase):
+    """Standard output that a closed reader (``quadsmc ... | head -1``) does not stop: once a
+    write meets ``BrokenPipeError`` the rest of the printing goes nowhere and the command goes
+    on to write its files (a report line is not worth a lost run)."""
+
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+        self.broken = False
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                return int(self.stream.write(text))
+            except BrokenPipeError:
+                self._closed_reader()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._closed_reader()
+
+    def _closed_reader(self) -> None:
+        self.broken = True
+        # The interpreter flushes the real stdout at exit: point its descriptor at /dev/null
+        # so that flush cannot fail again ("Exception ignored ... BrokenPipeError").
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self.stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, io.UnsupportedOperation):
+            pass
+
+    def isatty(self) -> bool:
+        return bool(getattr(self.stream, "isatty", lambda: False)())
+
+    def fileno(self) -> int:
+        return int(self.stream.fileno())
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the ``quadsmc`` console script."""
-    args = parser().parse_args(argv)
-    # the command as given, for the records that keep it (train)
-    args.argv = ["quadsmc", *(sys.argv[1:] if argv is None else argv)]
+    stdout, sys.stdout = sys.stdout, _PipeSafeStdout(sys.stdout)
+    try:
+        args = parser().parse_args(argv)  # --help prints through the wrapper too
+        # the command as given, for the records that keep it (train)
+        args.argv = ["quadsmc", *(sys.argv[1:] if argv is None else argv)]
+        return _run(args)
+    finally:
+        sys.stdout = stdout
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args))
     except (ValueError, TypeError, ImportError) as e:
