@@ -729,7 +729,7 @@ SHIPPED_TRAINING: dict[str, dict[str, Any]] = {
             "action_mode": "thrust_moments", "eval_every": 100_000,
             "env_kwargs": {"reward": {"yaw": 0.5}}, "timesteps": 4_358_160, "max_minutes": None},
     "ppo_rotors": {"algo": "ppo", "task": "all", "seed": 0, "hyperparams": "ppo_static"},
-    "ppo_residual": {"algo": "ppo", "task": "all", "seeds": [0, 1, 2, 3],
+    "ppo_residual": {"algo": "ppo", "task": "all", "seeds": [0, 1, 2],
                      "action_mode": "residual", "hyperparams": "ppo_residual",
                      "eval_every": 250_000, "env_kwargs": {"reward": {"yaw": 0.5}},
                      "max_minutes": 12.0},
