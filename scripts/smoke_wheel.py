@@ -32,8 +32,9 @@ def check(what: str) -> None:
 site = Path(sysconfig.get_paths()["purelib"]).resolve()
 pkg = Path(quadsmc.__file__).resolve().parent
 assert pkg.parent == site, f"quadsmc imported from {pkg}, not from {site}"
-for data in ("py.typed", "_core.pyi", "rl/hyperparams/ppo.yml", "rl/policies/ppo/model.zip",
-             "perf/peer_drivers/timing.py"):
+for data in ("py.typed", "_core.pyi", "rl/hyperparams/ppo.yml",
+             "rl/hyperparams/ppo_residual.yml", "rl/policies/ppo/seed_1/model.zip",
+             "rl/policies/ppo_residual/seed_0/model.zip", "perf/peer_drivers/timing.py"):
     assert (pkg / data).is_file(), f"{data} is missing from the wheel"
 check(f"quadsmc {quadsmc.__version__} installed in {site}, py.typed, _core.pyi and the "
       "package data shipped")
