@@ -83,7 +83,7 @@ def test_benchmark_train_retrains_the_shipped_policies_and_flies_them(tmp_path):
     assert main(["benchmark", "--train", "--train-timesteps", "2048", "--quick", "--quiet",
                  "--out", str(out)]) == 0
     doc = json.loads((out / "benchmark.json").read_text())
-    from quadsmc.rl.train import seed_runs
+    from quadsmc.rl.seeds import seed_runs
 
     flown = {c["name"]: c for c in doc["contenders"]}
     for name in benchmark.BENCHMARKED:
@@ -163,7 +163,7 @@ def test_each_shipped_run_flies_the_paper_hover_as_its_record_says(name):
     # The learning curve's hover evaluation is the benchmark's own rollout of the paper hover
     # (no noise: the seed does not matter), so every shipped run, each seed of a set, ends it
     # exactly where its training record says the kept model did.
-    from quadsmc.rl.train import seed_runs
+    from quadsmc.rl.seeds import seed_runs
 
     d = benchmark.shipped_policy_dir(name)
     runs = [p for _, p in seed_runs(d)] or [d]

@@ -68,6 +68,7 @@ def test_kwargs_reach_the_core():
 def test_module_constants():
     assert quadsmc.OBS_DIM == 24 and quadsmc.ACT_DIM == 4
     assert "hover" in quadsmc.SCENARIOS
-    assert quadsmc.ACTION_MODES == ["rotor_speeds", "wrench", "thrust_moments", "attitude"]
+    assert quadsmc.ACTION_MODES == ["rotor_speeds", "wrench", "thrust_moments", "attitude",
+                                    "residual"]
     assert quadsmc.BACKENDS == ["rapier", "analytic"]
     assert quadsmc.default_params()["m"] == 0.65

@@ -71,7 +71,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    from quadsmc.rl.train import train, train_seeds
+    from quadsmc.rl.seeds import train_seeds
+    from quadsmc.rl.train import train
 
     kw: dict[str, Any] = dict(
         timesteps=args.timesteps, n_envs=args.n_envs, hyperparams=args.hyperparams,

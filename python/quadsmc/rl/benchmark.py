@@ -13,11 +13,14 @@ Both give the same physics-rate signals — errors ``[φ, θ, ψ, x, y, z]`` fro
 (φ and θ against level, since a policy commands no attitude set-point), the applied wrench and
 rotor speeds — and the same Rust function turns them into metrics
 (``quadsmc._core.metrics_of``: ISE/MSE per channel, CF1/CF2, chattering index, control energy).
+
+The module is a little over 600 lines: the contenders, the tasks, both flight paths, the files
+and the shipped policies' training are one concept; the statement over seeds is
+:mod:`quadsmc.rl.aggregates`, the seed sets :mod:`quadsmc.rl.seeds`.
 """
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 import time
@@ -30,7 +33,7 @@ import numpy as np
 from quadsmc import _core, files
 from quadsmc._optional import require, require_rl
 from quadsmc.gym.env import make_config
-from quadsmc.rl import stats
+from quadsmc.rl.aggregates import aggregates, aggregates_markdown
 from quadsmc.rl.policy import (
     SUCCESS_RADIUS,
     LearnedPolicy,
@@ -38,7 +41,7 @@ from quadsmc.rl.policy import (
     measure,
     rollout,
 )
-from quadsmc.rl.train import seed_runs
+from quadsmc.rl.seeds import median_run, seed_runs
 from quadsmc.tables import metric
 
 __all__ = [
@@ -66,7 +69,7 @@ _MAX_IMPACT = 3.0
 
 def shipped_policy_dir(name: str) -> Path:
     """The directory of a policy shipped with the package (``quadsmc/rl/policies/<name>``): one
-    run, or a seed set (``seed_<n>/`` runs, :func:`quadsmc.rl.train.seed_runs`)."""
+    run, or a seed set (``seed_<n>/`` runs, :func:`quadsmc.rl.seeds.seed_runs`)."""
     from importlib import resources
 
     return Path(str(resources.files("quadsmc.rl").joinpath(f"policies/{name}")))
@@ -76,24 +79,6 @@ def shipped_present(name: str) -> bool:
     """Whether the shipped policy ``name`` is on disk (a run's ``model.zip`` or a seed set)."""
     d = shipped_policy_dir(name)
     return (d / "model.zip").is_file() or bool(seed_runs(d))
-
-
-def median_run(directory: Union[str, Path]) -> Path:
-    """One run of ``directory``: itself, or for a seed set the median seed's by the validation
-    error of the model it kept (``training.json``'s ``kept.validation_error``; of an even
-    count the lower middle), the set's representative where one policy is flown (the
-    robustness study)."""
-    runs = seed_runs(directory)
-    if not runs:
-        return Path(directory)
-
-    def validation(run: tuple[int, Path]) -> tuple[float, int]:
-        rec = json.loads((run[1] / "training.json").read_text())
-        v = (rec.get("kept") or {}).get("validation_error")
-        return (float(v) if isinstance(v, (int, float)) else math.inf, run[0])
-
-    ranked = sorted(runs, key=validation)
-    return ranked[(len(ranked) - 1) // 2][1]
 
 
 def shipped_run(name: str) -> Path:
@@ -389,104 +374,6 @@ def _summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     }
 
 
-def _score(f: Mapping[str, Any], key: str) -> float:
-    """A flight's score for the aggregates (lower is better): ``inf`` for a crash or a flight
-    without metrics."""
-    if f["crashed"]:
-        return math.inf
-    m = f.get("metrics") or {}
-    if key == "final_position_error":
-        v = f.get(key)
-    elif key == "position_mse":  # Σ MSE over x, y, z: CF2 without its attitude terms
-        ch = m.get("channels")
-        v = None if not ch else float(sum(c["mse"] for c in ch[3:6]))
-    else:
-        v = m.get(key)
-    return math.inf if v is None else float(v)
-
-
-def _flight(run: Mapping[str, Any], task: str) -> Mapping[str, Any]:
-    return next(f for f in run["flights"] if f["task"] == task)
-
-
-def _table(runs: Sequence[Mapping[str, Any]], task_ids: Sequence[str],
-           key: str) -> list[list[float]]:
-    """Scores ``runs × tasks`` of ``key`` (:func:`_score`)."""
-    return stats.per_run([[_score(_flight(r, t), key) for t in task_ids] for r in runs])
-
-
-def _flags(runs: Sequence[Mapping[str, Any]], task_ids: Sequence[str],
-           key: str) -> list[list[bool]]:
-    """Flags ``runs × tasks`` of ``key`` (crashed, success)."""
-    return [[bool(_flight(r, t)[key]) for t in task_ids] for r in runs]
-
-
-def aggregates(results: Sequence[Mapping[str, Any]], seed: int = 0) -> list[dict[str, Any]]:
-    """Every contender over its runs (a seed set's seeds, or one run for a single policy and
-    for a deterministic controller), as :mod:`quadsmc.rl.stats` states them: the IQM with its
-    95 % stratified-bootstrap interval of the final position error over the paper's scenarios,
-    of hover's, and of CF2 over the seven tracking scenarios (a crash scores ``inf``); the
-    paper crash rate and the random success rate with intervals; for a residual policy also
-    CF2 over its base controller's at 1 kHz on the same task (tasks the base crashed are left
-    out)."""
-    groups: dict[str, list[Mapping[str, Any]]] = {}
-    for r in results:
-        groups.setdefault(str(r.get("group") or r["name"]), []).append(r)
-    by_name = {r["name"]: r for r in results}
-    out = []
-    for name, runs in groups.items():
-        ids = [f["task"] for f in runs[0]["flights"]]
-        paper = [t for t in ids if t in SCENARIOS]
-        track = [t for t in paper if t != "hover"]
-        random = [t for t in ids if t not in SCENARIOS]
-        table = functools.partial(_table, runs)
-        flags = functools.partial(_flags, runs)
-
-        entry: dict[str, Any] = {
-            "name": name, "kind": runs[0]["kind"], "runs": len(runs),
-            "seeds": [r.get("seed") for r in runs],
-        }
-        if paper:
-            entry["paper_final_position_error"] = stats.aggregate(
-                table(paper, "final_position_error"), seed=seed)
-            entry["paper_crash"] = stats.rate(flags(paper, "crashed"), seed=seed)
-        if "hover" in paper:
-            entry["hover_final_position_error"] = stats.aggregate(
-                table(["hover"], "final_position_error"), seed=seed)
-        if track:
-            entry["tracking_cf2"] = stats.aggregate(table(track, "cf2"), seed=seed)
-            entry["tracking_position_mse"] = stats.aggregate(
-                table(track, "position_mse"), seed=seed)
-        if random:
-            entry["random_success"] = stats.rate(flags(random, "success"), seed=seed)
-        base = by_name.get(f"{runs[0].get('base')} tuned rotors 1000Hz")
-        if base is not None and track:
-            for key in ("cf2", "position_mse"):
-                base_score = {f["task"]: _score(f, key) for f in base["flights"]}
-                kept = [t for t in track if 0 < base_score[t] < math.inf]
-                if kept:
-                    ratios = [[v / base_score[t] for v, t in zip(row, kept)]
-                              for row in table(kept, key)]
-                    entry[f"tracking_{key}_over_base"] = {
-                        "base": base["name"], "tasks": kept,
-                        **stats.aggregate(ratios, seed=seed),
-                    }
-        out.append(_finite_or_null(entry))
-    return out
-
-
-def _finite_or_null(x: Any) -> Any:
-    """``x`` with every non-finite float as ``None`` (JSON ``null``: an IQM or mean that
-    crashes dominate)."""
-    if isinstance(x, dict):
-        return {k: _finite_or_null(v) for k, v in x.items()}
-    if isinstance(x, list):
-        return [_finite_or_null(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 SHIPPED = ("ppo", "ppo_rotors", "ppo_residual", "ppo_attitude")
 """Policies shipped under ``quadsmc/rl/policies/`` (the robustness study flies them all)."""
 
@@ -622,7 +509,7 @@ def markdown(doc: Mapping[str, Any]) -> str:
             f"{metric(m['mean_chattering_index'], 3)} | "
             f"{metric(m['mean_control_energy'])} |"
         )
-    lines += _aggregates_markdown(doc.get("aggregates") or [])
+    lines += aggregates_markdown(doc.get("aggregates") or [])
     for scen, key, cost in (("hover", "ise", "cf1"), ("circle_disturbed", "mse", "cf2")):
         lines += ["", f"## {scen}: {key.upper()} per channel and {cost.upper()}", "",
                   "| contender | end | final e_p (m) | " + " | ".join(CHANNELS)
@@ -640,55 +527,6 @@ def markdown(doc: Mapping[str, Any]) -> str:
                          + " | ".join(vals) + " |")
     lines += ["", f"Wall time: {doc['wall_seconds']:.0f} s.", ""]
     return "\n".join(lines)
-
-
-def _interval(a: Optional[Mapping[str, Any]], digits: int = 3, key: str = "iqm",
-              ci: str = "iqm_ci") -> str:
-    """``IQM [lo, hi]`` (or a rate and its interval); the point alone for one run. In an
-    aggregate ``None`` is an infinite score (crashes dominate): ``∞``."""
-    if a is None:
-        return "–"
-
-    def show(v: Optional[float]) -> str:
-        return "∞" if v is None else metric(v, digits)
-
-    if a["runs"] == 1:
-        return show(a[key])
-    lo, hi = a[ci]
-    return f"{show(a[key])} [{show(lo)}, {show(hi)}]"
-
-
-def _aggregates_markdown(aggs: Sequence[Mapping[str, Any]]) -> list[str]:
-    learned = [a for a in aggs if a["kind"] != "controller"]
-    if not learned:
-        return []
-    # The base controllers of the residual policies, beside them (one run: their points).
-    bases = {(a.get("tracking_cf2_over_base") or {}).get("base") for a in learned}
-    learned += [a for a in aggs if a["kind"] == "controller" and a["name"] in bases]
-    lines = [
-        "", "## Learned contenders over their seeds", "",
-        "IQM over seeds × tasks with its 95 % stratified-bootstrap interval (rliable's form; "
-        "a crash scores inf); rates over seeds × tasks with the same interval. One seed: the "
-        "point alone.", "",
-        "| contender | seeds | paper: crash rate | hover final e_p (m) | paper final e_p (m) | "
-        "tracking CF2 | CF2 / base | tracking position MSE (m²) | position MSE / base | "
-        "random: success rate |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for a in learned:
-        over = a.get("tracking_cf2_over_base")
-        pos_over = a.get("tracking_position_mse_over_base")
-        lines.append(
-            f"| {a['name']} | {a['runs']} | "
-            f"{_interval(a.get('paper_crash'), 2, 'rate', 'ci')} | "
-            f"{_interval(a.get('hover_final_position_error'))} | "
-            f"{_interval(a.get('paper_final_position_error'))} | "
-            f"{_interval(a.get('tracking_cf2'))} | "
-            f"{_interval(over, 3) + ' (' + over['base'] + ')' if over else '–'} | "
-            f"{_interval(a.get('tracking_position_mse'))} | "
-            f"{_interval(pos_over, 3) if pos_over else '–'} | "
-            f"{_interval(a.get('random_success'), 2, 'rate', 'ci')} |")
-    return lines
 
 
 def write_plots(doc: Mapping[str, Any], out: Path) -> list[Path]:
@@ -747,7 +585,8 @@ def train_shipped(
     recorded arguments (a seed set seed by seed; ``timesteps``: that many agent steps each
     instead of the recorded budget, with no wall-time cap); returns ``(name, directory)``
     pairs for :func:`run`."""
-    from quadsmc.rl.train import train, train_seeds
+    from quadsmc.rl.seeds import train_seeds
+    from quadsmc.rl.train import train
 
     done = []
     for name in BENCHMARKED:
